@@ -1,0 +1,1 @@
+"""The akg HTTP service: FastAPI routes, schemas, services, error mapping and the CLI."""

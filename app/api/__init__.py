@@ -1,0 +1,1 @@
+"""HTTP routes; each module under ``routes`` holds one resource."""

@@ -1,0 +1,1 @@
+"""Thin routers: validate, call a service, return a schema."""

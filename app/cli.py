@@ -1,0 +1,84 @@
+"""The ``akg`` command line: ``serve``, ``migrate``, ``load-data``."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from app.config import get_settings
+
+__all__ = ["cli", "main"]
+
+cli = typer.Typer(help="akg: the causal affordance knowledge graph.", no_args_is_help=True,
+                  add_completion=False)
+
+
+def _engine():
+    from graph.db import make_engine
+
+    return make_engine(get_settings().database_url)
+
+
+@cli.command()
+def serve(
+    host: Annotated[Optional[str], typer.Option(help="Default: AKG_HOST or 127.0.0.1.")] = None,
+    port: Annotated[Optional[int], typer.Option(help="Default: AKG_PORT or 8000.")] = None,
+) -> None:
+    """Serve the HTTP API (OpenAPI at /docs)."""
+    import uvicorn
+
+    settings = get_settings()
+    uvicorn.run("app.main:create_app", factory=True, host=host or settings.host,
+                port=port or settings.port, log_level=settings.log_level)
+
+
+@cli.command()
+def migrate(
+    revision: Annotated[str, typer.Argument(help="Target revision.")] = "head",
+) -> None:
+    """Upgrade the database schema (AKG_DATABASE_URL) to REVISION."""
+    from app import migrate as migrations
+
+    engine = _engine()
+    try:
+        migrations.upgrade(engine, revision)
+        with engine.connect() as connection:
+            current, _ = migrations.migration_state(connection)
+    finally:
+        engine.dispose()
+    typer.echo(f"database at revision {', '.join(sorted(current)) or 'base'}")
+
+
+@cli.command("load-data")
+def load_data(
+    data_dir: Annotated[
+        Optional[Path], typer.Option(help="Default: AKG_DATA_DIR or the bundled data/.")
+    ] = None,
+) -> None:
+    """Load the bundled property schema, environments, objects and demonstrations (idempotent)."""
+    from app.services.bundled_data import BundledDataError, load_bundled_data
+    from graph.db import make_sessionmaker
+
+    engine = _engine()
+    try:
+        with make_sessionmaker(engine)() as session:
+            report = load_bundled_data(session=session,
+                                       data_dir=data_dir or get_settings().data_dir)
+    except BundledDataError as error:
+        typer.echo(f"error: {error}", err=True)
+        raise typer.Exit(code=1) from error
+    finally:
+        engine.dispose()
+    width = max(len(name) for name in report)
+    for name, counts in report.items():
+        typer.echo(f"{name:<{width}}  created {counts['created']:>3}  kept {counts['kept']:>3}")
+
+
+def main() -> None:
+    logging.basicConfig(level=get_settings().log_level.upper(),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.getLogger("alembic.runtime.plugins").setLevel(logging.WARNING)
+    cli()

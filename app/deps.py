@@ -1,0 +1,76 @@
+"""Typed FastAPI dependencies: the session, paging, and load-or-404 of path ids."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Path, Query, Request
+from sqlalchemy.orm import Session
+
+from app.schemas.common import MAX_ID
+from graph.models import Action, Actor, Affordance, Environment, Object, PropertyCategory
+from graph.repositories.common import get_node
+
+__all__ = [
+    "get_session",
+    "SessionDep",
+    "Limit",
+    "Offset",
+    "CurrentCategory",
+    "CurrentEnvironment",
+    "CurrentObject",
+    "CurrentAffordance",
+    "CurrentActor",
+    "CurrentAction",
+]
+
+
+def get_session(request: Request) -> Iterator[Session]:
+    """One session per request; whatever a service did not commit is rolled back."""
+    session = request.app.state.sessionmaker()
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+SessionDep = Annotated[Session, Depends(get_session)]
+Limit = Annotated[int, Query(ge=1, le=1000, description="Page size.")]
+Offset = Annotated[int, Query(ge=0, le=MAX_ID, description="Rows to skip.")]
+
+
+#: A path id: out-of-range values answer 422 before any query runs.
+PathId = Annotated[int, Path(ge=1, le=MAX_ID)]
+
+
+def valid_category_id(category_id: PathId, session: SessionDep) -> PropertyCategory:
+    return get_node(session, PropertyCategory, category_id, field="category_id")
+
+
+def valid_environment_id(environment_id: PathId, session: SessionDep) -> Environment:
+    return get_node(session, Environment, environment_id, field="environment_id")
+
+
+def valid_object_id(object_id: PathId, session: SessionDep) -> Object:
+    return get_node(session, Object, object_id, field="object_id")
+
+
+def valid_affordance_id(affordance_id: PathId, session: SessionDep) -> Affordance:
+    return get_node(session, Affordance, affordance_id, field="affordance_id")
+
+
+def valid_actor_id(actor_id: PathId, session: SessionDep) -> Actor:
+    return get_node(session, Actor, actor_id, field="actor_id")
+
+
+def valid_action_id(action_id: PathId, session: SessionDep) -> Action:
+    return get_node(session, Action, action_id, field="action_id")
+
+
+CurrentCategory = Annotated[PropertyCategory, Depends(valid_category_id)]
+CurrentEnvironment = Annotated[Environment, Depends(valid_environment_id)]
+CurrentObject = Annotated[Object, Depends(valid_object_id)]
+CurrentAffordance = Annotated[Affordance, Depends(valid_affordance_id)]
+CurrentActor = Annotated[Actor, Depends(valid_actor_id)]
+CurrentAction = Annotated[Action, Depends(valid_action_id)]

@@ -1,0 +1,152 @@
+"""RFC 9457 problem responses: every error the service answers is ``application/problem+json``.
+
+Each root of an exception tree is mapped once here. Bodies carry ``type``, ``title``,
+``status``, ``detail``, ``field`` (the offending input, a dotted path such as
+``properties.size`` or ``items.3.name``) and, for validation errors, ``errors``: one
+entry per problem found. Unexpected errors are logged with the request id and answered
+500 without internals.
+"""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from collections.abc import Awaitable, Callable
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from sqlalchemy.exc import IntegrityError, OperationalError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.responses import Response
+
+from graph.errors import DuplicateNode, GraphError, InvalidReference, NodeInUse, NodeNotFound
+
+__all__ = ["problem", "install_error_handlers", "PROBLEM_JSON", "REQUEST_ID_HEADER"]
+
+log = logging.getLogger("akg.errors")
+
+PROBLEM_JSON = "application/problem+json"
+REQUEST_ID_HEADER = "X-Request-ID"
+
+_GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
+    NodeNotFound: (404, "not-found"),
+    DuplicateNode: (409, "duplicate"),
+    NodeInUse: (409, "in-use"),
+    InvalidReference: (422, "invalid-reference"),
+}
+_HTTP_SLUGS = {400: "bad-request", 404: "not-found", 405: "method-not-allowed",
+               413: "too-large", 415: "unsupported-media-type"}
+
+
+def problem(
+    status: int,
+    title: str,
+    detail: str,
+    *,
+    slug: str,
+    field: str | None = None,
+    request: Request | None = None,
+    headers: dict[str, str] | None = None,
+    **extra: Any,
+) -> JSONResponse:
+    """A problem+json response; ``slug`` names the problem type (``urn:akg:problem:<slug>``)."""
+    body: dict[str, Any] = {
+        "type": f"urn:akg:problem:{slug}",
+        "title": title,
+        "status": status,
+        "detail": detail,
+    }
+    if field is not None:
+        body["field"] = field
+    if request is not None:
+        body["instance"] = request.url.path
+        request_id = getattr(request.state, "request_id", None)
+        if request_id:
+            body["request_id"] = request_id
+    body.update(extra)
+    return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
+
+
+def _field_of(loc: tuple[Any, ...]) -> str:
+    parts = list(loc)
+    if parts and parts[0] in ("body", "query", "path", "header", "cookie"):
+        parts = parts[1:]
+    return ".".join(str(p) for p in parts) or "body"
+
+
+def _on_validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+    errors = [
+        {"field": _field_of(tuple(e.get("loc", ()))), "location": (e.get("loc") or ["body"])[0],
+         "message": e.get("msg", ""), "type": e.get("type", "")}
+        for e in exc.errors()
+    ]
+    first = errors[0] if errors else {"field": "body", "message": "invalid request"}
+    detail = f"{first['field']}: {first['message']}"
+    if len(errors) > 1:
+        detail += f" (and {len(errors) - 1} more)"
+    return problem(422, "Invalid request", detail, slug="validation", field=first["field"],
+                   request=request, errors=errors)
+
+
+def _on_graph_error(request: Request, exc: GraphError) -> JSONResponse:
+    status, slug = next(
+        (pair for cls, pair in _GRAPH_STATUS.items() if isinstance(exc, cls)), (400, "graph")
+    )
+    return problem(status, exc.title, exc.detail, slug=slug, field=exc.field, request=request,
+                   **exc.extra)
+
+
+def _on_http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    detail = exc.detail if isinstance(exc.detail, str) else "Request failed."
+    if exc.status_code == 404 and detail == "Not Found":
+        detail = f"No route {request.method} {request.url.path}."
+    return problem(exc.status_code, _HTTP_SLUGS.get(exc.status_code, "http").replace("-", " ").capitalize(),
+                   detail, slug=_HTTP_SLUGS.get(exc.status_code, "http"), request=request,
+                   headers=getattr(exc, "headers", None))
+
+
+def _on_integrity(request: Request, exc: IntegrityError) -> JSONResponse:
+    # Services check uniqueness and references first; this answers the race where a
+    # concurrent request wrote the same thing between our check and our commit.
+    log.warning("integrity conflict request_id=%s: %s", getattr(request.state, "request_id", "-"),
+                exc.orig)
+    return problem(409, "Conflict", "The change conflicts with data written concurrently; retry.",
+                   slug="conflict", request=request)
+
+
+def _on_operational(request: Request, exc: OperationalError) -> JSONResponse:
+    log.error("database unavailable request_id=%s: %s", getattr(request.state, "request_id", "-"),
+              exc.orig)
+    return problem(503, "Database unavailable", "The database could not be reached; retry later.",
+                   slug="unavailable", request=request, headers={"Retry-After": "1"})
+
+
+def _on_unexpected(request: Request, exc: Exception) -> JSONResponse:
+    request_id = getattr(request.state, "request_id", "-")
+    log.exception("unexpected error request_id=%s", request_id)
+    return problem(500, "Internal error", f"An unexpected error occurred (request id {request_id}).",
+                   slug="internal", request=request)
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    """Map each exception root to its problem response and tag every request with an id."""
+    app.add_exception_handler(RequestValidationError, _on_validation)  # type: ignore[arg-type]
+    app.add_exception_handler(GraphError, _on_graph_error)  # type: ignore[arg-type]
+    app.add_exception_handler(StarletteHTTPException, _on_http)  # type: ignore[arg-type]
+    app.add_exception_handler(IntegrityError, _on_integrity)  # type: ignore[arg-type]
+    app.add_exception_handler(OperationalError, _on_operational)  # type: ignore[arg-type]
+    app.add_exception_handler(Exception, _on_unexpected)
+
+    @app.middleware("http")
+    async def _request_id(
+        request: Request, call_next: Callable[[Request], Awaitable[Response]]
+    ) -> Response:
+        incoming = request.headers.get(REQUEST_ID_HEADER, "")
+        request.state.request_id = (
+            incoming if 0 < len(incoming) <= 64 and incoming.isprintable() else uuid.uuid4().hex
+        )
+        response = await call_next(request)
+        response.headers[REQUEST_ID_HEADER] = request.state.request_id
+        return response

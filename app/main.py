@@ -1,0 +1,53 @@
+"""The application factory."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from importlib.metadata import PackageNotFoundError, version
+
+from fastapi import FastAPI
+from sqlalchemy import Engine
+
+from app.api.routes import actions, actors, affordances, environments, health, objects
+from app.api.routes import property_schema
+from app.config import Settings, get_settings
+from app.errors import install_error_handlers
+from graph.db import make_engine, make_sessionmaker
+
+__all__ = ["create_app"]
+
+DESCRIPTION = """\
+The causal affordance knowledge graph: objects and their property values, the
+affordances they may offer (carry, place, stack, insert), and the actions observed
+in demonstrations and experiments. Errors are RFC 9457 `application/problem+json`.
+"""
+
+
+def _version() -> str:
+    try:
+        return version("akg")
+    except PackageNotFoundError:  # running from a source tree without installing
+        return "0+unknown"
+
+
+def create_app(settings: Settings | None = None, *, engine: Engine | None = None) -> FastAPI:
+    """Build the service; pass ``engine`` to share one (tests), else one is made from settings."""
+    settings = settings or get_settings()
+    owns_engine = engine is None
+    engine = engine or make_engine(settings.database_url)
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        yield
+        if owns_engine:
+            engine.dispose()
+
+    app = FastAPI(title="akg", version=_version(), description=DESCRIPTION, lifespan=lifespan)
+    app.state.settings = settings
+    app.state.engine = engine
+    app.state.sessionmaker = make_sessionmaker(engine)
+    install_error_handlers(app)
+    for module in (health, property_schema, environments, objects, affordances, actors, actions):
+        app.include_router(module.router)
+    return app

@@ -1,0 +1,67 @@
+"""Schemas of affordances and actors."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Literal
+
+from pydantic import Field
+
+from app.schemas.common import Name, ReadSchema, Schema, Text, UpdateSchema
+
+__all__ = [
+    "AffordanceCreate",
+    "AffordanceUpdate",
+    "AffordanceRead",
+    "ActorCreate",
+    "ActorUpdate",
+    "ActorRead",
+    "ActorKind",
+]
+
+Role = Literal["tool", "affected"]
+Roles = list[Role]
+ActorKind = Literal["human", "robot"]
+_ROLES_DOC = '["tool"] (carry, place) or ["tool", "affected"] (stack, insert).'
+
+
+class AffordanceCreate(Schema):
+    name: Name
+    roles: Roles = Field(description=_ROLES_DOC, min_length=1, max_length=2)
+    description: Text = ""
+
+
+class AffordanceUpdate(UpdateSchema):
+    name: Name | None = None
+    roles: Roles | None = Field(None, description=_ROLES_DOC, min_length=1, max_length=2)
+    description: Text | None = None
+
+
+class AffordanceRead(ReadSchema):
+    id: int
+    name: str
+    roles: list[str]
+    description: str
+    created_at: datetime
+    updated_at: datetime
+
+
+class ActorCreate(Schema):
+    name: Name
+    kind: ActorKind
+    embodiment: Name | Literal[""] = Field("", description="For example pr2-right-arm.")
+
+
+class ActorUpdate(UpdateSchema):
+    name: Name | None = None
+    kind: ActorKind | None = None
+    embodiment: Name | Literal[""] | None = None
+
+
+class ActorRead(ReadSchema):
+    id: int
+    name: str
+    kind: str
+    embodiment: str
+    created_at: datetime
+    updated_at: datetime

@@ -1,0 +1,245 @@
+"""Loading the bundled data (``data/``) into the graph: idempotent, in one transaction.
+
+Loading creates what is missing and keeps what exists (matched by name, and by
+``external_id`` for demonstrations), so running it twice changes nothing and edits
+made through the API are never overwritten.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.schemas.agents import ActorKind
+from app.schemas.objects import ObjectAttributes
+from graph.errors import GraphError, InvalidReference
+from graph.models import Action, Actor, Affordance, Environment, Object
+from graph.repositories import actions as action_repo
+from graph.repositories import agents as agent_repo
+from graph.repositories import environments as environment_repo
+from graph.repositories import objects as object_repo
+from graph.repositories import property_schema as schema_repo
+from graph.repositories.common import get_node_by_name
+
+__all__ = ["BundledDataError", "LoadReport", "load_bundled_data"]
+
+#: ``{"property categories": {"created": 8, "kept": 0}, ...}``
+LoadReport = dict[str, Counter[str]]
+
+
+class BundledDataError(Exception):
+    """A bundled file is missing or does not fit the schema; names the file and field."""
+
+
+class _File(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class _Category(_File):
+    name: str
+    ordinal: bool = False
+    description: str = ""
+    values: list[str] = Field(min_length=1)
+
+
+class _Schema(_File):
+    description: str = ""
+    categories: list[_Category]
+
+
+class _Affordance(_File):
+    name: str
+    roles: list[str]
+    description: str = ""
+
+
+class _Affordances(_File):
+    affordances: list[_Affordance]
+
+
+class _Actor(_File):
+    name: str
+    kind: ActorKind
+    embodiment: str = ""
+
+
+class _Actors(_File):
+    actors: list[_Actor]
+
+
+class _Object(_File):
+    name: str
+    properties: dict[str, str]
+    attributes: ObjectAttributes
+
+
+class _Environment(_File):
+    name: str
+    description: str = ""
+    objects: list[_Object]
+
+
+class _Demonstration(_File):
+    id: str
+    affordance: str
+    tool: str
+    affected: str | None = None
+
+
+class _Demonstrations(_File):
+    environment: str
+    actor: str
+    demonstrations: list[_Demonstration]
+
+
+F = TypeVar("F", bound=_File)
+
+
+def _read(path: Path, model: type[F]) -> F:
+    try:
+        return model.model_validate(json.loads(path.read_text(encoding="utf-8")))
+    except FileNotFoundError as error:
+        raise BundledDataError(f"{path}: missing") from error
+    except (json.JSONDecodeError, ValidationError) as error:
+        raise BundledDataError(f"{path}: {error}") from error
+
+
+def _load_schema(session: Session, doc: _Schema, report: LoadReport) -> None:
+    existing = {c.name for c in schema_repo.list_categories(session)}
+    for position, category in enumerate(doc.categories):
+        if category.name in existing:
+            report["property categories"]["kept"] += 1
+            continue
+        schema_repo.create_category(
+            session, name=category.name, ordinal=category.ordinal,
+            description=category.description, position=position, values=category.values,
+        )
+        report["property categories"]["created"] += 1
+
+
+def _exists(session: Session, model: type, **where: Any) -> bool:
+    stmt = select(model.id).filter_by(**where).limit(1)
+    return session.scalars(stmt).first() is not None
+
+
+def _load_environment(session: Session, doc: _Environment, report: LoadReport) -> None:
+    environment = session.scalars(select(Environment).filter_by(name=doc.name)).one_or_none()
+    if environment is None:
+        environment = environment_repo.create_environment(
+            session, name=doc.name, description=doc.description)
+        report["environments"]["created"] += 1
+    else:
+        report["environments"]["kept"] += 1
+    index = schema_repo.load_schema_index(session)
+    for i, obj in enumerate(doc.objects):
+        if _exists(session, Object, environment_id=environment.id, name=obj.name):
+            report["objects"]["kept"] += 1
+            continue
+        try:
+            values = index.resolve(obj.properties, complete=True)
+        except InvalidReference as error:
+            raise error.at(f"objects.{i}")
+        object_repo.create_object(
+            session, environment=environment, name=obj.name, values=values,
+            attributes=obj.attributes.as_document(),
+        )
+        report["objects"]["created"] += 1
+
+
+def _load_demonstrations(session: Session, doc: _Demonstrations, report: LoadReport) -> None:
+    environment = get_node_by_name(session, Environment, doc.environment, field="environment")
+    actor = get_node_by_name(session, Actor, doc.actor, field="actor")
+
+    def object_named(name: str, field: str) -> Object:
+        obj = session.scalars(
+            select(Object).filter_by(environment_id=environment.id, name=name)
+        ).one_or_none()
+        if obj is None:
+            raise InvalidReference(f"No object {name!r} in {doc.environment!r}.", field=field)
+        return obj
+
+    for i, demo in enumerate(doc.demonstrations):
+        if _exists(session, Action, external_id=demo.id):
+            report["demonstrations"]["kept"] += 1
+            continue
+        at = f"demonstrations.{i}"
+        action_repo.create_action(
+            session,
+            affordance=get_node_by_name(session, Affordance, demo.affordance,
+                                        field=f"{at}.affordance"),
+            actor=actor,
+            tool=object_named(demo.tool, f"{at}.tool"),
+            affected=object_named(demo.affected, f"{at}.affected") if demo.affected else None,
+            environment=environment,
+            source="demonstration",
+            success=True,
+            external_id=demo.id,
+        )
+        report["demonstrations"]["created"] += 1
+
+
+def _load_named(session: Session, model: type, items: list[Any], counts: Counter[str],
+                create: Callable[[Any], object]) -> None:
+    for item in items:
+        if _exists(session, model, name=item.name):
+            counts["kept"] += 1
+        else:
+            create(item)
+            counts["created"] += 1
+
+
+def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
+    _load_schema(session, _read(data_dir / "property_schema.json", _Schema), report)
+    _load_named(
+        session, Affordance, _read(data_dir / "affordances.json", _Affordances).affordances,
+        report["affordances"],
+        lambda a: agent_repo.create_affordance(
+            session, name=a.name, roles=a.roles, description=a.description),
+    )
+    _load_named(
+        session, Actor, _read(data_dir / "actors.json", _Actors).actors, report["actors"],
+        lambda a: agent_repo.create_actor(
+            session, name=a.name, kind=a.kind, embodiment=a.embodiment),
+    )
+    for path in sorted((data_dir / "environments").glob("*.json")):
+        _with_file(path, lambda: _load_environment(session, _read(path, _Environment), report))
+    for path in sorted((data_dir / "demonstrations").glob("*.json")):
+        _with_file(path, lambda: _load_demonstrations(
+            session, _read(path, _Demonstrations), report))
+
+
+def _with_file(path: Path, step: Callable[[], None]) -> None:
+    try:
+        step()
+    except GraphError as error:
+        raise BundledDataError(f"{path}: {error.field or '-'}: {error.detail}") from error
+
+
+def load_bundled_data(*, session: Session, data_dir: Path) -> LoadReport:
+    """Load schema, affordances, actors, environments and demonstrations; commit once.
+
+    Raises
+    ------
+    BundledDataError
+        When a file is missing or malformed; nothing is written then.
+    """
+    report: LoadReport = {name: Counter(created=0, kept=0) for name in (
+        "property categories", "affordances", "actors", "environments", "objects",
+        "demonstrations")}
+    try:
+        _load_all(session, data_dir, report)
+    except GraphError as error:
+        session.rollback()
+        raise BundledDataError(f"{data_dir}: {error.field or '-'}: {error.detail}") from error
+    except BaseException:
+        session.rollback()
+        raise
+    session.commit()
+    return report

@@ -1,0 +1,68 @@
+"""The graph layer's exception tree, rooted at :class:`GraphError`.
+
+Each error names the request field it is about (``field``, a dotted path such as
+``properties.size``) so that the HTTP layer can map it once to a problem response.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "GraphError",
+    "NodeNotFound",
+    "DuplicateNode",
+    "InvalidReference",
+    "NodeInUse",
+]
+
+
+class GraphError(Exception):
+    """Root of every error raised by the graph layer.
+
+    Parameters
+    ----------
+    detail
+        A sentence a person can act on.
+    field
+        The offending input field as a dotted path, or ``None``.
+    extra
+        Further machine-readable facts (for example the allowed values).
+    """
+
+    title = "Graph error"
+
+    def __init__(self, detail: str, *, field: str | None = None, **extra: Any) -> None:
+        super().__init__(detail)
+        self.detail = detail
+        self.field = field
+        self.extra = extra
+
+    def at(self, prefix: str) -> "GraphError":
+        """Return this error with ``prefix`` put in front of its field (for bulk items)."""
+        self.field = f"{prefix}.{self.field}" if self.field else prefix
+        return self
+
+
+class NodeNotFound(GraphError):
+    """A node addressed by id or name does not exist."""
+
+    title = "Not found"
+
+
+class DuplicateNode(GraphError):
+    """A node with the same unique name already exists."""
+
+    title = "Duplicate name"
+
+
+class InvalidReference(GraphError):
+    """Input refers to a node or value that does not fit (unknown value, wrong role, ...)."""
+
+    title = "Invalid reference"
+
+
+class NodeInUse(GraphError):
+    """A change would break nodes that depend on this one (for example a delete)."""
+
+    title = "Node in use"

@@ -1,0 +1,237 @@
+"""SQLAlchemy models of the knowledge graph: every table is a node label or a relationship.
+
+The mapping to the graph vocabulary of ARCHITECTURE.md is direct:
+
+- ``property_category``, ``property_value``, ``environment``, ``object``,
+  ``affordance``, ``actor`` and ``action`` are nodes;
+- foreign keys are relationships, named by the column: ``property_value.category_id``
+  is ``OF_CATEGORY``, ``object.environment_id`` is ``IN``, ``action.affordance_id``
+  is ``INSTANCE_OF``, ``action.tool_id`` is ``TOOL``, ``action.affected_id`` is
+  ``AFFECTED``, ``action.actor_id`` is ``PERFORMED_BY``, ``action.environment_id``
+  is ``IN``;
+- the table ``has_value`` is the ``HAS_VALUE`` relationship. Its primary key
+  (object, category) allows at most one value per category, and its composite
+  foreign key to (value, category) makes the category it records the value's own.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import (
+    CheckConstraint,
+    ForeignKey,
+    ForeignKeyConstraint,
+    Index,
+    MetaData,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+from graph.types import JSONDocument, UTCDateTime, utcnow
+
+__all__ = [
+    "Base",
+    "PropertyCategory",
+    "PropertyValue",
+    "Environment",
+    "Object",
+    "HasValue",
+    "Affordance",
+    "Actor",
+    "Action",
+    "ACTOR_KINDS",
+    "ACTION_SOURCES",
+    "ROLES",
+]
+
+NAMING_CONVENTION = {
+    "ix": "ix_%(column_0_label)s",
+    "uq": "uq_%(table_name)s_%(column_0_N_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_N_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+ACTOR_KINDS = ("human", "robot")
+ACTION_SOURCES = ("demonstration", "experiment")
+#: The roles an object can play in an action, in the order an affordance lists them.
+ROLES = ("tool", "affected")
+
+NAME = String(128)
+
+
+class Base(DeclarativeBase):
+    """Declarative base with a naming convention, so migrations name constraints stably."""
+
+    metadata = MetaData(naming_convention=NAMING_CONVENTION)
+    type_annotation_map = {datetime: UTCDateTime(), dict[str, Any]: JSONDocument}
+
+
+class Timestamped:
+    """``created_at`` and ``updated_at`` columns, set by the application in UTC."""
+
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+
+class PropertyCategory(Timestamped, Base):
+    """A property category such as ``size``; ordinal categories order their values."""
+
+    __tablename__ = "property_category"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(NAME, unique=True)
+    ordinal: Mapped[bool] = mapped_column(default=False)
+    #: Position of the category in the schema (display and vector order).
+    position: Mapped[int] = mapped_column(default=0)
+    description: Mapped[str] = mapped_column(Text, default="")
+
+    values: Mapped[list[PropertyValue]] = relationship(
+        back_populates="category",
+        order_by="PropertyValue.rank",
+        cascade="all, delete-orphan",
+        lazy="selectin",
+    )
+
+
+class PropertyValue(Base):
+    """A value of a category (``size=small``); ``rank`` orders values within it."""
+
+    __tablename__ = "property_value"
+    __table_args__ = (
+        UniqueConstraint("category_id", "name"),
+        # Target of has_value's composite foreign key.
+        UniqueConstraint("id", "category_id"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    category_id: Mapped[int] = mapped_column(
+        ForeignKey("property_category.id", ondelete="CASCADE"), index=True
+    )
+    name: Mapped[str] = mapped_column(NAME)
+    rank: Mapped[int] = mapped_column(default=0)
+
+    category: Mapped[PropertyCategory] = relationship(back_populates="values")
+
+
+class Environment(Timestamped, Base):
+    """A place with objects the robot can act on (``toy``, ``breakfast``, ...)."""
+
+    __tablename__ = "environment"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(NAME, unique=True)
+    description: Mapped[str] = mapped_column(Text, default="")
+
+
+class Object(Timestamped, Base):
+    """A physical object: one value per property category, and free-form attributes."""
+
+    __tablename__ = "object"
+    __table_args__ = (UniqueConstraint("environment_id", "name"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(NAME)
+    environment_id: Mapped[int] = mapped_column(
+        ForeignKey("environment.id", ondelete="RESTRICT"), index=True
+    )
+    #: Physical attributes for the simulator, e.g. ``{"dimensions_m": [...], "mass_kg": 0.05}``.
+    attributes: Mapped[dict[str, Any]] = mapped_column(default=dict)
+
+    environment: Mapped[Environment] = relationship(lazy="joined")
+    has_values: Mapped[list[HasValue]] = relationship(
+        back_populates="object", cascade="all, delete-orphan", lazy="selectin"
+    )
+
+
+class HasValue(Base):
+    """The ``HAS_VALUE`` relationship from an object to one value of one category."""
+
+    __tablename__ = "has_value"
+    __table_args__ = (
+        ForeignKeyConstraint(
+            ["property_value_id", "category_id"],
+            ["property_value.id", "property_value.category_id"],
+            ondelete="RESTRICT",
+        ),
+        Index("ix_has_value_property_value_id", "property_value_id"),
+    )
+
+    object_id: Mapped[int] = mapped_column(
+        ForeignKey("object.id", ondelete="CASCADE"), primary_key=True
+    )
+    category_id: Mapped[int] = mapped_column(primary_key=True)
+    property_value_id: Mapped[int] = mapped_column()
+
+    object: Mapped[Object] = relationship(back_populates="has_values")
+    value: Mapped[PropertyValue] = relationship(
+        lazy="joined", foreign_keys=[property_value_id], viewonly=True,
+        primaryjoin="HasValue.property_value_id == PropertyValue.id",
+    )
+
+
+class Affordance(Timestamped, Base):
+    """An action type an object may afford: ``carry``, ``place``, ``stack``, ``insert``."""
+
+    __tablename__ = "affordance"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(NAME, unique=True)
+    #: ``["tool"]`` or ``["tool", "affected"]``.
+    roles: Mapped[list[str]] = mapped_column(JSONDocument)
+    description: Mapped[str] = mapped_column(Text, default="")
+
+
+class Actor(Timestamped, Base):
+    """Who performs actions: a human demonstrator or a robot, with its embodiment."""
+
+    __tablename__ = "actor"
+    __table_args__ = (CheckConstraint("kind IN ('human', 'robot')", name="kind"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(NAME, unique=True)
+    kind: Mapped[str] = mapped_column(String(16))
+    embodiment: Mapped[str] = mapped_column(NAME, default="")
+
+
+class Action(Base):
+    """An observed instance of an affordance, from a demonstration or an experiment."""
+
+    __tablename__ = "action"
+    __table_args__ = (
+        CheckConstraint("source IN ('demonstration', 'experiment')", name="source"),
+        CheckConstraint("affected_id IS NULL OR affected_id <> tool_id", name="distinct_objects"),
+        Index("ix_action_affordance_id_success", "affordance_id", "success"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    #: Optional client-given identifier, unique: makes re-sending an action detectable.
+    external_id: Mapped[str | None] = mapped_column(NAME, unique=True)
+    affordance_id: Mapped[int] = mapped_column(ForeignKey("affordance.id", ondelete="RESTRICT"))
+    actor_id: Mapped[int] = mapped_column(
+        ForeignKey("actor.id", ondelete="RESTRICT"), index=True
+    )
+    tool_id: Mapped[int] = mapped_column(ForeignKey("object.id", ondelete="RESTRICT"), index=True)
+    affected_id: Mapped[int | None] = mapped_column(
+        ForeignKey("object.id", ondelete="RESTRICT"), index=True
+    )
+    environment_id: Mapped[int] = mapped_column(
+        ForeignKey("environment.id", ondelete="RESTRICT"), index=True
+    )
+    source: Mapped[str] = mapped_column(String(16))
+    success: Mapped[bool]
+    started_at: Mapped[datetime | None]
+    ended_at: Mapped[datetime | None]
+    recorded_at: Mapped[datetime] = mapped_column(default=utcnow)
+    #: Measured effects (displacements, final poses, contact facts), free-form.
+    effects: Mapped[dict[str, Any]] = mapped_column(default=dict)
+
+    affordance: Mapped[Affordance] = relationship(lazy="joined")
+    actor: Mapped[Actor] = relationship(lazy="joined")
+    tool: Mapped[Object] = relationship(foreign_keys=[tool_id], lazy="joined")
+    affected: Mapped[Object | None] = relationship(foreign_keys=[affected_id], lazy="joined")
+    environment: Mapped[Environment] = relationship(lazy="joined")

@@ -1,0 +1,1 @@
+"""Repositories: functions that take a ``Session``, read or write nodes, flush, never commit."""

@@ -1,0 +1,138 @@
+"""Objects: one value per property category (``HAS_VALUE``), in one environment (``IN``)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from sqlalchemy import func, or_, select
+from sqlalchemy.orm import Session
+
+from graph.errors import DuplicateNode
+from graph.models import Action, Environment, HasValue, Object, PropertyValue
+from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
+
+__all__ = [
+    "list_objects",
+    "create_object",
+    "ensure_unique_names",
+    "update_object",
+    "delete_object",
+    "properties_of",
+]
+
+
+def properties_of(obj: Object) -> dict[str, str]:
+    """``{category name: value name}`` of an object, in schema order."""
+    pairs = sorted(
+        obj.has_values, key=lambda hv: (hv.value.category.position, hv.value.category.id)
+    )
+    return {hv.value.category.name: hv.value.name for hv in pairs}
+
+
+def list_objects(
+    session: Session,
+    *,
+    environment_id: int | None = None,
+    name: str | None = None,
+    value_ids: Sequence[int] = (),
+    limit: int,
+    offset: int,
+) -> Page:
+    """Objects filtered by environment, name, and held values.
+
+    ``value_ids`` of one category are OR-ed and categories are AND-ed, as in a causal
+    model: ``size=small, size=medium, weight=light`` means (small or medium) and light.
+    """
+    stmt = select(Object).order_by(Object.id)
+    if environment_id is not None:
+        stmt = stmt.where(Object.environment_id == environment_id)
+    if name is not None:
+        stmt = stmt.where(Object.name == name)
+    by_category: dict[int, list[int]] = {}
+    for value in session.scalars(select(PropertyValue).where(PropertyValue.id.in_(value_ids))):
+        by_category.setdefault(value.category_id, []).append(value.id)
+    for ids in by_category.values():
+        held = select(HasValue.object_id).where(HasValue.property_value_id.in_(ids))
+        stmt = stmt.where(Object.id.in_(held))
+    return page(session, stmt, limit=limit, offset=offset)
+
+
+def create_object(
+    session: Session,
+    *,
+    environment: Environment,
+    name: str,
+    values: Mapping[int, PropertyValue],
+    attributes: dict[str, Any] | None = None,
+) -> Object:
+    """Add an object; ``values`` maps every category id to the value it holds."""
+    ensure_unique(session, Object, name, scope={"environment_id": environment.id})
+    obj = Object(name=name, environment=environment, attributes=attributes or {})
+    obj.has_values = [
+        HasValue(category_id=category_id, property_value_id=value.id)
+        for category_id, value in values.items()
+    ]
+    session.add(obj)
+    session.flush()
+    session.refresh(obj, ["has_values"])
+    return obj
+
+
+def ensure_unique_names(names: Sequence[tuple[int, str]], *, field: str = "items") -> None:
+    """Raise :class:`DuplicateNode` when a batch names one object twice in one environment."""
+    seen: dict[tuple[int, str], int] = {}
+    for index, key in enumerate(names):
+        if key in seen:
+            raise DuplicateNode(
+                f"Items {seen[key]} and {index} both name {key[1]!r} in one environment.",
+                field=f"{field}.{index}.name",
+            )
+        seen[key] = index
+
+
+def update_object(
+    session: Session,
+    obj: Object,
+    *,
+    name: str | None = None,
+    environment: Environment | None = None,
+    values: Mapping[int, PropertyValue] | None = None,
+    attributes: dict[str, Any] | None = None,
+) -> Object:
+    """Rename, move, change some property values, or replace the attributes of an object."""
+    target_env = environment or obj.environment
+    target_name = name if name is not None else obj.name
+    if (target_name, target_env.id) != (obj.name, obj.environment_id):
+        ensure_unique(
+            session, Object, target_name, exclude_id=obj.id,
+            scope={"environment_id": target_env.id},
+        )
+    obj.name = target_name
+    obj.environment = target_env
+    if values:
+        held = {hv.category_id: hv for hv in obj.has_values}
+        for category_id, value in values.items():
+            if category_id in held:
+                held[category_id].property_value_id = value.id
+            else:
+                obj.has_values.append(
+                    HasValue(category_id=category_id, property_value_id=value.id)
+                )
+    if attributes is not None:
+        obj.attributes = attributes
+    session.flush()
+    session.refresh(obj)
+    return obj
+
+
+def delete_object(session: Session, obj: Object) -> None:
+    """Remove an object that no action refers to."""
+    ensure_unreferenced(
+        session,
+        obj,
+        {"actions": select(func.count()).select_from(Action).where(
+            or_(Action.tool_id == obj.id, Action.affected_id == obj.id))},
+    )
+    session.delete(obj)
+    session.flush()

@@ -1,0 +1,64 @@
+"""Alembic environment: runs the static migrations against a connection or a URL.
+
+A caller may hand in a live connection as ``config.attributes["connection"]`` (the
+CLI and the tests do); otherwise the URL is ``sqlalchemy.url`` from the config, or
+``AKG_DATABASE_URL``, or the embedded default.
+"""
+
+from __future__ import annotations
+
+import os
+
+from alembic import context
+
+from graph.db import DEFAULT_DATABASE_URL, make_engine
+from graph.models import Base
+
+config = context.config
+target_metadata = Base.metadata
+
+
+def _url() -> str:
+    return (
+        config.get_main_option("sqlalchemy.url")
+        or os.environ.get("AKG_DATABASE_URL")
+        or DEFAULT_DATABASE_URL
+    )
+
+
+def _run(connection) -> None:
+    context.configure(
+        connection=connection,
+        target_metadata=target_metadata,
+        render_as_batch=connection.dialect.name == "sqlite",
+        compare_type=True,
+        transaction_per_migration=True,
+    )
+    with context.begin_transaction():
+        context.run_migrations()
+
+
+def run_migrations_offline() -> None:
+    context.configure(url=_url(), target_metadata=target_metadata, literal_binds=True)
+    with context.begin_transaction():
+        context.run_migrations()
+
+
+def run_migrations_online() -> None:
+    connection = config.attributes.get("connection")
+    if connection is not None:
+        _run(connection)
+        return
+    engine = make_engine(_url())
+    try:
+        with engine.connect() as connection:
+            _run(connection)
+            connection.commit()
+    finally:
+        engine.dispose()
+
+
+if context.is_offline_mode():
+    run_migrations_offline()
+else:
+    run_migrations_online()
