@@ -25,8 +25,8 @@ class ObjectAttributes(Schema):
 
     model_config = ConfigDict(extra="allow")
 
-    dimensions_m: tuple[Metres, Metres, Metres] | None = Field(
-        None, description="Bounding box x, y, z in metres (z up)."
+    dimensions_m: list[Metres] | None = Field(
+        None, min_length=3, max_length=3, description="Bounding box x, y, z in metres (z up)."
     )
     mass_kg: PositiveFloat | None = Field(None, le=10_000, allow_inf_nan=False)
 

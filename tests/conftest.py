@@ -1,0 +1,73 @@
+"""Fixtures: a migrated database with the bundled data per backend, per-test rollback, the app.
+
+Every test runs in a transaction that is rolled back at its end; services' commits
+release savepoints inside it (SQLAlchemy's ``join_transaction_mode="create_savepoint"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from fastapi.testclient import TestClient
+from sqlalchemy import Connection, Engine
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.config import PROJECT_ROOT, Settings
+from app.main import create_app
+from app.migrate import upgrade
+from app.services.bundled_data import load_bundled_data
+from tests.backends import BACKENDS, fresh_database
+
+DATA_DIR = PROJECT_ROOT / "data"
+
+
+@pytest.fixture(scope="session", params=BACKENDS)
+def engine(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Engine]:
+    """A database migrated to head with the bundled data loaded, shared by one backend's tests."""
+    with fresh_database(request.param, tmp_path_factory.mktemp("db")) as (engine, _):
+        upgrade(engine)
+        with sessionmaker(bind=engine)() as session:
+            load_bundled_data(session=session, data_dir=DATA_DIR)
+        yield engine
+
+
+@pytest.fixture
+def backend(engine: Engine) -> str:
+    return engine.dialect.name
+
+
+@pytest.fixture
+def connection(engine: Engine) -> Iterator[Connection]:
+    with engine.connect() as connection:
+        transaction = connection.begin()
+        try:
+            yield connection
+        finally:
+            transaction.rollback()
+
+
+@pytest.fixture
+def sessions(connection: Connection) -> sessionmaker[Session]:
+    return sessionmaker(
+        bind=connection, join_transaction_mode="create_savepoint", expire_on_commit=False
+    )
+
+
+@pytest.fixture
+def session(sessions: sessionmaker[Session]) -> Iterator[Session]:
+    with sessions() as session:
+        yield session
+
+
+@pytest.fixture
+def app(engine: Engine, sessions: sessionmaker[Session]):
+    app = create_app(Settings(database_url=str(engine.url)), engine=engine)
+    app.state.sessionmaker = sessions
+    return app
+
+
+@pytest.fixture
+def client(app) -> Iterator[TestClient]:
+    with TestClient(app) as client:
+        yield client

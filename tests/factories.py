@@ -1,0 +1,68 @@
+"""Row factories over the HTTP API, and checks shared by the API tests."""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+from fastapi.testclient import TestClient
+
+PROBLEM_JSON = "application/problem+json"
+
+#: Every category of the bundled schema, with one valid value each.
+RED_CUBE = {"size": "small", "weight": "light", "color": "red", "material": "organic",
+            "rigidity": "hard", "concavity": "none", "surface": "medium", "shape": "cube"}
+
+_names = itertools.count(1)
+
+
+def unique(prefix: str) -> str:
+    return f"{prefix}-{next(_names)}"
+
+
+def created(response) -> dict[str, Any]:
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+def assert_problem(response, status: int, field: str | None = None) -> dict[str, Any]:
+    """The response is an RFC 9457 problem with ``status`` naming ``field``."""
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith(PROBLEM_JSON)
+    body = response.json()
+    assert body["status"] == status
+    assert body["type"].startswith("urn:akg:problem:")
+    assert body["title"] and body["detail"]
+    if field is not None:
+        assert body.get("field") == field, body
+    return body
+
+
+def environment(client: TestClient, **fields: Any) -> dict[str, Any]:
+    return created(client.post("/environments", json={"name": unique("env"), **fields}))
+
+
+def obj(client: TestClient, environment_id: int, **fields: Any) -> dict[str, Any]:
+    body = {"name": unique("obj"), "environment_id": environment_id,
+            "properties": dict(RED_CUBE), **fields}
+    return created(client.post("/objects", json=body))
+
+
+def affordance(client: TestClient, roles: list[str], **fields: Any) -> dict[str, Any]:
+    return created(client.post("/affordances", json={"name": unique("aff"), "roles": roles,
+                                                     **fields}))
+
+
+def actor(client: TestClient, kind: str = "robot", **fields: Any) -> dict[str, Any]:
+    return created(client.post("/actors", json={"name": unique("actor"), "kind": kind,
+                                                **fields}))
+
+
+def counts(client: TestClient) -> dict[str, int]:
+    """Totals of every listable resource, to show that a refused request wrote nothing."""
+    totals = {path: client.get(path, params={"limit": 1}).json()["total"]
+              for path in ("/environments", "/objects", "/affordances", "/actors", "/actions")}
+    schema = client.get("/property-categories").json()
+    totals["categories"] = len(schema)
+    totals["values"] = sum(len(c["values"]) for c in schema)
+    return totals
