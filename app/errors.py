@@ -23,12 +23,20 @@ from starlette.responses import Response
 
 from graph.errors import DuplicateNode, GraphError, InvalidReference, NodeInUse, NodeNotFound
 
-__all__ = ["problem", "install_error_handlers", "PROBLEM_JSON", "REQUEST_ID_HEADER"]
+__all__ = [
+    "problem",
+    "install_error_handlers",
+    "PROBLEM_JSON",
+    "REQUEST_ID_HEADER",
+    "MAX_BODY_BYTES",
+]
 
 log = logging.getLogger("akg.errors")
 
 PROBLEM_JSON = "application/problem+json"
 REQUEST_ID_HEADER = "X-Request-ID"
+#: Request bodies above this size are refused with 413 before they are read.
+MAX_BODY_BYTES = 16 * 1024 * 1024
 
 _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
     NodeNotFound: (404, "not-found"),
@@ -78,7 +86,8 @@ def _field_of(loc: tuple[Any, ...]) -> str:
 
 def _on_validation(request: Request, exc: RequestValidationError) -> JSONResponse:
     errors = [
-        {"field": _field_of(tuple(e.get("loc", ()))), "location": (e.get("loc") or ["body"])[0],
+        {"field": "body" if e.get("type") == "json_invalid" else _field_of(tuple(e.get("loc", ()))),
+         "location": (e.get("loc") or ["body"])[0],
          "message": e.get("msg", ""), "type": e.get("type", "")}
         for e in exc.errors()
     ]
@@ -147,6 +156,16 @@ def install_error_handlers(app: FastAPI) -> None:
         request.state.request_id = (
             incoming if 0 < len(incoming) <= 64 and incoming.isprintable() else uuid.uuid4().hex
         )
-        response = await call_next(request)
+        length = request.headers.get("content-length", "0")
+        if not length.isdigit() or int(length) > MAX_BODY_BYTES:
+            response: Response = problem(
+                413 if length.isdigit() else 400,
+                "Request too large" if length.isdigit() else "Bad request",
+                f"Bodies are limited to {MAX_BODY_BYTES} bytes." if length.isdigit()
+                else "Content-Length is not a number.",
+                slug="too-large" if length.isdigit() else "bad-request",
+                field="body", request=request)
+        else:
+            response = await call_next(request)
         response.headers[REQUEST_ID_HEADER] = request.state.request_id
         return response

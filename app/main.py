@@ -7,6 +7,7 @@ from contextlib import asynccontextmanager
 from importlib.metadata import PackageNotFoundError, version
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 from sqlalchemy import Engine
 
 from app.api.routes import actions, actors, affordances, environments, health, objects
@@ -43,7 +44,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
         if owns_engine:
             engine.dispose()
 
-    app = FastAPI(title="akg", version=_version(), description=DESCRIPTION, lifespan=lifespan)
+    # Swagger UI and ReDoc assets are served from the installed package, never a CDN.
+    app = FastAPIOffline(title="akg", version=_version(), description=DESCRIPTION,
+                         lifespan=lifespan)
     app.state.settings = settings
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)

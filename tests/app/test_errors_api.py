@@ -1,0 +1,80 @@
+"""However malformed, a request gets a problem+json answer, never a 500, and writes nothing."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.errors import MAX_BODY_BYTES
+from tests.factories import assert_problem, counts
+
+JSON = {"content-type": "application/json"}
+
+
+@pytest.mark.parametrize("method, path, kwargs, status, field", [
+    ("post", "/environments", {"content": "{bad", "headers": JSON}, 422, "body"),
+    ("post", "/environments", {"content": "name=x", "headers": {"content-type": "text/plain"}},
+     422, "body"),
+    ("post", "/environments", {"json": [1, 2]}, 422, "body"),
+    ("post", "/environments", {}, 422, "body"),
+    ("post", "/environments", {"json": {"name": "x", "extra": 1}}, 422, "extra"),
+    ("post", "/environments", {"json": {"name": "  "}}, 422, "name"),
+    ("post", "/environments", {"json": {"name": "x" * 129}}, 422, "name"),
+    ("post", "/environments", {"json": {"name": "a\nb"}}, 422, "name"),
+    ("post", "/environments", {"json": {"name": "x", "description": "a\u0000b"}}, 422,
+     "description"),
+    ("post", "/environments", {"content": '{"name": 1e999}', "headers": JSON}, 422, "name"),
+    ("post", "/environments", {"content": "[" * 100_000, "headers": JSON}, 400, None),
+    ("get", "/objects/99999999999999999999", {}, 422, "object_id"),
+    ("get", "/objects/0", {}, 422, "object_id"),
+    ("get", "/objects/abc", {}, 422, "object_id"),
+    ("get", "/objects?name=%00", {}, 422, "name"),
+    ("get", "/objects?environment_id=-1", {}, 422, "environment_id"),
+    ("get", "/environments?limit=1e3", {}, 422, "limit"),
+    ("get", "/nowhere", {}, 404, None),
+    ("put", "/environments", {}, 405, None),
+    ("delete", "/objects", {}, 405, None),
+])
+def test_malformed_requests_get_problems(client, method, path, kwargs, status, field):
+    before = counts(client)
+    assert_problem(getattr(client, method)(path, **kwargs), status, field)
+    assert counts(client) == before
+
+
+def test_deeply_nested_attributes_are_refused(client):
+    toy = client.get("/environments", params={"name": "toy"}).json()["items"][0]["id"]
+    nested: dict = {}
+    node = nested
+    for _ in range(40):
+        node["x"] = {}
+        node = node["x"]
+    body = {"name": "deep", "environment_id": toy, "properties": {}, "attributes": nested}
+    assert_problem(client.post("/objects", json=body), 422)
+
+
+def test_oversized_body_is_413(client):
+    before = counts(client)
+    response = client.post("/environments", content=b"x" * (MAX_BODY_BYTES + 1), headers=JSON)
+    assert_problem(response, 413, "body")
+    assert counts(client) == before
+
+
+def test_every_response_carries_a_request_id(client):
+    response = client.get("/nowhere", headers={"X-Request-ID": "abc-123"})
+    assert response.headers["X-Request-ID"] == "abc-123"
+    assert response.json()["request_id"] == "abc-123"
+    assert len(client.get("/health").headers["X-Request-ID"]) == 32
+
+
+def test_unexpected_errors_are_500_problems_without_internals(app):
+    """A bug answers a problem with the request id, and the traceback goes to the log only."""
+    from fastapi.testclient import TestClient
+
+    @app.get("/boom")
+    def boom() -> None:
+        raise RuntimeError("secret internals")
+
+    with TestClient(app, raise_server_exceptions=False) as client:
+        response = client.get("/boom")
+    body = assert_problem(response, 500)
+    assert "secret" not in response.text
+    assert body["request_id"] in body["detail"]

@@ -1,0 +1,45 @@
+"""Property-based fuzzing of every operation in the OpenAPI document (schemathesis).
+
+Valid (positive) and invalid (negative) requests alike must never get a 5xx; every
+error is problem+json, and every success matches the documented response schema.
+"""
+
+from __future__ import annotations
+
+import pytest
+import schemathesis
+from hypothesis import HealthCheck, given, settings
+
+from app.config import Settings
+from app.main import create_app
+from tests.factories import PROBLEM_JSON
+
+# Only the OpenAPI document is read from this app; no database is opened.
+_DOCUMENT = schemathesis.openapi.from_asgi(
+    "/openapi.json", create_app(Settings(database_url="sqlite://")))
+_OPERATIONS = [result.ok() for result in _DOCUMENT.get_all_operations()]
+POSITIVE, NEGATIVE = schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE
+# An operation without parameters or body has no invalid request to generate.
+CASES = [(op.label, POSITIVE) for op in _OPERATIONS] + [
+    (op.label, NEGATIVE) for op in _OPERATIONS
+    if op.definition.raw.get("parameters") or op.definition.raw.get("requestBody")]
+
+
+@pytest.mark.parametrize("label, mode", CASES, ids=[f"{label} {mode.value}" for label, mode in CASES])
+def test_no_request_gets_a_server_error(app, label, mode):
+    operation = schemathesis.openapi.from_asgi("/openapi.json", app).find_operation_by_label(label)
+
+    @given(case=operation.as_strategy(generation_mode=mode))
+    @settings(max_examples=25, deadline=None, derandomize=True, database=None,
+              suppress_health_check=list(HealthCheck))
+    def check(case):
+        response = case.call()
+        assert response.status_code < 500, (case.method, case.formatted_path, response.text)
+        if response.status_code >= 400:
+            assert response.headers["content-type"][0].startswith(PROBLEM_JSON), response.text
+            body = response.json()
+            assert body["status"] == response.status_code and body["detail"]
+        elif mode == POSITIVE:
+            case.validate_response(response)
+
+    check()
