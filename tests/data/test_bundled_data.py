@@ -1,0 +1,146 @@
+"""The bundled data: the paper's schema and Fig. 6(e) objects, consistent physical attributes,
+and an idempotent load."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+
+import pytest
+from sqlalchemy import func, select
+from sqlalchemy.orm import sessionmaker
+
+from app.migrate import upgrade
+from app.services.bundled_data import BundledDataError, load_bundled_data
+from graph.models import Action, Actor, Affordance, Environment, HasValue, Object, PropertyCategory, PropertyValue
+from tests.backends import BACKENDS, fresh_database
+from tests.conftest import DATA_DIR
+
+FIG_6E = {
+    ("toy", "Red Cube"): ["small", "light", "red", "organic", "hard", "none", "medium", "cube"],
+    ("breakfast", "Honey Wheat"): ["large", "medium", "yellow", "organic", "medium", "none",
+                                   "medium", "cylinder"],
+    ("bathroom", "Soap Dish"): ["medium", "medium", "orange", "organic", "hard", "medium",
+                                "medium", "cube"],
+    ("chemistry", "Pipette"): ["medium", "medium", "white", "plastic", "hard", "none", "smooth",
+                               "pole"],
+}
+CATEGORIES = ["size", "weight", "color", "material", "rigidity", "concavity", "surface", "shape"]
+
+
+def _environments():
+    return {p.stem: json.loads(p.read_text()) for p in (DATA_DIR / "environments").glob("*.json")}
+
+
+def _counts(session) -> dict[str, int]:
+    return {model.__tablename__: session.scalar(select(func.count()).select_from(model))
+            for model in (PropertyCategory, PropertyValue, Environment, Object, HasValue,
+                          Affordance, Actor, Action)}
+
+
+def test_schema_has_8_categories_and_52_values(client):
+    schema = client.get("/property-categories").json()
+    assert [c["name"] for c in schema] == CATEGORIES
+    assert sum(len(c["values"]) for c in schema) == 52
+    assert 2 ** 52 == pytest.approx(4.5e15, rel=0.01)  # the paper's power-set size
+    ordinal = {c["name"] for c in schema if c["ordinal"]}
+    assert ordinal == {"size", "weight", "rigidity", "concavity", "surface"}
+    by_name = {c["name"]: [v["name"] for v in c["values"]] for c in schema}
+    assert by_name["size"] == ["small", "medium", "large"]
+    assert by_name["weight"] == ["light", "medium", "heavy"]
+
+
+def test_fig_6e_objects_have_exactly_the_papers_values(client):
+    for (environment, name), values in FIG_6E.items():
+        page = client.get("/objects", params={"environment": environment, "name": name}).json()
+        assert page["total"] == 1, (environment, name)
+        assert page["items"][0]["properties"] == dict(zip(CATEGORIES, values))
+
+
+def test_environments_and_their_sizes(client):
+    sizes = {name: client.get("/objects", params={"environment": name}).json()["total"]
+             for name in ("toy", "breakfast", "bathroom", "chemistry")}
+    assert sizes["toy"] == 9
+    assert all(sizes[name] >= 10 for name in ("breakfast", "bathroom", "chemistry")), sizes
+    breakfast = {o["name"] for o in
+                 client.get("/objects", params={"environment": "breakfast"}).json()["items"]}
+    assert {"Cereal Box", "Bread", "Marmalade Glass", "Apple", "Honey", "Orange Juice Bottle",
+            "Coffee Cup", "Tray"} <= breakfast
+
+
+def test_toy_objects_cover_the_property_variations():
+    """The toys vary every ordinal category over all or all but one of its values."""
+    toy = _environments()["toy"]["objects"]
+    seen = {c: {o["properties"][c] for o in toy} for c in CATEGORIES}
+    assert seen["size"] == {"small", "medium", "large"}
+    assert seen["weight"] == {"light", "medium", "heavy"}
+    assert seen["rigidity"] == {"soft", "medium", "hard"}
+    assert seen["surface"] == {"smooth", "medium", "rough"}
+    assert {"none", "high"} <= seen["concavity"]
+    assert len(seen["shape"]) >= 4 and len(seen["color"]) >= 6 and len(seen["material"]) >= 4
+
+
+@pytest.mark.parametrize("environment", ["toy", "breakfast", "bathroom", "chemistry"])
+def test_physical_attributes_agree_with_the_qualitative_values(environment):
+    """size follows the largest extent, weight the mass, by the ranges in the schema's text."""
+    for obj in _environments()[environment]["objects"]:
+        dims, mass = obj["attributes"]["dimensions_m"], obj["attributes"]["mass_kg"]
+        largest = max(dims)
+        size = "small" if largest <= 0.08 else "medium" if largest <= 0.25 else "large"
+        weight = "light" if mass < 0.15 else "medium" if mass <= 0.8 else "heavy"
+        assert obj["properties"]["size"] == size, (obj["name"], dims)
+        assert obj["properties"]["weight"] == weight, (obj["name"], mass)
+        assert len(dims) == 3 and all(d > 0 for d in dims)
+
+
+def test_demonstrations_cover_all_four_affordances_in_a_small_set(client):
+    page = client.get("/actions", params={"source": "demonstration", "limit": 1000}).json()
+    demos = page["items"]
+    assert {d["actor"] for d in demos} == {"human-teleop"}
+    assert {d["environment"] for d in demos} == {"toy"}
+    assert all(d["success"] for d in demos)
+    per_affordance = Counter(d["affordance"] for d in demos)
+    assert set(per_affordance) == {"carry", "place", "stack", "insert"}
+    assert len(demos) <= 30
+    for d in demos:
+        assert (d["affected"] is not None) == (d["affordance"] in ("stack", "insert"))
+    teleop = client.get("/actors", params={"name": "human-teleop"}).json()["items"][0]
+    assert teleop["kind"] == "human" and teleop["embodiment"] == "pr2-right-arm"
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_loading_twice_leaves_the_same_counts(backend, tmp_path):
+    with fresh_database(backend, tmp_path) as (engine, _):
+        upgrade(engine)
+        sessions = sessionmaker(bind=engine)
+        with sessions() as session:
+            first = load_bundled_data(session=session, data_dir=DATA_DIR)
+            after_first = _counts(session)
+        with sessions() as session:
+            second = load_bundled_data(session=session, data_dir=DATA_DIR)
+            assert _counts(session) == after_first
+        assert all(c["kept"] == 0 for c in first.values())
+        assert all(c["created"] == 0 for c in second.values())
+        assert {k: c["kept"] for k, c in second.items()} == {
+            k: c["created"] for k, c in first.items()}
+        assert after_first["property_category"] == 8 and after_first["property_value"] == 52
+        assert after_first["has_value"] == 8 * after_first["object"]
+
+
+def test_a_bad_file_writes_nothing(tmp_path, session):
+    """An unknown value in one environment file rolls back the whole load, naming the place."""
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(DATA_DIR, data)
+    for path in (data / "environments").glob("*.json"):
+        path.unlink()
+    env = _environments()["toy"]
+    env["name"] = "broken"
+    env["objects"][4]["properties"]["size"] = "gigantic"
+    (data / "environments" / "broken.json").write_text(json.dumps(env))
+    (data / "demonstrations" / "toy.json").unlink()
+    before = _counts(session)
+    with pytest.raises(BundledDataError, match=r"broken\.json: objects\.4\.properties\.size"):
+        load_bundled_data(session=session, data_dir=data)
+    assert _counts(session) == before
