@@ -1,0 +1,166 @@
+"""Choosing experiments: information gain of every candidate, and the ideal-object request.
+
+A candidate experiment is (affordance, tool, affected or none) over the available
+objects: every object for single-role affordances, every ordered pair of distinct
+objects for two-role ones. Ties are broken by affordance name, then tool index, then
+affected index, so the ranking is deterministic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from learning.errors import InvalidParameter
+from learning.information import gain_from_vote, predictive
+from learning.pools import AffordanceBelief
+
+__all__ = ["RankedExperiment", "IdealRequest", "candidate_table", "select_experiments",
+           "ideal_experiment", "best_gain"]
+
+_TIE_DECIMALS = 12
+
+
+@dataclass(frozen=True)
+class RankedExperiment:
+    """A candidate experiment with what it is expected to teach."""
+
+    affordance: str
+    tool: int
+    affected: int | None
+    gain: float
+    p_success: float
+    vote: float
+    informs: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class IdealRequest:
+    """"An object (pair) with these properties would teach most."""
+
+    affordance: str
+    properties: dict[str, dict[str, str]]
+    relations: dict[str, str] | None
+    gain: float
+    p_success: float
+    informs: tuple[str, ...]
+
+
+def _informs(belief: AffordanceBelief) -> tuple[str, ...]:
+    return tuple(f"{belief.name}/{role}" for role in belief.pool_names())
+
+
+def candidate_table(belief: AffordanceBelief, objects: np.ndarray):
+    """Arrays (tool, affected, vote) of every candidate experiment of one affordance."""
+    objects = np.asarray(objects, dtype=np.int64)
+    n = len(objects)
+    if not belief.two_role:
+        return np.arange(n), np.full(n, -1), belief.vote(objects)
+    votes = belief.vote_pairs(objects, objects)
+    tool, affected = np.nonzero(~np.eye(n, dtype=bool))
+    return tool, affected, votes[tool, affected]
+
+
+def select_experiments(
+    beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray, k: int = 1
+) -> list[RankedExperiment]:
+    """The ``k`` candidate experiments of largest information gain, over all affordances."""
+    if not isinstance(k, int) or k < 1:
+        raise InvalidParameter(f"k must be a positive integer, not {k!r}", field="k")
+    rows = []
+    for index, name in enumerate(sorted(beliefs)):
+        belief = beliefs[name]
+        tool, affected, vote = candidate_table(belief, objects)
+        gain = gain_from_vote(vote, belief.epsilon)
+        rows.append((np.full(len(tool), index), tool, affected, vote, gain))
+    if not rows:
+        return []
+    which, tool, affected, vote, gain = (np.concatenate(parts) for parts in zip(*rows))
+    order = np.lexsort((affected, tool, which, -np.round(gain, _TIE_DECIMALS)))[:k]
+    names = sorted(beliefs)
+    out = []
+    for i in order:
+        belief = beliefs[names[which[i]]]
+        out.append(RankedExperiment(
+            belief.name, int(tool[i]), None if affected[i] < 0 else int(affected[i]),
+            float(gain[i]), float(predictive(vote[i], belief.epsilon)), float(vote[i]),
+            _informs(belief)))
+    return out
+
+
+def best_gain(beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray) -> float:
+    best = select_experiments(beliefs, objects, 1) if beliefs and len(objects) else []
+    return best[0].gain if best else 0.0
+
+
+def _first_best(gain: np.ndarray) -> int:
+    rounded = np.round(gain.reshape(-1), _TIE_DECIMALS)
+    return int(np.flatnonzero(rounded == rounded.max())[0])
+
+
+def ideal_experiment(belief: AffordanceBelief) -> IdealRequest:
+    """The property combination (a pair's, for two-role affordances) of largest gain over
+    *every* combination of category values, computed exactly."""
+    universe = belief.universe
+    if not belief.two_role:
+        vote = belief.single.grid()  # type: ignore[union-attr]
+        gain = gain_from_vote(vote, belief.epsilon)
+        best = _first_best(gain)
+        codes = np.unravel_index(best, universe.sizes)
+        return IdealRequest(belief.name, {"tool": universe.decode(codes)}, None,
+                            float(gain.reshape(-1)[best]),
+                            float(predictive(vote.reshape(-1)[best], belief.epsilon)),
+                            _informs(belief))
+    return _ideal_pair(belief)
+
+
+def _profiles(counts: np.ndarray, universe, ordinal: Sequence[int]):
+    """Distinct (accepted counts per group, ordinal values) over the grid, with the first
+    grid index showing each."""
+    groups = counts.shape[0]
+    flat = counts.reshape(groups, -1).T
+    grid = np.indices(universe.sizes).reshape(len(universe.sizes), -1).T
+    keys = np.concatenate([flat, grid[:, ordinal].astype(np.float64)], axis=1)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    first = np.sort(first)
+    return flat[first], grid[first], first
+
+
+def _ideal_pair(belief: AffordanceBelief) -> IdealRequest:
+    pair = belief.pair
+    assert pair is not None
+    universe = belief.universe
+    ordinal = [i for i, c in enumerate(universe.categories) if c.ordinal]
+    kt, tool_codes, tool_index = _profiles(pair.tool.grid_counts(), universe, ordinal)
+    ka, affected_codes, affected_index = _profiles(pair.affected.grid_counts(), universe, ordinal)
+    relational = universe.relational()
+    kr = pair.relation.grid_counts().reshape(pair.relation.n_groups, -1)
+    weights = np.array([3 ** (len(ordinal) - 1 - j) for j in range(len(ordinal))], dtype=np.int64)
+    best = (-1.0, 0, 0, 0.0)
+    per_tool = len(ka) * pair.affected.n_groups * pair.relation.n_groups
+    chunk = max(1, int(4e6 // max(1, per_tool)))
+    for start in range(0, len(kt), chunk):
+        stop = min(start + chunk, len(kt))
+        rel = universe.relate(tool_codes[start:stop, None, :], affected_codes[None, :, :])
+        rel_index = rel @ weights if ordinal else np.zeros(rel.shape[:2], dtype=np.int64)
+        q = np.einsum("ug,gak->uak", kt[start:stop], pair.joint, optimize=True)
+        p = np.einsum("uak,va->uvk", q, ka, optimize=True)
+        vote = np.einsum("uvk,kuv->uv", p, kr[:, rel_index]) / pair.total
+        gain = gain_from_vote(vote, belief.epsilon)
+        top = np.round(gain, _TIE_DECIMALS)
+        u, v = np.unravel_index(int(np.argmax(top)), top.shape)
+        # Profiles are in grid order, so the first strict maximum is the lowest index.
+        if top[u, v] > best[0]:
+            best = (float(top[u, v]), int(tool_index[start + u]), int(affected_index[v]),
+                    float(vote[u, v]))
+    _, t, a, vote = best
+    tool = np.array(np.unravel_index(t, universe.sizes))
+    affected = np.array(np.unravel_index(a, universe.sizes))
+    relations = relational.decode(universe.relate(tool, affected)) if ordinal else {}
+    return IdealRequest(
+        belief.name,
+        {"tool": universe.decode(tool), "affected": universe.decode(affected)},
+        relations, float(gain_from_vote(vote, belief.epsilon)),
+        float(predictive(vote, belief.epsilon)), _informs(belief))

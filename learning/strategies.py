@@ -1,0 +1,139 @@
+"""Experiment strategies behind one small protocol.
+
+- ``info_gain`` (default): the candidates of largest information gain (paper 001).
+- ``random``: uniformly random candidates from a seeded generator.
+- ``linear``: the paper's baseline, testing candidate models one by one: the first
+  surviving hypothesis (in enumeration order) is tested by the candidate on which its
+  prediction differs most from the current vote; a hypothesis that no candidate can
+  tell apart from the rest is passed over.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from learning.errors import InvalidParameter
+from learning.information import gain_from_vote, predictive
+from learning.pools import AffordanceBelief
+from learning.selection import RankedExperiment, candidate_table, select_experiments
+
+__all__ = ["Strategy", "InfoGain", "RandomStrategy", "Linear", "make_strategy", "STRATEGIES"]
+
+
+class Strategy(Protocol):
+    name: str
+
+    def choose(self, beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray,
+               k: int = 1) -> list[RankedExperiment]:
+        """Up to ``k`` experiments to run next."""
+        ...
+
+
+def _ranked(belief: AffordanceBelief, tool: int, affected: int, vote: float) -> RankedExperiment:
+    return RankedExperiment(
+        belief.name, int(tool), None if affected < 0 else int(affected),
+        float(gain_from_vote(vote, belief.epsilon)), float(predictive(vote, belief.epsilon)),
+        float(vote), tuple(f"{belief.name}/{r}" for r in belief.pool_names()))
+
+
+@dataclass
+class InfoGain:
+    name: str = "info_gain"
+
+    def choose(self, beliefs, objects, k=1):
+        return select_experiments(beliefs, objects, k)
+
+
+@dataclass
+class RandomStrategy:
+    seed: int = 0
+    name: str = "random"
+    rng: np.random.Generator = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+
+    def choose(self, beliefs, objects, k=1):
+        table = []
+        for name in sorted(beliefs):
+            tool, affected, vote = candidate_table(beliefs[name], objects)
+            table += [(name, t, a, v) for t, a, v in zip(tool, affected, vote)]
+        if not table:
+            return []
+        picks = self.rng.choice(len(table), size=min(k, len(table)), replace=False)
+        return [_ranked(beliefs[table[i][0]], *table[i][1:]) for i in picks]
+
+
+def _first_model_prediction(belief: AffordanceBelief, objects: np.ndarray) -> np.ndarray | None:
+    """Predictions of the first surviving hypothesis on every candidate, or None."""
+    n = len(objects)
+    if not belief.two_role:
+        weights = belief.single.weights.reshape(-1)  # type: ignore[union-attr]
+        alive = np.flatnonzero(weights)
+        if len(alive) == 0:
+            return None
+        index = np.unravel_index(alive[0], belief.single.space.shape)  # type: ignore[union-attr]
+        space = belief.single.space  # type: ignore[union-attr]
+        return np.prod([space.accept[c][index[c], objects[:, c]] for c in range(len(index))],
+                       axis=0) if index else np.ones(n)
+    pair = belief.pair
+    assert pair is not None
+    first = []
+    for groups in (pair.tool, pair.affected, pair.relation):
+        live = np.flatnonzero(groups.labels >= 0)
+        if len(live) == 0:
+            return None
+        first.append(np.unravel_index(live[0], groups.space.shape))
+
+    def accepts(space, index, codes):
+        if not index:
+            return np.ones(codes.shape[:-1])
+        return np.prod([space.accept[c][index[c], codes[..., c]] for c in range(len(index))],
+                       axis=0)
+
+    tool = accepts(pair.tool.space, first[0], objects)
+    affected = accepts(pair.affected.space, first[1], objects)
+    relation = accepts(pair.relation.space, first[2],
+                       belief.universe.relate(objects[:, None, :], objects[None, :, :]))
+    both = tool[:, None] * affected[None, :] * relation
+    mask = ~np.eye(n, dtype=bool)
+    return both[mask]
+
+
+@dataclass
+class Linear:
+    name: str = "linear"
+
+    def choose(self, beliefs, objects, k=1):
+        objects = np.asarray(objects, dtype=np.int64)
+        for name in sorted(beliefs):
+            belief = beliefs[name]
+            tool, affected, vote = candidate_table(belief, objects)
+            prediction = _first_model_prediction(belief, objects)
+            if prediction is None or len(vote) == 0:
+                continue
+            difference = np.round(np.abs(prediction - vote), 12)
+            if difference.max() <= 0:
+                continue
+            order = np.lexsort((affected, tool, -difference))[:k]
+            return [_ranked(belief, tool[i], affected[i], vote[i]) for i in order
+                    if difference[i] > 0]
+        return []
+
+
+STRATEGIES = ("info_gain", "random", "linear")
+
+
+def make_strategy(name: str, *, seed: int = 0) -> Strategy:
+    if name == "info_gain":
+        return InfoGain()
+    if name == "random":
+        return RandomStrategy(seed)
+    if name == "linear":
+        return Linear()
+    raise InvalidParameter(f"strategy must be one of {', '.join(STRATEGIES)}, not {name!r}",
+                           field="strategy")
