@@ -77,15 +77,17 @@ class RoleBelief:
     def update(self, codes: np.ndarray, success: bool) -> None:
         """Bayes' rule for one outcome of the role's action on an object."""
         reject, accept = likelihoods(success, self.epsilon)
-        factor = self.space.accepts(codes)
-        factor *= accept - reject
-        factor += reject
-        self.weights *= factor
-        top = self.weights.max()
+        weights = self.space.accepts(codes)
+        weights *= accept - reject
+        weights += reject
+        weights *= self.weights
+        top = weights.max()
         if top <= 0:
-            raise EmptyPool("every hypothesis is ruled out", field="outcome")
-        self.weights /= top
-        self.weights[self.weights < self.floor] = 0.0
+            # Nothing is changed: the outcome contradicts every hypothesis (ε = 0).
+            raise EmptyPool("the outcome contradicts every remaining hypothesis", field="outcome")
+        weights /= top
+        weights[weights < self.floor] = 0.0
+        self.weights = weights
 
     def vote(self, objects: np.ndarray) -> np.ndarray:
         """Posterior probability that the hypotheses accept each object."""
@@ -146,8 +148,8 @@ class RoleGroups:
         objects = objects.reshape(len(objects), len(self.space.shape))
         if len(objects) == 0:
             return np.zeros((0, self.n_groups))
-        index = np.unravel_index(np.arange(self.space.size), self.space.shape)
         acc = np.ones((len(objects), self.space.size))
+        index = np.unravel_index(np.arange(self.space.size), self.space.shape) if self.space.shape else ()
         for c, a in enumerate(self.space.accept):
             acc *= a[index[c]][:, objects[:, c]].T
         return np.asarray(acc @ self.onehot())
@@ -236,7 +238,7 @@ class PairBelief:
         joint *= np.where(predicted, accept, reject)
         top = joint.max()
         if top <= 0:
-            raise EmptyPool("every hypothesis is ruled out", field="outcome")
+            raise EmptyPool("the outcome contradicts every remaining hypothesis", field="outcome")
         joint /= top
         joint[joint < self.floor] = 0.0
         alive = [joint.any(axis=(1, 2)), joint.any(axis=(0, 2)), joint.any(axis=(0, 1))]

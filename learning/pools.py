@@ -130,7 +130,8 @@ class AffordanceBelief:
         ka = pair.affected.accepted_counts(affected)
         relations = self.universe.relate(tools[:, None, :], affected[None, :, :])
         shape = relations.shape[:2]
-        kr = pair.relation.accepted_counts(relations.reshape(-1, relations.shape[-1]))
+        kr = pair.relation.accepted_counts(
+            relations.reshape(shape[0] * shape[1], relations.shape[-1]))
         return pair.vote_pairs(kt, ka, kr.reshape(*shape, -1))
 
     def role_vote(self, role: str, objects: np.ndarray) -> np.ndarray:

@@ -3,9 +3,10 @@
 - ``info_gain`` (default): the candidates of largest information gain (paper 001).
 - ``random``: uniformly random candidates from a seeded generator.
 - ``linear``: the paper's baseline, testing candidate models one by one: the first
-  surviving hypothesis (in enumeration order) is tested by the candidate on which its
-  prediction differs most from the current vote; a hypothesis that no candidate can
-  tell apart from the rest is passed over.
+  surviving hypothesis (in enumeration order; for two-role affordances the first
+  surviving joint triple) is tested by the candidate on which its prediction differs
+  most from the current vote; when no candidate tells it apart, the next affordance's
+  is tested.
 """
 
 from __future__ import annotations
@@ -82,12 +83,15 @@ def _first_model_prediction(belief: AffordanceBelief, objects: np.ndarray) -> np
                        axis=0) if index else np.ones(n)
     pair = belief.pair
     assert pair is not None
+    live = np.argwhere(pair.joint > 0)
+    if len(live) == 0:
+        return None
+    # The first surviving joint hypothesis: the lowest group triple, and in each group
+    # its first model.
     first = []
-    for groups in (pair.tool, pair.affected, pair.relation):
-        live = np.flatnonzero(groups.labels >= 0)
-        if len(live) == 0:
-            return None
-        first.append(np.unravel_index(live[0], groups.space.shape))
+    for groups, g in zip((pair.tool, pair.affected, pair.relation), live[0]):
+        model = int(np.flatnonzero(groups.labels == g)[0])
+        first.append(np.unravel_index(model, groups.space.shape) if groups.space.shape else ())
 
     def accepts(space, index, codes):
         if not index:
