@@ -19,7 +19,14 @@ from learning.errors import EmptyDemonstrations, InvalidParameter
 from learning.space import OptionSpace
 from learning.universe import Universe
 
-__all__ = ["PoolCounts", "correlations", "salient_masks", "generate_space", "check_threshold"]
+__all__ = [
+    "PoolCounts",
+    "correlations",
+    "salient_masks",
+    "generate_space",
+    "superset_space",
+    "check_threshold",
+]
 
 
 @dataclass(frozen=True)
@@ -90,3 +97,19 @@ def generate_space(
     space = OptionSpace(universe, tuple(options))
     n_salient = sum(bin(m).count("1") for m in salient)
     return space, PoolCounts(2 ** universe.n_values, 2 ** n_salient, space.size)
+
+
+def superset_space(universe: Universe, salient: list[int]) -> OptionSpace:
+    """The salient super-set as a pool: every subset of each category's salient values
+    (the empty subset and the full set both meaning "unconstrained", counted once).
+
+    Larger than any consistent pool; used where no demonstrations filter the candidates.
+    """
+    options = []
+    for n, mask in zip(universe.sizes, salient):
+        full = (1 << n) - 1
+        bits = [1 << v for v in range(n) if (mask >> v) & 1]
+        subsets = {sum(b for i, b in enumerate(bits) if (k >> i) & 1) for k in range(1, 1 << len(bits))}
+        subsets.discard(full)
+        options.append((full, *sorted(subsets)))
+    return OptionSpace(universe, tuple(options))

@@ -130,8 +130,10 @@ class AffordanceBelief:
         ka = pair.affected.accepted_counts(affected)
         relations = self.universe.relate(tools[:, None, :], affected[None, :, :])
         shape = relations.shape[:2]
-        kr = pair.relation.accepted_counts(
-            relations.reshape(shape[0] * shape[1], relations.shape[-1]))
+        flat = relations.reshape(shape[0] * shape[1], relations.shape[-1])
+        # Pairs share few distinct relation tuples (3^ordinal at most): count those once.
+        distinct, inverse = np.unique(flat, axis=0, return_inverse=True)
+        kr = pair.relation.accepted_counts(distinct)[inverse.reshape(-1)]
         return pair.vote_pairs(kt, ka, kr.reshape(*shape, -1))
 
     def role_vote(self, role: str, objects: np.ndarray) -> np.ndarray:

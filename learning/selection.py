@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from learning.contraction import grid_votes
 from learning.errors import InvalidParameter
 from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
@@ -95,6 +96,27 @@ def best_gain(beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray) -> f
     return best[0].gain if best else 0.0
 
 
+def _reduce(accept, keep: set[int] = frozenset()):
+    """Per category, the distinct columns of the acceptance matrix (values no model tells
+    apart), each represented by its lowest value; categories in ``keep`` stay whole."""
+    reduced, representatives = [], []
+    for c, a in enumerate(accept):
+        if c in keep:
+            reduced.append(a)
+            representatives.append(np.arange(a.shape[1]))
+            continue
+        _, first = np.unique(a, axis=1, return_index=True)
+        first = np.sort(first)
+        reduced.append(a[:, first])
+        representatives.append(first)
+    return reduced, representatives
+
+
+def _decode(representatives, reduced_index, shape) -> np.ndarray:
+    position = np.unravel_index(int(reduced_index), shape)
+    return np.array([int(r[p]) for r, p in zip(representatives, position)], dtype=np.int64)
+
+
 def _first_best(gain: np.ndarray) -> int:
     rounded = np.round(gain.reshape(-1), _TIE_DECIMALS)
     return int(np.flatnonzero(rounded == rounded.max())[0])
@@ -105,10 +127,14 @@ def ideal_experiment(belief: AffordanceBelief) -> IdealRequest:
     *every* combination of category values, computed exactly."""
     universe = belief.universe
     if not belief.two_role:
-        vote = belief.single.grid()  # type: ignore[union-attr]
+        single = belief.single
+        assert single is not None
+        # Values that no model tells apart give equal votes: search their distinct columns.
+        reduced, representatives = _reduce(single.space.accept)
+        vote = grid_votes(single.weights, reduced) / single.total
         gain = gain_from_vote(vote, belief.epsilon)
         best = _first_best(gain)
-        codes = np.unravel_index(best, universe.sizes)
+        codes = _decode(representatives, best, vote.shape)
         return IdealRequest(belief.name, {"tool": universe.decode(codes)}, None,
                             float(gain.reshape(-1)[best]),
                             float(predictive(vote.reshape(-1)[best], belief.epsilon)),
@@ -116,16 +142,22 @@ def ideal_experiment(belief: AffordanceBelief) -> IdealRequest:
     return _ideal_pair(belief)
 
 
-def _profiles(counts: np.ndarray, universe, ordinal: Sequence[int]):
-    """Distinct (accepted counts per group, ordinal values) over the grid, with the first
-    grid index showing each."""
-    groups = counts.shape[0]
-    flat = counts.reshape(groups, -1).T
-    grid = np.indices(universe.sizes).reshape(len(universe.sizes), -1).T
-    keys = np.concatenate([flat, grid[:, ordinal].astype(np.float64)], axis=1)
+def _profiles(groups, universe, ordinal: Sequence[int]):
+    """Distinct (accepted counts per group, ordinal values) over all value combinations,
+    with the lowest combination showing each, as (counts, codes, grid index)."""
+    reduced, representatives = _reduce(groups.space.accept, set(ordinal))
+    dense = groups.onehot().toarray().reshape(*groups.space.shape, groups.n_groups)
+    counts = grid_votes(dense, reduced)  # (groups, *reduced sizes)
+    flat = counts.reshape(groups.n_groups, -1).T
+    shape = counts.shape[1:]
+    positions = np.indices(shape).reshape(len(shape), -1).T if shape else np.zeros((1, 0), int)
+    codes = np.stack([r[positions[:, c]] for c, r in enumerate(representatives)], axis=1) \
+        if shape else positions
+    keys = np.concatenate([flat, codes[:, ordinal].astype(np.float64)], axis=1)
     _, first = np.unique(keys, axis=0, return_index=True)
     first = np.sort(first)
-    return flat[first], grid[first], first
+    index = np.ravel_multi_index(codes[first].T, universe.sizes) if shape else first
+    return flat[first], codes[first], index
 
 
 def _ideal_pair(belief: AffordanceBelief) -> IdealRequest:
@@ -133,8 +165,8 @@ def _ideal_pair(belief: AffordanceBelief) -> IdealRequest:
     assert pair is not None
     universe = belief.universe
     ordinal = [i for i, c in enumerate(universe.categories) if c.ordinal]
-    kt, tool_codes, tool_index = _profiles(pair.tool.grid_counts(), universe, ordinal)
-    ka, affected_codes, affected_index = _profiles(pair.affected.grid_counts(), universe, ordinal)
+    kt, tool_codes, tool_index = _profiles(pair.tool, universe, ordinal)
+    ka, affected_codes, affected_index = _profiles(pair.affected, universe, ordinal)
     relational = universe.relational()
     kr = pair.relation.grid_counts().reshape(pair.relation.n_groups, -1)
     weights = np.array([3 ** (len(ordinal) - 1 - j) for j in range(len(ordinal))], dtype=np.int64)

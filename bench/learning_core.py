@@ -1,0 +1,165 @@
+"""Benchmark of the learning core on the bundled property schema (8 categories, 52 values).
+
+Prints, for single-role pools of about 1e3..1e6 models and 10/100/1,000 candidate
+objects: time to build the pool, select the best experiment, update after one outcome,
+vote every candidate, answer the ideal-object request, and resident bytes per model;
+and, in the same process, the naive reference (for each candidate, scan every model's
+accept mask with numpy) and the ratio. Then two-role pools of 16,384 x 16,384 models,
+before and after failed experiments couple them: best experiment over all ordered pairs
+of 100 objects.
+
+Pools of a given size are salient super-sets (every subset of chosen salient values per
+category), since pools consistent with demonstrations over 8 categories hold at most
+2^8 models. Run: ``.venv/bin/python bench/learning_core.py``.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import time
+from pathlib import Path
+from statistics import median
+
+import numpy as np
+
+from learning.belief import PairBelief, RoleBelief
+from learning.generation import PoolCounts, generate_space, superset_space
+from learning.pools import AffordanceBelief, Demonstration, generate_beliefs
+from learning.selection import ideal_experiment, select_experiments
+from learning.universe import Category, Universe
+from learning.voting import certainty
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+SCHEMA = json.loads((DATA / "property_schema.json").read_text())
+U = Universe(tuple(Category(c["name"], tuple(c["values"]), c["ordinal"])
+                   for c in SCHEMA["categories"]))
+#: Salient values per category (size, weight, color, material, rigidity, concavity,
+#: surface, shape) giving pools of 2^10, 2^13, 2^17 and 2^20 models.
+SALIENT = {1_024: (2, 2, 1, 1, 1, 1, 1, 1), 8_192: (2, 2, 2, 2, 2, 1, 1, 1),
+           131_072: (2, 2, 3, 3, 2, 2, 2, 1), 1_048_576: (2, 2, 3, 3, 2, 3, 2, 3)}
+
+
+def space_of(counts) -> "OptionSpace":  # noqa: F821
+    return superset_space(U, [(1 << k) - 1 for k in counts])
+
+
+def timed(fn, repeat: int = 5) -> float:
+    """Median wall time in seconds."""
+    times = []
+    for _ in range(repeat):
+        gc.collect()
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return median(times)
+
+
+def naive_votes(belief: RoleBelief, objects: np.ndarray) -> np.ndarray:
+    """The reference: per candidate, one numpy scan of every model's 52-bit accept mask."""
+    space = belief.space
+    offsets = np.cumsum((0,) + U.sizes[:-1])
+    index = np.unravel_index(np.arange(space.size), space.shape)
+    masks = np.zeros(space.size, dtype=np.uint64)
+    for c, options in enumerate(space.options):
+        masks |= np.array(options, dtype=np.uint64)[index[c]] << np.uint64(offsets[c])
+    weights = belief.weights.reshape(-1)
+    out = np.empty(len(objects))
+    for i, o in enumerate(objects):
+        bits = np.uint64(sum(1 << int(offsets[c] + v) for c, v in enumerate(o)))
+        accepted = np.bitwise_count(masks & bits) == len(o)
+        out[i] = weights[accepted].sum()
+    return out / weights.sum()
+
+
+def random_objects(rng, n):
+    return np.stack([rng.integers(0, k, n) for k in U.sizes], axis=1)
+
+
+def single_role() -> None:
+    toy = json.loads((DATA / "environments" / "toy.json").read_text())["objects"]
+    demos = [Demonstration("carry", U.encode(o["properties"])) for o in toy[:6]]
+    generate = timed(lambda: generate_beliefs(U, {"carry": ("tool",)}, demos), 5)
+    print(f"generate the toy carry pool from 6 demonstrations: {generate * 1e3:.2f} ms "
+          f"({generate_space(U, np.stack([d.tool for d in demos]))[1]})")
+    print("\nSingle-role pools: median of 5 runs, milliseconds")
+    print(f"{'models':>9} {'cands':>6} {'build':>7} {'select':>8} {'update':>8} {'vote':>8} "
+          f"{'ideal':>7} {'B/model':>8} {'naive':>9} {'ratio':>6}")
+    for size, salient in SALIENT.items():
+        build = timed(lambda: RoleBelief(space_of(salient), 0.05), 3)
+        space = space_of(salient)
+        assert space.size == size
+        single = RoleBelief(space, 0.05)
+        belief = AffordanceBelief("carry", ("tool",), U, {"tool": PoolCounts(0, 0, size)},
+                                  single=single)
+        rng = np.random.default_rng(size)
+        for obj in random_objects(rng, 4):
+            belief.update(obj, None, bool(rng.integers(2)))  # some evidence first
+        ideal = timed(lambda: ideal_experiment(belief), 5)
+        bytes_per_model = single.weights.nbytes / size
+        for n in (10, 100, 1000):
+            objects = random_objects(rng, n)
+            beliefs = {"carry": belief}
+            select = timed(lambda: select_experiments(beliefs, objects, 1))
+            vote = timed(lambda: certainty(belief, objects))
+            copy = single.copy()
+            update = timed(lambda: copy.update(objects[0], True))
+            naive = timed(lambda: naive_votes(single, objects), 1 if size * n >= 1e8 else 3)
+            assert np.allclose(naive_votes(single, objects[:5]), certainty(belief, objects[:5]))
+            print(f"{size:>9} {n:>6} {build * 1e3:>7.1f} {select * 1e3:>8.2f} "
+                  f"{update * 1e3:>8.2f} {vote * 1e3:>8.2f} {ideal * 1e3:>7.1f} "
+                  f"{bytes_per_model:>8.1f} {naive * 1e3:>9.1f} {naive / select:>6.0f}")
+
+
+def two_role() -> None:
+    salient = (2, 2, 2, 2, 2, 2, 1, 1)  # 16,384 models per role
+    tool, affected = space_of(salient), space_of((1, 1, 2, 2, 2, 2, 2, 2))
+    relation = superset_space(U.relational(), [0b111] * len(U.relational().categories))
+    pair = PairBelief.of(tool, affected, relation, 0.05)
+    belief = AffordanceBelief("stack", ("tool", "affected"), U,
+                              {r: PoolCounts(0, 0, 0) for r in ("tool", "affected", "relation")},
+                              pair=pair)
+    beliefs = {"stack": belief}
+    rng = np.random.default_rng(2)
+    objects = random_objects(rng, 100)
+    print(f"\nTwo-role pools: {tool.size:,} tool x {affected.size:,} affected x "
+          f"{relation.size} relational models; 100 objects, 9,900 ordered pairs")
+    print(f"{'failures':>8} {'groups t/a/r':>14} {'select ms':>10} {'update ms':>10} "
+          f"{'B/model':>8}")
+    for failures in (0, 3, 6, 10):
+        while len(belief.history) < failures:
+            i, j = rng.choice(len(objects), 2, replace=False)
+            belief.update(objects[i], objects[j], False)
+        pair = belief.pair
+        select = timed(lambda: select_experiments(beliefs, objects, 1), 3)
+
+        def one_update():
+            copy = pair.copy()
+            copy.update(objects[0], objects[1], U.relate(objects[0], objects[1]), False)
+
+        update = timed(one_update, 3)
+        groups = f"{pair.tool.n_groups}/{pair.affected.n_groups}/{pair.relation.n_groups}"
+        per_model = (pair.tool.labels.nbytes + pair.affected.labels.nbytes
+                     + pair.relation.labels.nbytes + pair.joint.nbytes) / (
+            tool.size + affected.size + relation.size)
+        print(f"{failures:>8} {groups:>14} {select * 1e3:>10.1f} {update * 1e3:>10.2f} "
+              f"{per_model:>8.1f}")
+
+
+def toy_ideal_pair() -> None:
+    toy = json.loads((DATA / "environments" / "toy.json").read_text())["objects"]
+    codes = {o["name"]: U.encode(o["properties"]) for o in toy}
+    demos = json.loads((DATA / "demonstrations" / "toy.json").read_text())["demonstrations"]
+    pairs = [Demonstration(d["affordance"], codes[d["tool"]], codes[d["affected"]])
+             for d in demos if d["affordance"] == "stack"]
+    belief = generate_beliefs(U, {"stack": ("tool", "affected")}, pairs)["stack"]
+    t = timed(lambda: ideal_experiment(belief), 3)
+    sizes = {s.role: s.size for s in belief.summaries()}
+    print(f"\nideal stack pair over all {int(np.prod(U.sizes)):,}^2 combinations, toy pools "
+          f"{sizes}: {t * 1e3:.0f} ms")
+
+
+if __name__ == "__main__":
+    single_role()
+    two_role()
+    toy_ideal_pair()
