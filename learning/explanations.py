@@ -15,7 +15,7 @@ from learning.contraction import marginals
 from learning.generation import check_threshold
 from learning.pools import AffordanceBelief
 
-__all__ = ["Reason", "Explanation", "explain"]
+__all__ = ["Reason", "Explanation", "PairExplanation", "explain", "explain_pair"]
 
 
 @dataclass(frozen=True)
@@ -84,3 +84,46 @@ def explain(
         text = f"cannot {what} ({certainty:.0%}): {because or 'no single value explains it'}"
     return Explanation(belief.name, role, certainty, affords, tuple(rejected), tuple(satisfied),
                        models, text)
+
+
+@dataclass(frozen=True)
+class PairExplanation:
+    """Why a (tool, affected) pair would or would not succeed, across the three pools."""
+
+    affordance: str
+    certainty: float
+    affords: bool
+    rejected_by: tuple[tuple[str, Reason], ...]
+    roles: dict[str, Explanation]
+    text: str
+
+
+def explain_pair(
+    belief: AffordanceBelief,
+    tool: np.ndarray,
+    affected: np.ndarray,
+    *,
+    threshold: float = 0.33,
+    top: int = 3,
+) -> PairExplanation:
+    """Explain a two-role experiment: the joint certainty, and per pool (tool, affected,
+    relation) the values whose rejection carries most of that pool's model weight."""
+    check_threshold(threshold)
+    tool = np.asarray(tool, dtype=np.int64)
+    affected = np.asarray(affected, dtype=np.int64)
+    relation = belief.universe.relate(tool, affected)
+    roles = {"tool": explain(belief, tool, role="tool", threshold=threshold, top=top),
+             "affected": explain(belief, affected, role="affected", threshold=threshold, top=top),
+             "relation": explain(belief, relation, role="relation", threshold=threshold, top=top)}
+    certainty = float(belief.vote_pairs(tool[None], affected[None])[0, 0])
+    rejected = sorted(((role, r) for role, e in roles.items() for r in e.rejected_by),
+                      key=lambda item: (-item[1].weight, item[0], item[1].category))
+    affords = certainty >= threshold
+    if affords:
+        text = f"can {belief.name} ({certainty:.0%})"
+    else:
+        because = "; ".join(
+            f"{'relation ' if role == 'relation' else role + ' '}{r.category}={r.value} is "
+            f"rejected by {r.weight:.0%} of {role} model weight" for role, r in rejected[:top])
+        text = f"cannot {belief.name} ({certainty:.0%}): {because or 'no single value explains it'}"
+    return PairExplanation(belief.name, certainty, affords, tuple(rejected), roles, text)

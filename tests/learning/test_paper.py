@@ -97,3 +97,25 @@ def test_breakfast_explanations_name_size_and_weight():
     assert apple.affords and apple.certainty > 0.9
     assert {r.category for r in apple.satisfied} >= {"size", "weight"}
     assert apple.models and "⇒ carry" in apple.models[0][0]
+
+
+def test_a_failed_pair_is_explained_by_the_relation_that_rejects_it():
+    """Stacks succeeded only with a smaller tool; failing medium-on-medium is blamed on the
+    relation size=equal, since both objects alone are allowed by their pools."""
+    from learning.explanations import explain_pair
+
+    u = Universe.of({"size": ["small", "medium", "large"], "color": ["red", "blue"]},
+                    ordinal=["size"])
+    e = lambda size, color="red": u.encode({"size": size, "color": color})  # noqa: E731
+    demos = [Demonstration("stack", e("small"), e("medium")),
+             Demonstration("stack", e("small", "blue"), e("large", "blue")),
+             Demonstration("stack", e("medium"), e("large"))]
+    belief = generate_beliefs(u, {"stack": ("tool", "affected")}, demos, epsilon=0.05)["stack"]
+    for _ in range(3):
+        belief.update(e("medium"), e("medium", "blue"), False)
+    why = explain_pair(belief, e("medium", "blue"), e("medium"))
+    assert not why.affords
+    role, reason = why.rejected_by[0]
+    assert (role, reason.category, reason.value) == ("relation", "size", "equal")
+    assert "relation size=equal is rejected by" in why.text
+    assert explain_pair(belief, e("small"), e("large")).affords
