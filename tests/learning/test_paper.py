@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +16,8 @@ from learning.generation import PoolCounts
 from learning.space import OptionSpace
 from learning.universe import Category, Universe
 from learning.voting import certainty, label
-from tests.conftest import DATA_DIR
 
+DATA_DIR = Path(__file__).resolve().parents[2] / "data"
 U = Universe.of({"weight": ["light", "medium", "heavy"], "size": ["small", "medium", "large"]},
                 ordinal=["weight", "size"])
 LIGHT, MEDIUM, HEAVY = 1, 2, 4
