@@ -15,6 +15,9 @@ from graph.repositories.common import get_node
 __all__ = [
     "get_session",
     "SessionDep",
+    "get_write_session",
+    "WriteSessionDep",
+    "PathId",
     "Limit",
     "Offset",
     "CurrentCategory",
@@ -36,6 +39,18 @@ def get_session(request: Request) -> Iterator[Session]:
 
 
 SessionDep = Annotated[Session, Depends(get_session)]
+
+
+def get_write_session(request: Request) -> Iterator[Session]:
+    """A session for writers that must not interleave (SQLite: BEGIN IMMEDIATE)."""
+    session = request.app.state.write_sessionmaker()
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+WriteSessionDep = Annotated[Session, Depends(get_write_session)]
 Limit = Annotated[int, Query(ge=1, le=1000, description="Page size.")]
 Offset = Annotated[int, Query(ge=0, le=MAX_ID, description="Rows to skip.")]
 

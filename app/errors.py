@@ -22,6 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.responses import Response
 
 from graph.errors import DuplicateNode, GraphError, InvalidReference, NodeInUse, NodeNotFound
+from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
 __all__ = [
     "problem",
@@ -107,6 +108,16 @@ def _on_graph_error(request: Request, exc: GraphError) -> JSONResponse:
                    **exc.extra)
 
 
+def _on_learning_error(request: Request, exc: LearningError) -> JSONResponse:
+    if isinstance(exc, EmptyPool):
+        status, slug, title = 409, "empty-pool", "Every hypothesis ruled out"
+    elif isinstance(exc, UnknownAffordance):
+        status, slug, title = 404, "not-found", "Not found"
+    else:
+        status, slug, title = 422, "invalid-learning-input", "Invalid learning input"
+    return problem(status, title, exc.detail, slug=slug, field=exc.field, request=request)
+
+
 def _on_http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
     detail = exc.detail if isinstance(exc.detail, str) else "Request failed."
     if exc.status_code == 404 and detail == "Not Found":
@@ -143,6 +154,7 @@ def install_error_handlers(app: FastAPI) -> None:
     """Map each exception root to its problem response and tag every request with an id."""
     app.add_exception_handler(RequestValidationError, _on_validation)  # type: ignore[arg-type]
     app.add_exception_handler(GraphError, _on_graph_error)  # type: ignore[arg-type]
+    app.add_exception_handler(LearningError, _on_learning_error)  # type: ignore[arg-type]
     app.add_exception_handler(StarletteHTTPException, _on_http)  # type: ignore[arg-type]
     app.add_exception_handler(IntegrityError, _on_integrity)  # type: ignore[arg-type]
     app.add_exception_handler(OperationalError, _on_operational)  # type: ignore[arg-type]

@@ -10,8 +10,19 @@ from fastapi import FastAPI
 from fastapi_offline import FastAPIOffline
 from sqlalchemy import Engine
 
-from app.api.routes import actions, actors, affordances, environments, health, objects
-from app.api.routes import property_schema
+from app.api.routes import (
+    actions,
+    actors,
+    affordances,
+    demonstrations,
+    environments,
+    experiments,
+    health,
+    hypotheses,
+    objects,
+    predictions,
+    property_schema,
+)
 from app.config import Settings, get_settings
 from app.errors import install_error_handlers
 from graph.db import make_engine, make_sessionmaker
@@ -50,7 +61,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.settings = settings
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)
+    app.state.write_sessionmaker = make_sessionmaker(engine, immediate=True)
     install_error_handlers(app)
-    for module in (health, property_schema, environments, objects, affordances, actors, actions):
+    for module in (health, property_schema, environments, objects, affordances, actors, actions,
+                   demonstrations, hypotheses, experiments, predictions):
         app.include_router(module.router)
     return app

@@ -63,9 +63,16 @@ def _configure_sqlite(engine: Engine) -> None:
 
     @event.listens_for(engine, "begin")
     def _on_begin(connection: Any) -> None:
-        connection.exec_driver_sql("BEGIN")
+        # Writers that must not interleave (claims, outcomes) ask for IMMEDIATE: the
+        # write lock is taken at BEGIN, so two of them serialise instead of deadlocking.
+        mode = connection.get_execution_options().get("sqlite_begin", "DEFERRED")
+        connection.exec_driver_sql(f"BEGIN {mode}")
 
 
-def make_sessionmaker(engine: Engine) -> sessionmaker[Session]:
-    """Sessions that keep loaded objects usable after commit (responses read them)."""
-    return sessionmaker(bind=engine, expire_on_commit=False)
+def make_sessionmaker(engine: Engine, *, immediate: bool = False) -> sessionmaker[Session]:
+    """Sessions that keep loaded objects usable after commit (responses read them).
+
+    ``immediate`` sessions take SQLite's write lock when their transaction begins.
+    """
+    bind = engine.execution_options(sqlite_begin="IMMEDIATE") if immediate else engine
+    return sessionmaker(bind=bind, expire_on_commit=False)

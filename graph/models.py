@@ -20,10 +20,13 @@ from datetime import datetime
 from typing import Any
 
 from sqlalchemy import (
+    BigInteger,
     CheckConstraint,
     ForeignKey,
     ForeignKeyConstraint,
     Index,
+    Integer,
+    LargeBinary,
     MetaData,
     String,
     Text,
@@ -46,6 +49,14 @@ __all__ = [
     "ACTOR_KINDS",
     "ACTION_SOURCES",
     "ROLES",
+    "Belief",
+    "Pool",
+    "Model",
+    "PoolHistory",
+    "Experiment",
+    "IdempotencyKey",
+    "POOL_ROLES",
+    "EXPERIMENT_STATUSES",
 ]
 
 NAMING_CONVENTION = {
@@ -235,3 +246,139 @@ class Action(Base):
     tool: Mapped[Object] = relationship(foreign_keys=[tool_id], lazy="joined")
     affected: Mapped[Object | None] = relationship(foreign_keys=[affected_id], lazy="joined")
     environment: Mapped[Environment] = relationship(lazy="joined")
+
+
+POOL_ROLES = ("tool", "affected", "relation")
+EXPERIMENT_STATUSES = ("proposed", "claimed", "done", "cancelled")
+
+
+class Belief(Base):
+    """The exact posterior of one affordance, serialised (the learning core's arrays).
+
+    Outcomes update it under a row lock; ``version`` counts updates. The evidence it
+    summarises is in the graph (demonstration and experiment actions), so it can always
+    be rebuilt by replay.
+    """
+
+    __tablename__ = "belief"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    affordance_id: Mapped[int] = mapped_column(
+        ForeignKey("affordance.id", ondelete="CASCADE"), unique=True)
+    epsilon: Mapped[float]
+    threshold: Mapped[float]
+    floor: Mapped[float]
+    version: Mapped[int] = mapped_column(default=0)
+    evidence: Mapped[int] = mapped_column(default=0)
+    #: Category names and values the belief was generated over.
+    universe: Mapped[dict[str, Any]] = mapped_column()
+    state: Mapped[bytes] = mapped_column(LargeBinary)
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+    affordance: Mapped[Affordance] = relationship(lazy="joined")
+
+
+class Pool(Base):
+    """A hypothesis pool: the candidate models of one (affordance, role)."""
+
+    __tablename__ = "pool"
+    __table_args__ = (
+        UniqueConstraint("affordance_id", "role"),
+        CheckConstraint("role IN ('tool', 'affected', 'relation')", name="role"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    affordance_id: Mapped[int] = mapped_column(ForeignKey("affordance.id", ondelete="CASCADE"))
+    belief_id: Mapped[int] = mapped_column(ForeignKey("belief.id", ondelete="CASCADE"), index=True)
+    role: Mapped[str] = mapped_column(String(16))
+    #: Per category (by name), the allowed-value bitmasks of its options; a model's
+    #: REQUIRES edges are the values of its options.
+    options: Mapped[dict[str, Any]] = mapped_column()
+    power_set: Mapped[int] = mapped_column(BigInteger)
+    salient_super_set: Mapped[int] = mapped_column(BigInteger)
+    consistent: Mapped[int] = mapped_column(BigInteger)
+    size: Mapped[int] = mapped_column(BigInteger)
+    entropy_bits: Mapped[float]
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+    affordance: Mapped[Affordance] = relationship(lazy="joined")
+
+
+class Model(Base):
+    """A causal model: ``MODEL_OF`` its pool's affordance in a role; its allowed values
+    are its options in the pool (``flat_index`` into the pool's option product)."""
+
+    __tablename__ = "model"
+    __table_args__ = (UniqueConstraint("pool_id", "flat_index"),)
+
+    id: Mapped[int] = mapped_column(BigInteger().with_variant(Integer(), "sqlite"),
+                                    primary_key=True)
+    pool_id: Mapped[int] = mapped_column(ForeignKey("pool.id", ondelete="CASCADE"))
+    flat_index: Mapped[int] = mapped_column(BigInteger)
+
+
+class PoolHistory(Base):
+    """One point of a learning curve: a pool's size and entropy after an event."""
+
+    __tablename__ = "pool_history"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    pool_id: Mapped[int] = mapped_column(ForeignKey("pool.id", ondelete="CASCADE"), index=True)
+    experiment_id: Mapped[int | None] = mapped_column(
+        ForeignKey("experiment.id", ondelete="SET NULL"))
+    event: Mapped[str] = mapped_column(String(32))
+    size: Mapped[int] = mapped_column(BigInteger)
+    entropy_bits: Mapped[float]
+    at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class Experiment(Base):
+    """A proposed intervention: ``TESTS`` an affordance, ``USES`` objects, ``RESULTED_IN``
+    the action that recorded its outcome."""
+
+    __tablename__ = "experiment"
+    __table_args__ = (
+        CheckConstraint("status IN ('proposed', 'claimed', 'done', 'cancelled')", name="status"),
+        Index("ix_experiment_status_gain", "status", "gain"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    affordance_id: Mapped[int] = mapped_column(ForeignKey("affordance.id", ondelete="RESTRICT"))
+    environment_id: Mapped[int | None] = mapped_column(
+        ForeignKey("environment.id", ondelete="RESTRICT"))
+    tool_id: Mapped[int | None] = mapped_column(ForeignKey("object.id", ondelete="RESTRICT"))
+    affected_id: Mapped[int | None] = mapped_column(ForeignKey("object.id", ondelete="RESTRICT"))
+    #: For ideal-object requests: the properties per role that would teach most.
+    ideal: Mapped[dict[str, Any] | None] = mapped_column(JSONDocument)
+    strategy: Mapped[str] = mapped_column(String(32))
+    mode: Mapped[str] = mapped_column(String(16))
+    gain: Mapped[float]
+    p_success: Mapped[float]
+    informs: Mapped[list[str]] = mapped_column(JSONDocument)
+    belief_version: Mapped[int]
+    status: Mapped[str] = mapped_column(String(16), default="proposed")
+    claimed_by_id: Mapped[int | None] = mapped_column(ForeignKey("actor.id", ondelete="RESTRICT"))
+    lease_expires_at: Mapped[datetime | None]
+    action_id: Mapped[int | None] = mapped_column(ForeignKey("action.id", ondelete="RESTRICT"))
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+    affordance: Mapped[Affordance] = relationship(lazy="joined")
+    tool: Mapped[Object | None] = relationship(foreign_keys=[tool_id], lazy="joined")
+    affected: Mapped[Object | None] = relationship(foreign_keys=[affected_id], lazy="joined")
+    claimed_by: Mapped[Actor | None] = relationship(lazy="joined")
+
+
+class IdempotencyKey(Base):
+    """A client's Idempotency-Key and the response its first request got."""
+
+    __tablename__ = "idempotency_key"
+
+    key: Mapped[str] = mapped_column(String(128), primary_key=True)
+    scope: Mapped[str] = mapped_column(String(128))
+    request_hash: Mapped[str] = mapped_column(String(64))
+    status_code: Mapped[int]
+    response: Mapped[dict[str, Any]] = mapped_column()
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)

@@ -64,6 +64,7 @@ def session(sessions: sessionmaker[Session]) -> Iterator[Session]:
 def app(engine: Engine, sessions: sessionmaker[Session]):
     app = create_app(Settings(database_url=str(engine.url)), engine=engine)
     app.state.sessionmaker = sessions
+    app.state.write_sessionmaker = sessions
     return app
 
 

@@ -12,7 +12,8 @@ from graph.models import Base
 from tests.backends import BACKENDS, fresh_database
 
 TABLES = {"property_category", "property_value", "environment", "object", "has_value",
-          "affordance", "actor", "action"}
+          "affordance", "actor", "action", "belief", "pool", "model", "pool_history",
+          "experiment", "idempotency_key"}
 
 
 def _tables(engine) -> set[str]:

@@ -1,0 +1,58 @@
+"""Routes of experiments: select, claim under a lease, next, outcome."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Header, Query, Response, status
+from fastapi.responses import JSONResponse
+
+from app.deps import PathId, SessionDep, WriteSessionDep
+from app.schemas.common import Name
+from app.schemas.experiments import ClaimIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
+from app.services import experiments as service
+from graph.models import Experiment
+from graph.repositories.common import get_node
+
+router = APIRouter(prefix="/experiments", tags=["experiments"])
+IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", min_length=1,
+                                              max_length=128, pattern=r"^[\x21-\x7e]+$")]
+
+
+@router.post("/select", status_code=status.HTTP_201_CREATED,
+             summary="Rank candidate experiments and store the top k as proposed")
+def select(data: SelectIn, session: SessionDep) -> list[ExperimentRead]:
+    return service.select_experiments(session=session, data=data)
+
+
+@router.get("/next", summary="Claim the open experiment of largest gain (204 when none)",
+            responses={204: {"description": "No open experiment"}})
+def claim_next(session: WriteSessionDep, actor: Annotated[Name, Query()],
+               ttl_seconds: Annotated[float, Query(gt=0, le=86_400)] = 60.0,
+               environment: Annotated[Name | None, Query()] = None) -> ExperimentRead:
+    claimed = service.claim_next(session=session, actor=actor, ttl=ttl_seconds,
+                                 environment=environment)
+    if claimed is None:
+        return Response(status_code=status.HTTP_204_NO_CONTENT)  # type: ignore[return-value]
+    return claimed
+
+
+@router.get("/{experiment_id}")
+def read(experiment_id: PathId, session: SessionDep) -> ExperimentRead:
+    return service.experiment_read(get_node(session, Experiment, experiment_id,
+                                            field="experiment_id"))
+
+
+@router.post("/{experiment_id}/claim", summary="Take an experiment under a lease")
+def claim(experiment_id: PathId, data: ClaimIn, session: WriteSessionDep) -> ExperimentRead:
+    return service.claim(session=session, experiment_id=experiment_id, actor=data.actor,
+                         ttl=data.ttl_seconds)
+
+
+@router.post("/{experiment_id}/outcome", response_model=OutcomeRead,
+             summary="Record the outcome: action, posterior update and history in one transaction")
+def outcome(experiment_id: PathId, data: OutcomeIn, session: WriteSessionDep,
+            idempotency_key: IdempotencyKey = None) -> JSONResponse:
+    code, body = service.record_outcome(session=session, experiment_id=experiment_id, data=data,
+                                        key=idempotency_key)
+    return JSONResponse(body, status_code=code)

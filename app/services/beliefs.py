@@ -1,0 +1,66 @@
+"""Loading and saving the learning core's beliefs for the services that use them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from graph.errors import NodeInUse, NodeNotFound
+from graph.learning_store import check_universe, load_belief, universe_of
+from graph.models import Affordance, Belief
+from graph.repositories.property_schema import list_categories
+from learning.pools import AffordanceBelief
+from learning.universe import Universe
+
+__all__ = ["Loaded", "current_universe", "load", "load_all"]
+
+
+@dataclass
+class Loaded:
+    row: Belief
+    belief: AffordanceBelief
+
+
+def current_universe(session: Session) -> Universe:
+    return universe_of(list_categories(session))
+
+
+def _loaded(session: Session, row: Belief, universe: Universe) -> Loaded:
+    check_universe(row, universe)
+    affordance = row.affordance
+    return Loaded(row, load_belief(session, row, name=affordance.name, roles=affordance.roles))
+
+
+def load(session: Session, affordance: Affordance, *, for_update: bool = False,
+         universe: Universe | None = None) -> Loaded:
+    """The belief of one affordance (row-locked on PostgreSQL when ``for_update``)."""
+    if for_update:
+        session.execute(select(Belief.id).where(Belief.affordance_id == affordance.id)
+                        .with_for_update())
+    row = session.scalars(select(Belief).where(Belief.affordance_id == affordance.id)
+                          .execution_options(populate_existing=True)).first()
+    if row is None:
+        raise NodeInUse(f"No hypotheses for {affordance.name!r} yet; POST /hypotheses/generate.",
+                        field="affordance")
+    return _loaded(session, row, universe or current_universe(session))
+
+
+def load_all(session: Session, names: list[str] | None = None) -> dict[str, Loaded]:
+    """Beliefs by affordance name: the named ones (each must exist) or every stored one."""
+    universe = current_universe(session)
+    rows = session.scalars(select(Belief).join(Affordance).order_by(Affordance.name)).all()
+    by_name = {r.affordance.name: r for r in rows}
+    if names is not None:
+        for i, name in enumerate(names):
+            if name not in by_name:
+                exists = session.scalars(select(Affordance.id).where(Affordance.name == name)).first()
+                if exists is None:
+                    raise NodeNotFound(f"No affordance named {name!r}.", field=f"affordances.{i}")
+                raise NodeInUse(f"No hypotheses for {name!r} yet; POST /hypotheses/generate.",
+                                field=f"affordances.{i}")
+        by_name = {n: by_name[n] for n in names}
+    if not by_name:
+        raise NodeInUse("No hypotheses yet; POST /hypotheses/generate first.", field="affordances")
+    return {name: _loaded(session, row, universe) for name, row in by_name.items()}

@@ -1,0 +1,233 @@
+"""Experiments: selection, claims under leases, and outcomes folded into the posterior in
+one transaction, idempotently.
+
+Claims and outcomes run in write sessions (SQLite: ``BEGIN IMMEDIATE``); on PostgreSQL a
+claim locks its experiment row with ``FOR UPDATE SKIP LOCKED`` and an outcome locks the
+affordance's belief row, so concurrent outcomes apply one at a time, in the order their
+actions are numbered.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from datetime import timedelta
+from typing import Any
+
+from sqlalchemy import and_, or_, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.schemas.experiments import ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
+from app.services.beliefs import current_universe, load, load_all
+from graph.errors import InvalidReference, NodeInUse, NodeNotFound
+from graph.learning_store import append_history, object_codes, store_update
+from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object
+from graph.repositories import actions as action_repo
+from graph.repositories.common import get_node, get_node_by_name
+from graph.types import utcnow
+from learning.selection import ideal_experiment
+from learning.strategies import make_strategy
+
+__all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome",
+           "IdempotencyConflict"]
+
+
+class IdempotencyConflict(InvalidReference):
+    """The Idempotency-Key was used before with a different request."""
+
+
+def experiment_read(e: Experiment) -> ExperimentRead:
+    return ExperimentRead(
+        id=e.id, affordance=e.affordance.name, environment_id=e.environment_id,
+        tool_id=e.tool_id, tool=e.tool.name if e.tool else None, affected_id=e.affected_id,
+        affected=e.affected.name if e.affected else None, ideal=e.ideal, strategy=e.strategy,
+        mode=e.mode, gain=e.gain, p_success=e.p_success, informs=e.informs, status=e.status,
+        claimed_by=e.claimed_by.name if e.claimed_by else None,
+        lease_expires_at=e.lease_expires_at, action_id=e.action_id, created_at=e.created_at)
+
+
+def select_experiments(*, session: Session, data: SelectIn) -> list[ExperimentRead]:
+    """Rank candidate experiments with a strategy and store the top ``k`` as proposed."""
+    environment = get_node_by_name(session, Environment, data.environment, field="environment")
+    loaded = load_all(session, data.affordances)
+    beliefs = {name: item.belief for name, item in loaded.items()}
+    created = []
+    if data.mode == "ideal":
+        requests = sorted((ideal_experiment(b) for b in beliefs.values()),
+                          key=lambda r: (-round(r.gain, 12), r.affordance))[: data.k]
+        for r in requests:
+            created.append(Experiment(
+                affordance=loaded[r.affordance].row.affordance, environment_id=environment.id,
+                ideal={"properties": r.properties, "relations": r.relations},
+                strategy="info_gain", mode="ideal", gain=r.gain, p_success=r.p_success,
+                informs=list(r.informs), belief_version=loaded[r.affordance].row.version))
+    else:
+        objects = session.scalars(select_objects(environment)).all()
+        if not objects:
+            raise InvalidReference(f"Environment {environment.name!r} has no objects.",
+                                   field="environment")
+        codes = object_codes(current_universe(session), objects)
+        strategy = make_strategy(data.strategy, seed=data.seed)
+        for choice in strategy.choose(beliefs, codes, data.k):
+            created.append(Experiment(
+                affordance=loaded[choice.affordance].row.affordance,
+                environment_id=environment.id, tool=objects[choice.tool],
+                affected=None if choice.affected is None else objects[choice.affected],
+                strategy=data.strategy, mode="available", gain=choice.gain,
+                p_success=choice.p_success, informs=list(choice.informs),
+                belief_version=loaded[choice.affordance].row.version))
+    session.add_all(created)
+    session.commit()
+    return [experiment_read(e) for e in created]
+
+
+def select_objects(environment: Environment):
+    return select(Object).where(Object.environment_id == environment.id).order_by(Object.id)
+
+
+def _open(now):
+    return or_(Experiment.status == "proposed",
+               and_(Experiment.status == "claimed", Experiment.lease_expires_at <= now))
+
+
+def _locked(session: Session, where, order=(Experiment.id,)) -> Experiment | None:
+    """The first experiment matching ``where``, row-locked on PostgreSQL (rows another
+    transaction holds are skipped: that claimant gets them)."""
+    stmt = select(Experiment.id).where(*where).order_by(*order).limit(1)
+    if session.get_bind().dialect.name == "postgresql":
+        stmt = stmt.with_for_update(skip_locked=True)
+    found = session.scalars(stmt).first()
+    return None if found is None else session.get(Experiment, found)
+
+
+def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float) -> ExperimentRead:
+    experiment.status = "claimed"
+    experiment.claimed_by = actor
+    experiment.lease_expires_at = utcnow() + timedelta(seconds=ttl)
+    session.commit()
+    return experiment_read(experiment)
+
+
+def claim(*, session: Session, experiment_id: int, actor: str, ttl: float) -> ExperimentRead:
+    """Take a proposed experiment (or one whose lease expired) under a lease."""
+    who = get_node_by_name(session, Actor, actor, field="actor")
+    get_node(session, Experiment, experiment_id, field="experiment_id")
+    now = utcnow()
+    experiment = _locked(session, (Experiment.id == experiment_id, _open(now)))
+    if experiment is None:
+        current = session.get(Experiment, experiment_id)
+        raise NodeInUse(f"Experiment {experiment_id} is {current.status if current else 'gone'}"
+                        " and not open for claims.", field="experiment_id")
+    return _take(session, experiment, who, ttl)
+
+
+def claim_next(*, session: Session, actor: str, ttl: float,
+               environment: str | None = None) -> ExperimentRead | None:
+    """Claim the open experiment of largest gain, or ``None`` when there is none."""
+    who = get_node_by_name(session, Actor, actor, field="actor")
+    now = utcnow()
+    where = [_open(now), Experiment.mode == "available"]
+    if environment is not None:
+        env = get_node_by_name(session, Environment, environment, field="environment")
+        where.append(Experiment.environment_id == env.id)
+    experiment = _locked(session, where, (Experiment.gain.desc(), Experiment.id))
+    if experiment is None:
+        return None
+    return _take(session, experiment, who, ttl)
+
+
+def _hash(experiment_id: int, data: OutcomeIn) -> str:
+    body = json.dumps({"experiment": experiment_id, **data.model_dump(mode="json")},
+                      sort_keys=True)
+    return hashlib.sha256(body.encode()).hexdigest()
+
+
+def _replayed(session: Session, key: str, digest: str) -> tuple[int, dict[str, Any]] | None:
+    stored = session.get(IdempotencyKey, key)
+    if stored is None:
+        return None
+    if stored.request_hash != digest:
+        raise IdempotencyConflict(
+            "This Idempotency-Key was used with a different request.", field="Idempotency-Key")
+    return stored.status_code, stored.response
+
+
+def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
+                   key: str | None) -> tuple[int, dict[str, Any]]:
+    """Record an outcome in one transaction: the action, the posterior update and pruning,
+    the history points, the closed experiment and the idempotency record.
+
+    Returns (status code, response body); a replayed key returns the first response.
+    """
+    digest = _hash(experiment_id, data)
+    if key is not None:
+        first = _replayed(session, key, digest)
+        if first is not None:
+            return first
+        session.add(IdempotencyKey(key=key, scope=f"outcome:{experiment_id}", request_hash=digest,
+                                   status_code=0, response={}))
+        try:
+            session.flush()
+        except IntegrityError:
+            # A concurrent request with this key committed first: answer what it answered.
+            session.rollback()
+            first = _replayed(session, key, digest)
+            if first is None:
+                raise
+            return first
+    who = get_node_by_name(session, Actor, data.actor, field="actor")
+    get_node(session, Experiment, experiment_id, field="experiment_id")
+    # Lock the experiment (PostgreSQL), then read it as the lock holder sees it.
+    session.execute(select(Experiment.id).where(Experiment.id == experiment_id).with_for_update())
+    experiment = session.get(Experiment, experiment_id, populate_existing=True)
+    now = utcnow()
+    if experiment.status != "claimed":
+        raise NodeInUse(f"Experiment {experiment_id} is {experiment.status}, not claimed.",
+                        field="experiment_id")
+    if experiment.claimed_by_id != who.id:
+        raise NodeInUse(f"Experiment {experiment_id} is claimed by another actor.", field="actor")
+    if experiment.lease_expires_at is None or experiment.lease_expires_at <= now:
+        raise NodeInUse(f"The lease on experiment {experiment_id} has expired; claim it again.",
+                        field="experiment_id")
+    tool, affected = _objects_of(session, experiment, data)
+    loaded = load(session, experiment.affordance, for_update=True)
+    action = action_repo.create_action(
+        session, affordance=experiment.affordance, actor=who, tool=tool, affected=affected,
+        environment=tool.environment, source="experiment", success=data.success,
+        effects=data.effects)
+    universe = loaded.belief.universe
+    codes = object_codes(universe, [tool] + ([affected] if affected else []))
+    loaded.belief.update(codes[0], codes[1] if affected else None, data.success)
+    store_update(session, loaded.row, loaded.belief)
+    experiment.status = "done"
+    experiment.action_id = action.id
+    experiment.tool, experiment.affected = tool, affected
+    session.flush()
+    append_history(session, loaded.row, event="outcome", experiment_id=experiment.id)
+    body = OutcomeRead(
+        experiment=experiment_read(experiment), action_id=action.id,
+        pools=[{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
+               for s in loaded.belief.summaries()]).model_dump(mode="json")
+    if key is not None:
+        stored = session.get(IdempotencyKey, key)
+        stored.status_code, stored.response = 200, body
+    session.commit()
+    return 200, body
+
+
+def _objects_of(session: Session, experiment: Experiment, data: OutcomeIn):
+    if experiment.mode == "ideal":
+        if data.tool_id is None:
+            raise InvalidReference("An ideal-object experiment needs the tool_id used.",
+                                   field="tool_id")
+        tool = get_node(session, Object, data.tool_id, field="tool_id")
+        affected = (get_node(session, Object, data.affected_id, field="affected_id")
+                    if data.affected_id is not None else None)
+        return tool, affected
+    for field, given, planned in (("tool_id", data.tool_id, experiment.tool_id),
+                                  ("affected_id", data.affected_id, experiment.affected_id)):
+        if given is not None and given != planned:
+            raise InvalidReference(f"{field} differs from the experiment's.", field=field)
+    return experiment.tool, experiment.affected
+

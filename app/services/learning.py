@@ -1,0 +1,161 @@
+"""Services of hypothesis learning: demonstrations in, pools generated (with replay), pools read."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.schemas.actions import ActionRead
+from app.schemas.learning import (
+    DemonstrationIn,
+    GenerateIn,
+    GenerateRead,
+    HistoryPoint,
+    ModelRead,
+    PoolRead,
+)
+from app.services.actions import action_read
+from app.services.beliefs import current_universe, load
+from graph.errors import GraphError, InvalidReference, NodeNotFound
+from graph.learning_store import append_history, object_codes, save_belief
+from graph.models import Action, Actor, Affordance, Belief, Environment, Model, Object, Pool, PoolHistory
+from graph.repositories import actions as action_repo
+from graph.repositories.common import get_node_by_name
+from learning.pools import Demonstration, Outcome
+from learning.replay import replay
+
+__all__ = ["record_demonstrations", "generate", "list_pools", "list_models", "pool_history",
+           "pool_read"]
+
+
+def _object(session: Session, environment: Environment, name: str, field: str) -> Object:
+    obj = session.scalars(select(Object).where(Object.environment_id == environment.id,
+                                               Object.name == name)).first()
+    if obj is None:
+        raise NodeNotFound(f"No object {name!r} in environment {environment.name!r}.", field=field)
+    return obj
+
+
+def record_demonstrations(*, session: Session, items: Sequence[DemonstrationIn]) -> list[ActionRead]:
+    """Record demonstrations as successful actions, all or none."""
+    created = []
+    for i, item in enumerate(items):
+        at = f"items.{i}" if len(items) > 1 else None
+        try:
+            environment = get_node_by_name(session, Environment, item.environment,
+                                           field="environment")
+            created.append(action_repo.create_action(
+                session,
+                affordance=get_node_by_name(session, Affordance, item.affordance, field="affordance"),
+                actor=get_node_by_name(session, Actor, item.actor, field="actor"),
+                tool=_object(session, environment, item.tool, "tool"),
+                affected=(_object(session, environment, item.affected, "affected")
+                          if item.affected else None),
+                environment=environment, source="demonstration", success=True,
+                effects=item.effects, external_id=item.external_id))
+        except GraphError as error:
+            session.rollback()
+            raise (error.at(at) if at else error) from None
+    session.commit()
+    return [action_read(a) for a in created]
+
+
+def _evidence(session: Session, affordance: Affordance, universe):
+    """Demonstrations (successful ones) and outcomes (experiments, failed demonstrations)."""
+    actions = session.scalars(select(Action).where(Action.affordance_id == affordance.id)
+                              .order_by(Action.id)).all()
+    demos, outcomes = [], []
+    for action in actions:
+        objects = [action.tool] + ([action.affected] if action.affected is not None else [])
+        codes = object_codes(universe, objects, field=f"actions.{action.id}")
+        affected = codes[1] if len(codes) > 1 else None
+        if action.source == "demonstration" and action.success:
+            demos.append(Demonstration(affordance.name, codes[0], affected))
+        else:
+            outcomes.append(Outcome(affordance.name, codes[0], affected, action.success))
+    return demos, outcomes
+
+
+def pool_read(pool: Pool, belief: Belief) -> PoolRead:
+    return PoolRead(affordance=pool.affordance.name, role=pool.role, size=pool.size,
+                    entropy_bits=pool.entropy_bits, power_set=pool.power_set,
+                    salient_super_set=pool.salient_super_set, consistent=pool.consistent,
+                    epsilon=belief.epsilon, threshold=belief.threshold, evidence=belief.evidence,
+                    updated_at=pool.updated_at)
+
+
+def generate(*, session: Session, data: GenerateIn) -> GenerateRead:
+    """(Re)generate pools from every demonstration, then replay every recorded outcome:
+    regenerating never drops evidence."""
+    universe = current_universe(session)
+    if data.affordances is None:
+        affordances = session.scalars(select(Affordance).order_by(Affordance.name)).all()
+    else:
+        affordances = [get_node_by_name(session, Affordance, name, field=f"affordances.{i}")
+                       for i, name in enumerate(data.affordances)]
+    pools, replayed, skipped = [], {}, []
+    for i, affordance in enumerate(affordances):
+        demos, outcomes = _evidence(session, affordance, universe)
+        if not demos:
+            if data.affordances is not None:
+                raise InvalidReference(f"No demonstrations of {affordance.name!r} yet.",
+                                       field=f"affordances.{i}")
+            skipped.append(affordance.name)
+            continue
+        beliefs = replay(universe, {affordance.name: tuple(affordance.roles)}, demos, outcomes,
+                         threshold=data.threshold, epsilon=data.epsilon)
+        row = save_belief(session, affordance_id=affordance.id, belief=beliefs[affordance.name],
+                          threshold=data.threshold, evidence=len(outcomes))
+        append_history(session, row, event="generated")
+        replayed[affordance.name] = len(outcomes)
+        session.flush()
+        pools += [pool_read(p, row) for p in session.scalars(
+            select(Pool).where(Pool.belief_id == row.id).order_by(Pool.id))]
+    session.commit()
+    return GenerateRead(pools=pools, replayed_outcomes=replayed, skipped=skipped)
+
+
+def list_pools(*, session: Session) -> list[PoolRead]:
+    rows = session.execute(select(Pool, Belief).join(Belief, Pool.belief_id == Belief.id)
+                           .join(Affordance, Pool.affordance_id == Affordance.id)
+                           .order_by(Affordance.name, Pool.id)).all()
+    return [pool_read(pool, belief) for pool, belief in rows]
+
+
+def _pool(session: Session, affordance: str, role: str) -> tuple[Affordance, Pool]:
+    aff = get_node_by_name(session, Affordance, affordance, field="affordance")
+    pool = session.scalars(select(Pool).where(Pool.affordance_id == aff.id, Pool.role == role)).first()
+    if pool is None:
+        raise NodeNotFound(f"No {role!r} pool for {affordance!r}.", field="role")
+    return aff, pool
+
+
+def list_models(*, session: Session, affordance: str, role: str, limit: int, offset: int):
+    """A pool's models, heaviest first, with logic form and REQUIRES values."""
+    aff, pool = _pool(session, affordance, role)
+    loaded = load(session, aff)
+    weights = loaded.belief.model_weights(role).reshape(-1)
+    order = np.lexsort((np.arange(len(weights)), -weights))
+    page = order[offset:offset + limit]
+    ids = dict(session.execute(select(Model.flat_index, Model.id).where(
+        Model.pool_id == pool.id, Model.flat_index.in_([int(i) for i in page]))).all())
+    space = loaded.belief.space(role)
+    items = []
+    for index in page:
+        model = space.model(int(index))
+        items.append(ModelRead(id=ids[int(index)], affordance=aff.name, role=role,
+                               flat_index=int(index), logic=model.logic(aff.name),
+                               requires={k: list(v) for k, v in model.constraints.items()},
+                               weight=float(weights[index])))
+    return items, len(weights)
+
+
+def pool_history(*, session: Session, affordance: str, role: str) -> list[HistoryPoint]:
+    _, pool = _pool(session, affordance, role)
+    rows = session.scalars(select(PoolHistory).where(PoolHistory.pool_id == pool.id)
+                           .order_by(PoolHistory.id)).all()
+    return [HistoryPoint.model_validate(r) for r in rows]
+

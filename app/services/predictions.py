@@ -1,0 +1,69 @@
+"""Predictions: which objects (and pairs) afford what, how certain, and why."""
+
+from __future__ import annotations
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.schemas.predictions import (
+    AffordancePrediction,
+    ObjectPrediction,
+    PairPrediction,
+    PredictIn,
+    PredictRead,
+)
+from app.services.beliefs import current_universe, load_all
+from graph.errors import InvalidReference
+from graph.learning_store import object_codes
+from graph.models import Environment, Object
+from graph.repositories.common import get_node_by_name
+from learning.errors import LearningError
+from learning.explanations import explain, explain_pair
+from learning.voting import label
+
+__all__ = ["predict"]
+
+
+def _candidates(session: Session, data: PredictIn, universe):
+    if data.environment is not None:
+        environment = get_node_by_name(session, Environment, data.environment, field="environment")
+        objects = session.scalars(select(Object).where(Object.environment_id == environment.id)
+                                  .order_by(Object.id)).all()
+        return [o.name for o in objects], [o.id for o in objects], object_codes(universe, objects)
+    assert data.objects is not None
+    try:
+        codes = universe.encode_many([dict(o.properties) for o in data.objects])
+    except LearningError as error:
+        raise InvalidReference(error.detail, field=error.field) from error
+    return [o.name for o in data.objects], [None] * len(data.objects), codes
+
+
+def predict(*, session: Session, data: PredictIn) -> PredictRead:
+    universe = current_universe(session)
+    names, ids, codes = _candidates(session, data, universe)
+    results = []
+    for name, loaded in load_all(session, data.affordances).items():
+        belief = loaded.belief
+        certainty = belief.role_vote("tool", codes)
+        labels = label(certainty, data.threshold)
+        objects = [ObjectPrediction(
+            name=n, object_id=i, certainty=float(c), affords=bool(a),
+            explanation=explain(belief, codes[k], role="tool", threshold=data.threshold).text)
+            for k, (n, i, c, a) in enumerate(zip(names, ids, certainty, labels))]
+        pairs = []
+        if belief.two_role and len(codes) > 1:
+            votes = belief.vote_pairs(codes, codes)
+            np.fill_diagonal(votes, -1.0)
+            order = np.argsort(-votes, axis=None, kind="stable")[: data.top_pairs]
+            for flat in order:
+                t, a = divmod(int(flat), len(codes))
+                if t == a:
+                    continue
+                why = explain_pair(belief, codes[t], codes[a], threshold=data.threshold)
+                pairs.append(PairPrediction(tool=names[t], affected=names[a],
+                                            certainty=float(votes[t, a]),
+                                            affords=why.affords, explanation=why.text))
+        results.append(AffordancePrediction(affordance=name, roles=list(belief.roles),
+                                            objects=objects, pairs=pairs))
+    return PredictRead(threshold=data.threshold, affordances=results)

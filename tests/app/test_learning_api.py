@@ -1,0 +1,223 @@
+"""The learning workflow over HTTP: generate, select, claim, outcome (idempotent), predict,
+and the stored posterior against the learning core's replay of the same evidence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.services.beliefs import current_universe, load
+from graph.models import Action, Affordance
+from learning.pools import Demonstration, Outcome
+from learning.replay import replay
+from tests import rules
+from tests.factories import assert_problem, counts
+
+AFFORDANCES = {"carry": ("tool",), "place": ("tool",), "stack": ("tool", "affected"),
+               "insert": ("tool", "affected")}
+
+
+def _objects(client, environment):
+    page = client.get("/objects", params={"environment": environment, "limit": 1000}).json()
+    return {o["id"]: o for o in page["items"]}
+
+
+def _run_outcome(client, experiment, objects, key=None):
+    tool = objects[experiment["tool_id"]]["properties"]
+    affected = objects[experiment["affected_id"]]["properties"] if experiment["affected_id"] else None
+    success = rules.outcome(experiment["affordance"], tool, affected)
+    headers = {"Idempotency-Key": key} if key else {}
+    return client.post(f"/experiments/{experiment['id']}/outcome",
+                       json={"actor": "pr2", "success": success}, headers=headers)
+
+
+def test_generate_reports_counts_per_pool(client):
+    response = client.post("/hypotheses/generate", json={})
+    assert response.status_code == 200, response.text
+    pools = {(p["affordance"], p["role"]): p for p in response.json()["pools"]}
+    assert set(pools) == {("carry", "tool"), ("place", "tool"), ("stack", "tool"),
+                          ("stack", "affected"), ("stack", "relation"), ("insert", "tool"),
+                          ("insert", "affected"), ("insert", "relation")}
+    carry = pools[("carry", "tool")]
+    assert carry["power_set"] == 2 ** 52 and carry["consistent"] == carry["size"] == 4
+    assert carry["salient_super_set"] > carry["consistent"]
+    assert client.get("/pools").json() == response.json()["pools"]
+    models = client.get("/pools/carry/tool/models").json()
+    assert models["total"] == 4
+    assert all(m["weight"] == pytest.approx(0.25) for m in models["items"])
+    logic = {m["logic"] for m in models["items"]}
+    assert "(size=small ∨ size=medium) ∧ (weight=light ∨ weight=medium) ⇒ carry" in logic
+    assert client.get("/pools/carry/tool/history").json()[0]["event"] == "generated"
+
+
+def test_select_claim_outcome_updates_the_posterior(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    toy = _objects(client, "toy")
+    [experiment] = client.post("/experiments/select", json={"environment": "toy", "k": 1}).json()
+    assert experiment["status"] == "proposed" and experiment["gain"] > 0.5
+    assert experiment["informs"] == ["carry/tool"]
+    # An outcome before the claim is refused.
+    assert_problem(_run_outcome(client, experiment, toy), 409, "experiment_id")
+    claimed = client.post(f"/experiments/{experiment['id']}/claim", json={"actor": "pr2"})
+    assert claimed.status_code == 200 and claimed.json()["claimed_by"] == "pr2"
+    assert_problem(client.post(f"/experiments/{experiment['id']}/claim",
+                               json={"actor": "human-teleop"}), 409, "experiment_id")
+    before = client.get("/pools").json()[0]
+    done = _run_outcome(client, experiment, toy, key="k-1")
+    assert done.status_code == 200, done.text
+    after = client.get("/pools").json()[0]
+    assert after["entropy_bits"] < before["entropy_bits"] and after["evidence"] == 1
+    action = client.get(f"/actions/{done.json()['action_id']}").json()
+    assert action["source"] == "experiment" and action["actor"] == "pr2"
+    assert client.get(f"/experiments/{experiment['id']}").json()["status"] == "done"
+    history = client.get("/pools/carry/tool/history").json()
+    assert [h["event"] for h in history] == ["generated", "outcome"]
+    assert history[1]["experiment_id"] == experiment["id"]
+
+
+def test_idempotent_outcome(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    toy = _objects(client, "toy")
+    [experiment] = client.post("/experiments/select", json={"environment": "toy"}).json()
+    client.post(f"/experiments/{experiment['id']}/claim", json={"actor": "pr2"})
+    first = _run_outcome(client, experiment, toy, key="same-key")
+    assert first.status_code == 200
+    actions = counts(client)["/actions"]
+    for _ in range(9):
+        again = _run_outcome(client, experiment, toy, key="same-key")
+        assert again.status_code == 200 and again.json() == first.json()
+    assert counts(client)["/actions"] == actions
+    assert client.get("/pools").json()[0]["evidence"] == 1
+    different = client.post(f"/experiments/{experiment['id']}/outcome",
+                            json={"actor": "pr2", "success": not first.json()["pools"] and True,
+                                  "effects": {"note": "other"}},
+                            headers={"Idempotency-Key": "same-key"})
+    assert_problem(different, 422, "Idempotency-Key")
+    # Without the key, a second outcome for a closed experiment is a conflict.
+    assert_problem(_run_outcome(client, experiment, toy), 409, "experiment_id")
+
+
+def _replayed_posterior(session, name):
+    """The learning core's replay of the evidence stored in the graph."""
+    from sqlalchemy import select
+
+    from graph.learning_store import object_codes
+
+    universe = current_universe(session)
+    affordance = session.scalars(select(Affordance).where(Affordance.name == name)).one()
+    demos, outcomes = [], []
+    for action in session.scalars(select(Action).where(Action.affordance_id == affordance.id)
+                                  .order_by(Action.id)):
+        objs = [action.tool] + ([action.affected] if action.affected else [])
+        codes = object_codes(universe, objs)
+        affected = codes[1] if len(codes) > 1 else None
+        if action.source == "demonstration":
+            demos.append(Demonstration(name, codes[0], affected))
+        else:
+            outcomes.append(Outcome(name, codes[0], affected, action.success))
+    beliefs = replay(universe, {name: AFFORDANCES[name]}, demos, outcomes, epsilon=0.05)
+    return beliefs[name], affordance
+
+
+def test_end_to_end_learning_then_transfer(client, session):
+    """Demonstrations → hypotheses → experiments with table lookups until the stopping rule
+    → predictions for breakfast; the stored posterior equals the core's replay."""
+    assert client.post("/hypotheses/generate", json={}).status_code == 200
+    toy = _objects(client, "toy")
+    done = 0
+    for _ in range(80):
+        [experiment] = client.post("/experiments/select", json={"environment": "toy"}).json()
+        if experiment["gain"] < 0.01:
+            break
+        claimed = client.get("/experiments/next", params={"actor": "pr2"})
+        assert claimed.status_code == 200
+        assert _run_outcome(client, claimed.json(), toy).status_code == 200
+        done += 1
+    else:
+        pytest.fail("the stopping rule was not reached in 80 experiments")
+    assert 5 <= done < 80
+
+    for name in AFFORDANCES:
+        replayed, affordance = _replayed_posterior(session, name)
+        stored = load(session, affordance).belief
+        for role in stored.pool_names():
+            np.testing.assert_allclose(stored.model_weights(role), replayed.model_weights(role),
+                                       atol=1e-12, rtol=0)
+
+    prediction = client.post("/predictions", json={"environment": "breakfast"}).json()
+    carry = next(a for a in prediction["affordances"] if a["affordance"] == "carry")
+    verdict = {o["name"]: o for o in carry["objects"]}
+    assert not verdict["Cereal Box"]["affords"] and "size=large" in verdict["Cereal Box"]["explanation"]
+    assert not verdict["Marmalade Glass"]["affords"]
+    assert "weight=heavy" in verdict["Marmalade Glass"]["explanation"]
+    assert verdict["Apple"]["affords"]
+    stack = next(a for a in prediction["affordances"] if a["affordance"] == "stack")
+    assert stack["pairs"] and stack["pairs"][0]["certainty"] >= stack["pairs"][-1]["certainty"]
+
+
+def test_predictions_for_ad_hoc_objects_and_bad_input(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    mug = {"size": "medium", "weight": "medium", "color": "white", "material": "ceramic",
+           "rigidity": "hard", "concavity": "high", "surface": "smooth", "shape": "cylinder"}
+    response = client.post("/predictions", json={"objects": [{"name": "mug", "properties": mug}]})
+    assert response.status_code == 200, response.text
+    [carry] = response.json()["affordances"]
+    assert carry["objects"][0]["name"] == "mug" and carry["objects"][0]["object_id"] is None
+    before = counts(client)
+    assert_problem(client.post("/predictions", json={
+        "objects": [{"name": "mug", "properties": {**mug, "size": "huge"}}]}), 422,
+        "objects.0.size")
+    assert_problem(client.post("/predictions", json={"environment": "mars"}), 404, "environment")
+    assert_problem(client.post("/predictions", json={}), 422)
+    assert_problem(client.post("/predictions", json={"environment": "toy", "threshold": 0}),
+                   422, "threshold")
+    assert_problem(client.post("/predictions", json={"environment": "toy",
+                                                     "affordances": ["stack"]}), 409,
+                   "affordances.0")
+    assert counts(client) == before
+
+
+@pytest.mark.parametrize("body, status, field", [
+    ({"threshold": 0}, 422, "threshold"),
+    ({"threshold": 1.5}, 422, "threshold"),
+    ({"epsilon": 0.5}, 422, "epsilon"),
+    ({"epsilon": -0.1}, 422, "epsilon"),
+    ({"affordances": ["fly"]}, 404, "affordances.0"),
+])
+def test_bad_generation_requests_write_nothing(client, body, status, field):
+    before = client.get("/pools").json()
+    assert_problem(client.post("/hypotheses/generate", json=body), status, field)
+    assert client.get("/pools").json() == before
+
+
+def test_bad_demonstrations_write_nothing(client):
+    before = counts(client)
+    good = {"affordance": "carry", "actor": "human-teleop", "environment": "toy",
+            "tool": "Red Cube"}
+    assert_problem(client.post("/demonstrations", json={**good, "affected": "Toy Box"}), 422,
+                   "affected_id")
+    assert_problem(client.post("/demonstrations", json={**good, "tool": "Unicorn"}), 404, "tool")
+    assert_problem(client.post("/demonstrations", json={**good, "environment": "mars"}), 404,
+                   "environment")
+    assert_problem(client.post("/demonstrations", json={**good, "affordance": "fly"}), 404,
+                   "affordance")
+    assert_problem(client.post("/demonstrations", json={"items": [
+        good, {**good, "affordance": "stack"}]}), 422, "items.1.affected_id")
+    assert counts(client) == before
+    made = client.post("/demonstrations", json={"items": [good, good]})
+    assert made.status_code == 201 and len(made.json()) == 2
+    assert counts(client)["/actions"] == before["/actions"] + 2
+
+
+def test_select_needs_hypotheses_and_a_known_environment(client):
+    assert_problem(client.post("/experiments/select", json={"environment": "toy"}), 409,
+                   "affordances")
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    assert_problem(client.post("/experiments/select", json={"environment": "mars"}), 404,
+                   "environment")
+    assert_problem(client.post("/experiments/select", json={"environment": "toy", "k": 0}), 422,
+                   "k")
+    ideal = client.post("/experiments/select", json={"environment": "toy", "mode": "ideal"})
+    assert ideal.status_code == 201
+    [request] = ideal.json()
+    assert request["tool_id"] is None and set(request["ideal"]["properties"]["tool"]) >= {"size"}
