@@ -29,9 +29,18 @@ __all__ = [
 ]
 
 
+_READS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+
 def get_session(request: Request) -> Iterator[Session]:
-    """One session per request; whatever a service did not commit is rolled back."""
-    session = request.app.state.sessionmaker()
+    """One session per request; whatever a service did not commit is rolled back.
+
+    Requests that may write get a write session: on SQLite its transaction takes the
+    write lock at BEGIN, so concurrent writers wait for each other (busy timeout)
+    instead of failing when a read transaction would upgrade to a write.
+    """
+    makers = request.app.state
+    session = (makers.sessionmaker if request.method in _READS else makers.write_sessionmaker)()
     try:
         yield session
     finally:
@@ -42,7 +51,7 @@ SessionDep = Annotated[Session, Depends(get_session)]
 
 
 def get_write_session(request: Request) -> Iterator[Session]:
-    """A session for writers that must not interleave (SQLite: BEGIN IMMEDIATE)."""
+    """A write session whatever the method (``GET /experiments/next`` claims)."""
     session = request.app.state.write_sessionmaker()
     try:
         yield session

@@ -380,5 +380,6 @@ class IdempotencyKey(Base):
     scope: Mapped[str] = mapped_column(String(128))
     request_hash: Mapped[str] = mapped_column(String(64))
     status_code: Mapped[int]
-    response: Mapped[dict[str, Any]] = mapped_column()
+    #: The response body exactly as first sent, so that replays are byte-identical.
+    response: Mapped[str] = mapped_column(Text)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)

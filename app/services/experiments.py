@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import json
 from datetime import timedelta
-from typing import Any
 
 from sqlalchemy import and_, or_, select
 from sqlalchemy.exc import IntegrityError
@@ -143,7 +142,7 @@ def _hash(experiment_id: int, data: OutcomeIn) -> str:
     return hashlib.sha256(body.encode()).hexdigest()
 
 
-def _replayed(session: Session, key: str, digest: str) -> tuple[int, dict[str, Any]] | None:
+def _replayed(session: Session, key: str, digest: str) -> tuple[int, str] | None:
     stored = session.get(IdempotencyKey, key)
     if stored is None:
         return None
@@ -154,11 +153,11 @@ def _replayed(session: Session, key: str, digest: str) -> tuple[int, dict[str, A
 
 
 def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
-                   key: str | None) -> tuple[int, dict[str, Any]]:
+                   key: str | None) -> tuple[int, str]:
     """Record an outcome in one transaction: the action, the posterior update and pruning,
     the history points, the closed experiment and the idempotency record.
 
-    Returns (status code, response body); a replayed key returns the first response.
+    Returns (status code, JSON body); a replayed key returns the first body, byte for byte.
     """
     digest = _hash(experiment_id, data)
     if key is not None:
@@ -166,7 +165,7 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
         if first is not None:
             return first
         session.add(IdempotencyKey(key=key, scope=f"outcome:{experiment_id}", request_hash=digest,
-                                   status_code=0, response={}))
+                                   status_code=0, response=""))
         try:
             session.flush()
         except IntegrityError:
@@ -208,7 +207,7 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
     body = OutcomeRead(
         experiment=experiment_read(experiment), action_id=action.id,
         pools=[{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
-               for s in loaded.belief.summaries()]).model_dump(mode="json")
+               for s in loaded.belief.summaries()]).model_dump_json()
     if key is not None:
         stored = session.get(IdempotencyKey, key)
         stored.status_code, stored.response = 200, body

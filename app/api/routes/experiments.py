@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response, status
-from fastapi.responses import JSONResponse
 
 from app.deps import PathId, SessionDep, WriteSessionDep
 from app.schemas.common import Name
@@ -44,15 +43,15 @@ def read(experiment_id: PathId, session: SessionDep) -> ExperimentRead:
 
 
 @router.post("/{experiment_id}/claim", summary="Take an experiment under a lease")
-def claim(experiment_id: PathId, data: ClaimIn, session: WriteSessionDep) -> ExperimentRead:
+def claim(experiment_id: PathId, data: ClaimIn, session: SessionDep) -> ExperimentRead:
     return service.claim(session=session, experiment_id=experiment_id, actor=data.actor,
                          ttl=data.ttl_seconds)
 
 
 @router.post("/{experiment_id}/outcome", response_model=OutcomeRead,
              summary="Record the outcome: action, posterior update and history in one transaction")
-def outcome(experiment_id: PathId, data: OutcomeIn, session: WriteSessionDep,
-            idempotency_key: IdempotencyKey = None) -> JSONResponse:
+def outcome(experiment_id: PathId, data: OutcomeIn, session: SessionDep,
+            idempotency_key: IdempotencyKey = None) -> Response:
     code, body = service.record_outcome(session=session, experiment_id=experiment_id, data=data,
                                         key=idempotency_key)
-    return JSONResponse(body, status_code=code)
+    return Response(body, status_code=code, media_type="application/json")
