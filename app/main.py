@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from importlib.metadata import PackageNotFoundError, version
@@ -16,18 +17,23 @@ from app.api.routes import (
     affordances,
     demonstrations,
     environments,
+    evaluation,
     experiments,
     health,
     hypotheses,
     objects,
     predictions,
     property_schema,
+    runs,
 )
 from app.config import Settings, get_settings
 from app.errors import install_error_handlers
+from app.services.runs import launch_worker
 from graph.db import make_engine, make_sessionmaker
 
 __all__ = ["create_app"]
+
+log = logging.getLogger("akg")
 
 DESCRIPTION = """\
 The causal affordance knowledge graph: objects and their property values, the
@@ -43,6 +49,22 @@ def _version() -> str:
         return "0+unknown"
 
 
+def _recover_runs(app: FastAPI) -> None:
+    """Runs whose worker died while no server watched are marked interrupted at start."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    from app.services.runs import mark_stale_runs
+
+    try:
+        with app.state.write_sessionmaker() as session:
+            count = mark_stale_runs(session=session)
+    except SQLAlchemyError as error:  # not migrated yet: /ready says so
+        log.warning("could not check for interrupted runs: %s", error)
+        return
+    if count:
+        log.warning("marked %d interrupted run(s); POST /runs/{id}/resume to continue", count)
+
+
 def create_app(settings: Settings | None = None, *, engine: Engine | None = None) -> FastAPI:
     """Build the service; pass ``engine`` to share one (tests), else one is made from settings."""
     settings = settings or get_settings()
@@ -50,7 +72,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     engine = engine or make_engine(settings.database_url)
 
     @asynccontextmanager
-    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        if owns_engine:
+            _recover_runs(app)
         yield
         if owns_engine:
             engine.dispose()
@@ -62,8 +86,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)
     app.state.write_sessionmaker = make_sessionmaker(engine, immediate=True)
+    app.state.launch_worker = launch_worker
     install_error_handlers(app)
     for module in (health, property_schema, environments, objects, affordances, actors, actions,
-                   demonstrations, hypotheses, experiments, predictions):
+                   demonstrations, hypotheses, experiments, predictions, evaluation, runs):
         app.include_router(module.router)
     return app

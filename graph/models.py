@@ -57,6 +57,9 @@ __all__ = [
     "IdempotencyKey",
     "POOL_ROLES",
     "EXPERIMENT_STATUSES",
+    "GroundTruth",
+    "Run",
+    "RUN_STATUSES",
 ]
 
 NAMING_CONVENTION = {
@@ -362,6 +365,8 @@ class Experiment(Base):
     claimed_by_id: Mapped[int | None] = mapped_column(ForeignKey("actor.id", ondelete="RESTRICT"))
     lease_expires_at: Mapped[datetime | None]
     action_id: Mapped[int | None] = mapped_column(ForeignKey("action.id", ondelete="RESTRICT"))
+    run_id: Mapped[int | None] = mapped_column(ForeignKey("run.id", ondelete="SET NULL"),
+                                               index=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
 
@@ -383,3 +388,63 @@ class IdempotencyKey(Base):
     #: The response body exactly as first sent, so that replays are byte-identical.
     response: Mapped[str] = mapped_column(Text)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+RUN_STATUSES = ("queued", "running", "done", "cancelled", "interrupted", "failed")
+
+
+class GroundTruth(Base):
+    """Whether an object (or a tool on an affected object) really affords an affordance,
+    as measured (rate of success over trials), for the table executor and evaluations."""
+
+    __tablename__ = "ground_truth"
+    __table_args__ = (
+        UniqueConstraint("affordance_id", "tool_id", "affected_id"),
+        Index("ix_ground_truth_tool_id", "tool_id"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    affordance_id: Mapped[int] = mapped_column(ForeignKey("affordance.id", ondelete="CASCADE"))
+    tool_id: Mapped[int] = mapped_column(ForeignKey("object.id", ondelete="CASCADE"))
+    affected_id: Mapped[int | None] = mapped_column(ForeignKey("object.id", ondelete="CASCADE"))
+    label: Mapped[bool]
+    rate: Mapped[float | None]
+    source: Mapped[str] = mapped_column(String(64), default="")
+
+
+class Run(Base):
+    """A background learning run: its settings, progress and result live here, so a run
+    outlives the process that started it."""
+
+    __tablename__ = "run"
+    __table_args__ = (
+        CheckConstraint(
+            "status IN ('queued', 'running', 'done', 'cancelled', 'interrupted', 'failed')",
+            name="status"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    environment_id: Mapped[int] = mapped_column(ForeignKey("environment.id", ondelete="RESTRICT"))
+    actor_id: Mapped[int] = mapped_column(ForeignKey("actor.id", ondelete="RESTRICT"))
+    strategy: Mapped[str] = mapped_column(String(32))
+    executor: Mapped[str] = mapped_column(String(32))
+    max_experiments: Mapped[int]
+    min_gain: Mapped[float]
+    noise: Mapped[float] = mapped_column(default=0.0)
+    seed: Mapped[int] = mapped_column(default=0)
+    status: Mapped[str] = mapped_column(String(16), default="queued")
+    cancel_requested: Mapped[bool] = mapped_column(default=False)
+    experiments_done: Mapped[int] = mapped_column(default=0)
+    last_gain: Mapped[float | None]
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSONDocument)
+    error: Mapped[str | None] = mapped_column(Text)
+    worker_pid: Mapped[int | None]
+    worker_host: Mapped[str | None] = mapped_column(String(255))
+    #: Pause between experiments (to watch a run, or to let robots share the queue).
+    pace_seconds: Mapped[float] = mapped_column(default=0.0)
+    heartbeat_at: Mapped[datetime | None]
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+    environment: Mapped[Environment] = relationship(lazy="joined")
+    actor: Mapped[Actor] = relationship(lazy="joined")

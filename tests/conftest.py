@@ -65,6 +65,10 @@ def app(engine: Engine, sessions: sessionmaker[Session]):
     app = create_app(Settings(database_url=str(engine.url)), engine=engine)
     app.state.sessionmaker = sessions
     app.state.write_sessionmaker = sessions
+    # The test's data is uncommitted, so a worker process could not see it: in-process
+    # tests record the launch instead (tests/app/test_runs.py runs real workers).
+    app.state.launched = []
+    app.state.launch_worker = lambda url, run_id: app.state.launched.append(run_id) or 0
     return app
 
 

@@ -46,7 +46,8 @@ def experiment_read(e: Experiment) -> ExperimentRead:
         lease_expires_at=e.lease_expires_at, action_id=e.action_id, created_at=e.created_at)
 
 
-def select_experiments(*, session: Session, data: SelectIn) -> list[ExperimentRead]:
+def select_experiments(*, session: Session, data: SelectIn,
+                       run_id: int | None = None) -> list[ExperimentRead]:
     """Rank candidate experiments with a strategy and store the top ``k`` as proposed."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     loaded = load_all(session, data.affordances)
@@ -76,6 +77,8 @@ def select_experiments(*, session: Session, data: SelectIn) -> list[ExperimentRe
                 strategy=data.strategy, mode="available", gain=choice.gain,
                 p_success=choice.p_success, informs=list(choice.informs),
                 belief_version=loaded[choice.affordance].row.version))
+    for experiment in created:
+        experiment.run_id = run_id
     session.add_all(created)
     session.commit()
     return [experiment_read(e) for e in created]

@@ -40,7 +40,7 @@ def test_migrate_then_load_data_twice(backend, tmp_path):
         url = _url_for(engine)
         migrated = _akg("migrate", url=url)
         assert migrated.returncode == 0, migrated.stderr
-        assert "revision 0002" in migrated.stdout
+        assert "revision 0003" in migrated.stdout
         first = _akg("load-data", url=url)
         assert first.returncode == 0, first.stderr
         assert "objects" in first.stdout and "created  47" in first.stdout

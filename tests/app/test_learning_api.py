@@ -221,3 +221,62 @@ def test_select_needs_hypotheses_and_a_known_environment(client):
     assert ideal.status_code == 201
     [request] = ideal.json()
     assert request["tool_id"] is None and set(request["ideal"]["properties"]["tool"]) >= {"size"}
+
+
+def test_ground_truth_and_evaluations(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    objects = client.get("/objects", params={"environment": "breakfast", "limit": 100}).json()["items"]
+    labels = [{"affordance": "carry", "tool": o["name"], "label": rules.carry(o["properties"])}
+              for o in objects]
+    assert client.put("/ground-truth", json={"environment": "breakfast",
+                                             "labels": labels}).json() == {"written": len(labels)}
+    # Writing again replaces rather than duplicates.
+    assert client.put("/ground-truth", json={"environment": "breakfast",
+                                             "labels": labels}).status_code == 200
+    stored = client.get("/ground-truth", params={"environment": "breakfast"}).json()
+    assert len(stored) == len(labels)
+    [result] = client.post("/evaluations", json={"environment": "breakfast"}).json()["results"]
+    assert result["cases"] == len(labels) and result["environment"] == "breakfast"
+    assert result["correct"] == result["true_positive"] + result["true_negative"]
+    given = client.post("/evaluations", json={"environment": "breakfast",
+                                              "labels": labels[:3]}).json()["results"]
+    assert given[0]["cases"] == 3
+    before = counts(client)
+    assert_problem(client.put("/ground-truth", json={"environment": "breakfast", "labels": [
+        labels[0], {**labels[1], "affected": "Tray"}]}), 422, "labels.1.affected")
+    assert_problem(client.put("/ground-truth", json={"environment": "breakfast", "labels": [
+        {**labels[0], "tool": "Unicorn"}]}), 404, "labels.0.tool")
+    assert_problem(client.post("/evaluations", json={"environment": "toy"}), 422, "labels")
+    assert counts(client) == before
+
+
+def test_runs_are_validated_and_recorded(client, app):
+    assert_problem(client.post("/runs", json={"environment": "mars"}), 404, "environment")
+    assert_problem(client.post("/runs", json={"environment": "toy", "noise": 0.7}), 422, "noise")
+    assert_problem(client.post("/runs", json={"environment": "toy", "executor": "sim"}), 422,
+                   "executor")
+    started = client.post("/runs", json={"environment": "toy", "max_experiments": 5})
+    assert started.status_code == 202 and started.json()["status"] == "queued"
+    assert app.state.launched == [started.json()["id"]]
+    cancelled = client.post(f"/runs/{started.json()['id']}/cancel").json()
+    assert cancelled["status"] == "cancelled"
+    assert_problem(client.get("/runs/999999"), 404, "run_id")
+
+
+def test_continual_learning_in_a_transfer_environment(client):
+    """Experiments and demonstrations in breakfast update the pools learned in toy."""
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    before = client.get("/pools").json()[0]
+    breakfast = _objects(client, "breakfast")
+    [e] = client.post("/experiments/select", json={"environment": "breakfast"}).json()
+    assert breakfast[e["tool_id"]]["environment"] == "breakfast"
+    client.post(f"/experiments/{e['id']}/claim", json={"actor": "pr2"})
+    assert _run_outcome(client, e, breakfast).status_code == 200
+    after = client.get("/pools").json()[0]
+    assert after["evidence"] == before["evidence"] + 1
+    assert after["entropy_bits"] < before["entropy_bits"]
+    demo = client.post("/demonstrations", json={"affordance": "carry", "actor": "human-teleop",
+                                                 "environment": "breakfast", "tool": "Apple"})
+    assert demo.status_code == 201
+    regenerated = client.post("/hypotheses/generate", json={"affordances": ["carry"]}).json()
+    assert regenerated["replayed_outcomes"] == {"carry": 1}

@@ -1,0 +1,45 @@
+"""Schemas of background learning runs."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import Field
+
+from app.schemas.common import Name, ReadSchema, Schema
+
+__all__ = ["RunIn", "RunRead"]
+
+
+class RunIn(Schema):
+    environment: Name
+    actor: Name = Field("pr2", description="The robot the run's experiments are recorded for.")
+    strategy: Literal["info_gain", "random", "linear"] = "info_gain"
+    executor: Literal["table"] = Field("table", description="table: stored ground truth.")
+    max_experiments: int = Field(50, ge=1, le=100_000)
+    min_gain: float = Field(0.01, ge=0, le=1, allow_inf_nan=False)
+    noise: float = Field(0.0, ge=0, le=0.5, allow_inf_nan=False,
+                         description="table executor: probability of flipping an outcome.")
+    seed: int = Field(0, ge=0, le=2**31 - 1)
+    pace_seconds: float = Field(0.0, ge=0, le=60, allow_inf_nan=False)
+
+
+class RunRead(ReadSchema):
+    id: int
+    environment: str
+    actor: str
+    strategy: str
+    executor: str
+    max_experiments: int
+    min_gain: float
+    noise: float
+    seed: int
+    status: str
+    cancel_requested: bool
+    experiments_done: int
+    last_gain: float | None
+    result: dict[str, Any] | None
+    error: str | None
+    created_at: datetime
+    updated_at: datetime

@@ -1,0 +1,135 @@
+"""Ground-truth labels per object (and pair) and evaluations of predictions against them."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session, aliased
+
+from app.schemas.evaluation import AccuracyRead, EvaluateIn, EvaluateRead, GroundTruthIn, LabelIn, LabelRead
+from app.services.beliefs import current_universe, load_all
+from graph.errors import GraphError, InvalidReference, NodeNotFound
+from graph.learning_store import object_codes
+from graph.models import Affordance, Environment, GroundTruth, Object
+from graph.repositories.common import get_node_by_name
+
+__all__ = ["store_labels", "list_labels", "evaluate", "labels_by_id"]
+
+
+def _objects(session: Session, environment: Environment) -> dict[str, Object]:
+    return {o.name: o for o in session.scalars(
+        select(Object).where(Object.environment_id == environment.id))}
+
+
+def _resolve(session: Session, environment: Environment, labels: Sequence[LabelIn]):
+    objects = _objects(session, environment)
+    affordances = {a.name: a for a in session.scalars(select(Affordance))}
+    out = []
+    for i, item in enumerate(labels):
+        at = f"labels.{i}"
+        affordance = affordances.get(item.affordance)
+        if affordance is None:
+            raise NodeNotFound(f"No affordance named {item.affordance!r}.", field=f"{at}.affordance")
+        two = "affected" in affordance.roles
+        if two != (item.affected is not None):
+            raise InvalidReference(f"{item.affordance!r} has roles {affordance.roles}.",
+                                   field=f"{at}.affected")
+        for field, name in (("tool", item.tool), ("affected", item.affected)):
+            if name is not None and name not in objects:
+                raise NodeNotFound(f"No object {name!r} in {environment.name!r}.",
+                                   field=f"{at}.{field}")
+        tool = objects[item.tool]
+        affected = objects[item.affected] if item.affected else None
+        if affected is not None and affected.id == tool.id:
+            raise InvalidReference("tool and affected must differ.", field=f"{at}.affected")
+        out.append((affordance, tool, affected, item))
+    return out
+
+
+def store_labels(*, session: Session, data: GroundTruthIn) -> int:
+    """Insert or replace labels, all or none; returns how many were written."""
+    environment = get_node_by_name(session, Environment, data.environment, field="environment")
+    try:
+        resolved = _resolve(session, environment, data.labels)
+    except GraphError:
+        session.rollback()
+        raise
+    for affordance, tool, affected, item in resolved:
+        row = session.scalars(select(GroundTruth).where(
+            GroundTruth.affordance_id == affordance.id, GroundTruth.tool_id == tool.id,
+            GroundTruth.affected_id.is_(None) if affected is None
+            else GroundTruth.affected_id == affected.id)).first()
+        if row is None:
+            row = GroundTruth(affordance_id=affordance.id, tool_id=tool.id,
+                              affected_id=affected.id if affected else None)
+            session.add(row)
+        row.label, row.rate, row.source = item.label, item.rate, data.source
+    session.commit()
+    return len(resolved)
+
+
+def _stored(session: Session, environment: Environment):
+    tool, affected = aliased(Object), aliased(Object)
+    return session.execute(
+        select(GroundTruth, Affordance.name, tool.name, affected.name)
+        .join(Affordance, GroundTruth.affordance_id == Affordance.id)
+        .join(tool, GroundTruth.tool_id == tool.id)
+        .outerjoin(affected, GroundTruth.affected_id == affected.id)
+        .where(tool.environment_id == environment.id)
+        .order_by(GroundTruth.id)).all()
+
+
+def list_labels(*, session: Session, environment: str) -> list[LabelRead]:
+    env = get_node_by_name(session, Environment, environment, field="environment")
+    return [LabelRead(affordance=a, tool=t, affected=x, label=row.label, rate=row.rate,
+                      source=row.source) for row, a, t, x in _stored(session, env)]
+
+
+def labels_by_id(session: Session, environment: Environment) -> dict[tuple, bool]:
+    """``(affordance name, tool id, affected id | None) -> label`` for an environment."""
+    return {(a, row.tool_id, row.affected_id): row.label
+            for row, a, _, _ in _stored(session, environment)}
+
+
+def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
+    environment = get_node_by_name(session, Environment, data.environment, field="environment")
+    if data.labels is not None:
+        cases = [(a.name, t.id, x.id if x else None, item.label)
+                 for a, t, x, item in _resolve(session, environment, data.labels)]
+    else:
+        cases = [(*key, label) for key, label in labels_by_id(session, environment).items()]
+    if not cases:
+        raise InvalidReference(f"No ground-truth labels for {environment.name!r}; give labels.",
+                               field="labels")
+    loaded = load_all(session, data.affordances)
+    objects = list(session.scalars(select(Object).where(Object.environment_id == environment.id)
+                                   .order_by(Object.id)))
+    index = {o.id: i for i, o in enumerate(objects)}
+    codes = object_codes(current_universe(session), objects)
+    by_affordance = defaultdict(list)
+    for name, tool, affected, label in cases:
+        if name in loaded:
+            by_affordance[name].append((tool, affected, label))
+    results = []
+    for name, items in sorted(by_affordance.items()):
+        belief = loaded[name].belief
+        tools = np.array([index[t] for t, _, _ in items])
+        if belief.two_role:
+            votes = belief.vote_pairs(codes, codes)
+            certainty = votes[tools, np.array([index[x] for _, x, _ in items])]
+        else:
+            certainty = belief.role_vote("tool", codes[tools])
+        predicted = certainty >= data.threshold
+        truth = np.array([label for _, _, label in items])
+        tp = int((predicted & truth).sum())
+        tn = int((~predicted & ~truth).sum())
+        fp = int((predicted & ~truth).sum())
+        fn = int((~predicted & truth).sum())
+        results.append(AccuracyRead(affordance=name, environment=environment.name,
+                                    cases=len(items), correct=tp + tn,
+                                    accuracy=(tp + tn) / len(items), true_positive=tp,
+                                    false_positive=fp, true_negative=tn, false_negative=fn))
+    return EvaluateRead(threshold=data.threshold, results=results)

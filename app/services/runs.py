@@ -1,0 +1,123 @@
+"""Background learning runs: created here, executed by a worker process (``app.worker``).
+
+A run's settings, progress and result are rows, so a run outlives the process that
+started it: a run whose worker stopped beating is marked ``interrupted`` (when a server
+starts, and whenever the run is read) and can be resumed.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+from datetime import timedelta
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.schemas.runs import RunIn, RunRead
+from graph.errors import NodeInUse
+from graph.models import Actor, Environment, Experiment, Run
+from graph.repositories.common import get_node, get_node_by_name
+from graph.types import utcnow
+
+__all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", "resume_run",
+           "mark_stale_runs", "STALE_SECONDS", "HOST"]
+
+#: A running run whose worker has not beaten for this long is taken as interrupted.
+STALE_SECONDS = float(os.environ.get("AKG_RUN_STALE_SECONDS", "15"))
+HOST = socket.gethostname()
+_ACTIVE = ("queued", "running")
+
+
+def run_read(run: Run) -> RunRead:
+    return RunRead(id=run.id, environment=run.environment.name, actor=run.actor.name,
+                   strategy=run.strategy, executor=run.executor,
+                   max_experiments=run.max_experiments, min_gain=run.min_gain, noise=run.noise,
+                   seed=run.seed, status=run.status, cancel_requested=run.cancel_requested,
+                   experiments_done=run.experiments_done, last_gain=run.last_gain,
+                   result=run.result, error=run.error, created_at=run.created_at,
+                   updated_at=run.updated_at)
+
+
+def create_run(*, session: Session, data: RunIn) -> Run:
+    environment = get_node_by_name(session, Environment, data.environment, field="environment")
+    actor = get_node_by_name(session, Actor, data.actor, field="actor")
+    run = Run(environment=environment, actor=actor, strategy=data.strategy,
+              executor=data.executor, max_experiments=data.max_experiments,
+              min_gain=data.min_gain, noise=data.noise, seed=data.seed,
+              pace_seconds=data.pace_seconds, heartbeat_at=utcnow())
+    session.add(run)
+    session.commit()
+    return run
+
+
+def launch_worker(database_url: str, run_id: int) -> int:
+    """Start the worker process of a run; returns its pid."""
+    env = {**os.environ, "AKG_DATABASE_URL": database_url}
+    process = subprocess.Popen([sys.executable, "-m", "app.worker", str(run_id)], env=env,
+                               stdin=subprocess.DEVNULL, start_new_session=True)
+    return process.pid
+
+
+def _dead(run: Run) -> bool:
+    if run.worker_pid and run.worker_host == HOST:
+        try:
+            os.kill(run.worker_pid, 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:
+            return False
+        # A zombie child of this process still answers kill(0); it has exited all the same.
+        try:
+            waited, _ = os.waitpid(run.worker_pid, os.WNOHANG)
+            return waited == run.worker_pid
+        except ChildProcessError:
+            pass
+    beat = run.heartbeat_at
+    return beat is None or utcnow() - beat > timedelta(seconds=STALE_SECONDS)
+
+
+def mark_stale_runs(*, session: Session) -> int:
+    """Mark active runs whose worker is gone as interrupted; returns how many."""
+    count = 0
+    for run in session.scalars(select(Run).where(Run.status.in_(_ACTIVE))):
+        if _dead(run):
+            run.status = "interrupted"
+            run.error = "the worker stopped before the run finished; POST /runs/{id}/resume"
+            count += 1
+    session.commit()
+    return count
+
+
+def read_run(*, session: Session, run_id: int) -> RunRead:
+    run = get_node(session, Run, run_id, field="run_id")
+    if run.status in _ACTIVE and _dead(run):
+        mark_stale_runs(session=session)
+        session.refresh(run)
+    run.experiments_done = session.scalar(
+        select(func.count()).select_from(Experiment)
+        .where(Experiment.run_id == run.id, Experiment.status == "done")) or 0
+    return run_read(run)
+
+
+def cancel_run(*, session: Session, run_id: int) -> RunRead:
+    run = get_node(session, Run, run_id, field="run_id")
+    if run.status not in _ACTIVE + ("interrupted",):
+        raise NodeInUse(f"Run {run_id} is {run.status}.", field="run_id")
+    run.cancel_requested = True
+    if run.status != "running":
+        run.status = "cancelled"
+    session.commit()
+    return run_read(run)
+
+
+def resume_run(*, session: Session, run_id: int) -> Run:
+    run = get_node(session, Run, run_id, field="run_id")
+    if run.status != "interrupted":
+        raise NodeInUse(f"Run {run_id} is {run.status}; only an interrupted run resumes.",
+                        field="run_id")
+    run.status, run.error, run.heartbeat_at = "queued", None, utcnow()
+    session.commit()
+    return run

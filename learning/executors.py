@@ -1,0 +1,66 @@
+"""Experiment executors behind one protocol: given an experiment, say what happened.
+
+``table`` looks outcomes up in measured ground-truth labels, optionally flipping each
+with seeded noise (for fast, exact benchmarks). The simulator adds ``sim``; robots that
+claim experiments over HTTP are the third way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from learning.errors import InvalidParameter, LearningError
+
+__all__ = ["Execution", "Executor", "TableExecutor", "MissingGroundTruth"]
+
+#: (affordance, tool key, affected key or None)
+Case = tuple[str, Any, Any]
+
+
+class MissingGroundTruth(LearningError):
+    """The table has no label for the experiment asked of it."""
+
+
+@dataclass(frozen=True)
+class Execution:
+    success: bool
+    effects: dict[str, Any] = field(default_factory=dict)
+
+
+class Executor(Protocol):
+    name: str
+
+    def execute(self, affordance: str, tool: Any, affected: Any = None) -> Execution:
+        """Carry out one experiment and report its outcome."""
+        ...
+
+
+@dataclass
+class TableExecutor:
+    """Outcomes from ground-truth labels; each flipped with probability ``noise``."""
+
+    labels: Mapping[Case, bool]
+    noise: float = 0.0
+    seed: int = 0
+    name: str = "table"
+    rng: np.random.Generator = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.noise, (int, float)) and 0 <= self.noise <= 0.5):
+            raise InvalidParameter(f"noise must be in [0, 0.5], not {self.noise!r}", field="noise")
+        self.rng = np.random.default_rng(self.seed)
+
+    def execute(self, affordance: str, tool: Any, affected: Any = None) -> Execution:
+        key = (affordance, tool, affected)
+        if key not in self.labels:
+            raise MissingGroundTruth(f"no ground truth for {affordance} of {tool!r}"
+                                     + (f" on {affected!r}" if affected is not None else ""),
+                                     field="executor")
+        truth = bool(self.labels[key])
+        flipped = bool(self.rng.random() < self.noise)
+        return Execution(truth != flipped, {"executor": "table", "label": truth,
+                                            "flipped": flipped})

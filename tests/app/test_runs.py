@@ -1,0 +1,149 @@
+"""Background learning runs in worker processes, against real server processes: a run
+reaches the stopping rule; a killed worker leaves an interrupted run (no half-applied
+outcome) that resumes; a cancelled run stops."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import time
+
+import httpx2 as httpx
+import numpy as np
+import pytest
+from sqlalchemy import func, select
+from sqlalchemy.orm import sessionmaker
+
+from app.migrate import upgrade
+from app.services.beliefs import load
+from app.services.bundled_data import load_bundled_data
+from graph.models import Action, Affordance, Belief, Experiment, Run
+from tests import rules
+from tests.app.servers import child_url, servers
+from tests.app.test_learning_api import _replayed_posterior
+from tests.backends import BACKENDS, fresh_database
+from tests.conftest import DATA_DIR
+
+
+def toy_labels(http) -> list[dict]:
+    objects = http.get("/objects", params={"environment": "toy", "limit": 1000}).json()["items"]
+    labels = []
+    for name, roles in (("carry", 1), ("place", 1), ("stack", 2), ("insert", 2)):
+        if roles == 1:
+            labels += [{"affordance": name, "tool": o["name"],
+                        "label": rules.outcome(name, o["properties"])} for o in objects]
+        else:
+            labels += [{"affordance": name, "tool": t["name"], "affected": a["name"],
+                        "label": rules.outcome(name, t["properties"], a["properties"])}
+                       for t, a in itertools.permutations(objects, 2)]
+    return labels
+
+
+@pytest.fixture(params=BACKENDS)
+def database(request, tmp_path):
+    with fresh_database(request.param, tmp_path) as (engine, _):
+        upgrade(engine)
+        with sessionmaker(bind=engine)() as session:
+            load_bundled_data(session=session, data_dir=DATA_DIR)
+        yield engine
+
+
+def _prepare(base):
+    with httpx.Client(base_url=base, timeout=30) as http:
+        written = http.put("/ground-truth", json={"environment": "toy", "labels": toy_labels(http)})
+        assert written.status_code == 200, written.text
+        assert http.post("/hypotheses/generate", json={}).status_code == 200
+
+
+def _wait(http, run_id, statuses, timeout=120):
+    deadline = time.monotonic() + timeout
+    while True:
+        run = http.get(f"/runs/{run_id}").json()
+        if run["status"] in statuses:
+            return run
+        assert time.monotonic() < deadline, run
+        time.sleep(0.2)
+
+
+def _consistent(engine):
+    """Every outcome applied whole: evidence counted once per experiment action, and the
+    stored posterior equals the replay of the recorded actions."""
+    with sessionmaker(bind=engine)() as session:
+        actions = session.scalar(select(func.count()).select_from(Action)
+                                 .where(Action.source == "experiment"))
+        evidence = session.scalar(select(func.sum(Belief.evidence)))
+        done = session.scalar(select(func.count()).select_from(Experiment)
+                              .where(Experiment.status == "done"))
+        assert actions == evidence == done
+        for affordance in session.scalars(select(Affordance)):
+            replayed, _ = _replayed_posterior(session, affordance.name)
+            stored = load(session, affordance).belief
+            for role in stored.pool_names():
+                np.testing.assert_allclose(stored.model_weights(role),
+                                           replayed.model_weights(role), atol=1e-9, rtol=0)
+        return actions
+
+
+@pytest.mark.slow
+def test_a_run_reaches_the_stopping_rule(database):
+    with servers(child_url(database), count=1) as [base]:
+        _prepare(base)
+        with httpx.Client(base_url=base, timeout=30) as http:
+            started = http.post("/runs", json={"environment": "toy", "max_experiments": 100})
+            assert started.status_code == 202, started.text
+            run = _wait(http, started.json()["id"], {"done", "failed"})
+            assert run["status"] == "done", run
+            assert run["result"]["reason"].startswith("stopping rule")
+            assert 5 <= run["experiments_done"] < 100
+            assert run["experiments_done"] == _consistent(database)
+            accuracy = http.post("/evaluations", json={"environment": "toy"}).json()["results"]
+            assert {a["affordance"] for a in accuracy} == {"carry", "place", "stack", "insert"}
+            carry = next(a for a in accuracy if a["affordance"] == "carry")
+            assert carry["accuracy"] == 1.0 and carry["cases"] == 9
+
+
+@pytest.mark.slow
+def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
+    url = child_url(database)
+    with servers(url, count=1) as [base]:
+        _prepare(base)
+        with httpx.Client(base_url=base, timeout=30) as http:
+            run = http.post("/runs", json={"environment": "toy", "max_experiments": 40,
+                                           "pace_seconds": 0.3}).json()
+            deadline = time.monotonic() + 60
+            while http.get(f"/runs/{run['id']}").json()["experiments_done"] < 3:
+                assert time.monotonic() < deadline
+                time.sleep(0.1)
+    # The server is gone; now the worker dies mid-run.
+    with sessionmaker(bind=database)() as session:
+        pid = session.get(Run, run["id"]).worker_pid
+    os.kill(pid, signal.SIGKILL)
+    time.sleep(0.5)
+    with servers(url, count=1) as [base]:
+        with httpx.Client(base_url=base, timeout=30) as http:
+            interrupted = http.get(f"/runs/{run['id']}").json()
+            assert interrupted["status"] == "interrupted", interrupted
+            done_before = _consistent(database)
+            assert done_before >= 3
+            resumed = http.post(f"/runs/{run['id']}/resume")
+            assert resumed.status_code == 202, resumed.text
+            final = _wait(http, run["id"], {"done", "failed"})
+            assert final["status"] == "done", final
+            assert _consistent(database) == final["experiments_done"] >= done_before
+
+
+@pytest.mark.slow
+def test_a_cancelled_run_stops(database):
+    with servers(child_url(database), count=1) as [base]:
+        _prepare(base)
+        with httpx.Client(base_url=base, timeout=30) as http:
+            run = http.post("/runs", json={"environment": "toy", "max_experiments": 100,
+                                           "pace_seconds": 0.2}).json()
+            time.sleep(0.6)
+            assert http.post(f"/runs/{run['id']}/cancel").status_code == 200
+            final = _wait(http, run["id"], {"cancelled", "done"})
+            assert final["status"] == "cancelled"
+            assert http.post(f"/runs/{run['id']}/cancel").status_code == 409
+            assert http.post(f"/runs/{run['id']}/resume").status_code == 409
+        _consistent(database)
