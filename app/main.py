@@ -18,6 +18,7 @@ from app.api.routes import (
     demonstrations,
     environments,
     evaluation,
+    events,
     experiments,
     health,
     hypotheses,
@@ -89,6 +90,6 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.launch_worker = launch_worker
     install_error_handlers(app)
     for module in (health, property_schema, environments, objects, affordances, actors, actions,
-                   demonstrations, hypotheses, experiments, predictions, evaluation, runs):
+                   demonstrations, hypotheses, experiments, predictions, evaluation, runs, events):
         app.include_router(module.router)
     return app

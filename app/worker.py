@@ -25,6 +25,7 @@ from app.services.evaluation import labels_by_id
 from app.services.runs import HOST
 from graph.db import make_engine, make_sessionmaker
 from graph.models import Experiment, Run
+from graph.repositories.events import emit
 from graph.types import utcnow
 from learning.executors import TableExecutor
 
@@ -46,6 +47,8 @@ def _finish(session: Session, run: Run, status: str, reason: str, error: str | N
     except Exception:  # the result is best effort when the run failed
         pools = []
     run.result = {"reason": reason, "experiments": run.experiments_done, "pools": pools}
+    emit(session, "run.finished", run=run.id, status=status, reason=reason,
+         experiments=run.experiments_done)
     session.commit()
 
 
@@ -99,6 +102,8 @@ def execute_run(sessions, run_id: int) -> str:
             run.heartbeat_at = utcnow()
             run.result = {"reason": "running", "experiments": run.experiments_done,
                           "pools": _pools(session)}
+            emit(session, "run.progress", run=run.id, experiments=run.experiments_done,
+                 last_gain=run.last_gain, pools=run.result["pools"])
             session.commit()
             pace = run.pace_seconds
         if pace:

@@ -60,6 +60,7 @@ __all__ = [
     "GroundTruth",
     "Run",
     "RUN_STATUSES",
+    "Event",
 ]
 
 NAMING_CONVENTION = {
@@ -448,3 +449,15 @@ class Run(Base):
 
     environment: Mapped[Environment] = relationship(lazy="joined")
     actor: Mapped[Actor] = relationship(lazy="joined")
+
+
+class Event(Base):
+    """Something that happened, for the ``/events`` stream: written in the transaction of
+    the change it reports, so every API process (and robot) sees the same sequence."""
+
+    __tablename__ = "event"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    kind: Mapped[str] = mapped_column(String(64), index=True)
+    payload: Mapped[dict[str, Any]] = mapped_column()
+    at: Mapped[datetime] = mapped_column(default=utcnow)

@@ -24,6 +24,7 @@ from graph.learning_store import append_history, object_codes, store_update
 from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object
 from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node, get_node_by_name
+from graph.repositories.events import emit
 from graph.types import utcnow
 from learning.selection import ideal_experiment
 from learning.strategies import make_strategy
@@ -80,6 +81,11 @@ def select_experiments(*, session: Session, data: SelectIn,
     for experiment in created:
         experiment.run_id = run_id
     session.add_all(created)
+    session.flush()
+    for experiment in created:
+        emit(session, "experiment.proposed", experiment=experiment.id,
+             affordance=experiment.affordance.name, gain=experiment.gain,
+             p_success=experiment.p_success, run=run_id)
     session.commit()
     return [experiment_read(e) for e in created]
 
@@ -107,6 +113,8 @@ def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float) ->
     experiment.status = "claimed"
     experiment.claimed_by = actor
     experiment.lease_expires_at = utcnow() + timedelta(seconds=ttl)
+    emit(session, "experiment.claimed", experiment=experiment.id, actor=actor.name,
+         lease_expires_at=experiment.lease_expires_at.isoformat())
     session.commit()
     return experiment_read(experiment)
 
@@ -207,10 +215,13 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
     experiment.tool, experiment.affected = tool, affected
     session.flush()
     append_history(session, loaded.row, event="outcome", experiment_id=experiment.id)
-    body = OutcomeRead(
-        experiment=experiment_read(experiment), action_id=action.id,
-        pools=[{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
-               for s in loaded.belief.summaries()]).model_dump_json()
+    pools = [{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
+             for s in loaded.belief.summaries()]
+    emit(session, "experiment.outcome", experiment=experiment.id, actor=who.name,
+         success=data.success, action=action.id)
+    emit(session, "pool.changed", affordance=experiment.affordance.name, pools=pools)
+    body = OutcomeRead(experiment=experiment_read(experiment), action_id=action.id,
+                       pools=pools).model_dump_json()
     if key is not None:
         stored = session.get(IdempotencyKey, key)
         stored.status_code, stored.response = 200, body

@@ -24,6 +24,7 @@ from graph.learning_store import append_history, object_codes, save_belief
 from graph.models import Action, Actor, Affordance, Belief, Environment, Model, Object, Pool, PoolHistory
 from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node_by_name
+from graph.repositories.events import emit
 from learning.pools import Demonstration, Outcome
 from learning.replay import replay
 
@@ -112,8 +113,12 @@ def generate(*, session: Session, data: GenerateIn) -> GenerateRead:
         append_history(session, row, event="generated")
         replayed[affordance.name] = len(outcomes)
         session.flush()
-        pools += [pool_read(p, row) for p in session.scalars(
+        generated = [pool_read(p, row) for p in session.scalars(
             select(Pool).where(Pool.belief_id == row.id).order_by(Pool.id))]
+        emit(session, "pool.changed", affordance=affordance.name, event="generated",
+             pools=[{"pool": f"{p.affordance}/{p.role}", "size": p.size,
+                     "entropy_bits": p.entropy_bits} for p in generated])
+        pools += generated
     session.commit()
     return GenerateRead(pools=pools, replayed_outcomes=replayed, skipped=skipped)
 

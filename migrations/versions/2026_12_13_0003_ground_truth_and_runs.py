@@ -1,4 +1,4 @@
-"""Ground truth per object (and pair), background learning runs, experiments of a run.
+"""Ground truth per object (and pair), background learning runs, experiments of a run, events.
 
 Revision ID: 0003
 Revises: 0002
@@ -23,6 +23,14 @@ JSON_DOCUMENT = sa.JSON().with_variant(postgresql.JSONB(), "postgresql")
 
 
 def upgrade() -> None:
+    op.create_table('event',
+    sa.Column('id', sa.Integer(), nullable=False),
+    sa.Column('kind', sa.String(length=64), nullable=False),
+    sa.Column('payload', JSON_DOCUMENT, nullable=False),
+    sa.Column('at', sa.DateTime(timezone=True), nullable=False),
+    sa.PrimaryKeyConstraint('id', name=op.f('pk_event'))
+    )
+    op.create_index(op.f('ix_event_kind'), 'event', ['kind'], unique=False)
     op.create_table('run',
     sa.Column('id', sa.Integer(), nullable=False),
     sa.Column('environment_id', sa.Integer(), nullable=False),
@@ -85,3 +93,5 @@ def downgrade() -> None:
 
     op.drop_table('ground_truth')
     op.drop_table('run')
+    op.drop_index(op.f('ix_event_kind'), table_name='event')
+    op.drop_table('event')

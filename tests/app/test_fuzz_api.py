@@ -17,7 +17,10 @@ from tests.factories import PROBLEM_JSON
 # Only the OpenAPI document is read from this app; no database is opened.
 _DOCUMENT = schemathesis.openapi.from_asgi(
     "/openapi.json", create_app(Settings(database_url="sqlite://")))
-_OPERATIONS = [result.ok() for result in _DOCUMENT.get_all_operations()]
+# The event stream never ends unless asked to; tests/app/test_learning_api.py covers it.
+STREAMS = {"GET /events"}
+_OPERATIONS = [result.ok() for result in _DOCUMENT.get_all_operations()
+               if result.ok().label not in STREAMS]
 POSITIVE, NEGATIVE = schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE
 # An operation without parameters or body has no invalid request to generate.
 CASES = [(op.label, POSITIVE) for op in _OPERATIONS] + [

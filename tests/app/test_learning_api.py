@@ -280,3 +280,45 @@ def test_continual_learning_in_a_transfer_environment(client):
     assert demo.status_code == 201
     regenerated = client.post("/hypotheses/generate", json={"affordances": ["carry"]}).json()
     assert regenerated["replayed_outcomes"] == {"carry": 1}
+
+
+def _sse(text: str) -> list[dict]:
+    import json as _json
+
+    events = []
+    for block in text.strip().split("\r\n\r\n" if "\r\n" in text else "\n\n"):
+        fields = {}
+        for line in block.splitlines():
+            if line.startswith(":") or ":" not in line:
+                continue
+            name, _, value = line.partition(":")
+            fields[name] = value.strip()
+        if "event" in fields:
+            events.append({"id": int(fields["id"]), "event": fields["event"],
+                           "data": _json.loads(fields["data"])})
+    return events
+
+
+def test_events_report_the_loop_in_order(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    toy = _objects(client, "toy")
+    [e] = client.post("/experiments/select", json={"environment": "toy"}).json()
+    client.post(f"/experiments/{e['id']}/claim", json={"actor": "pr2"})
+    _run_outcome(client, e, toy)
+    response = client.get("/events", params={"limit": 5, "wait": 2})
+    assert response.status_code == 200
+    assert response.headers["content-type"].startswith("text/event-stream")
+    events = _sse(response.text)
+    assert [x["event"] for x in events] == ["pool.changed", "experiment.proposed",
+                                            "experiment.claimed", "experiment.outcome",
+                                            "pool.changed"]
+    assert events[1]["data"]["experiment"] == e["id"] and events[2]["data"]["actor"] == "pr2"
+    ids = [x["id"] for x in events]
+    assert ids == sorted(ids)
+    # Resuming after an id, and filtering by kind.
+    later = _sse(client.get("/events", params={"wait": 1},
+                            headers={"Last-Event-ID": str(ids[2])}).text)
+    assert [x["event"] for x in later] == ["experiment.outcome", "pool.changed"]
+    outcomes = _sse(client.get("/events", params={"kind": "experiment.outcome", "wait": 1}).text)
+    assert [x["event"] for x in outcomes] == ["experiment.outcome"]
+    assert_problem(client.get("/events", params={"kind": "gossip"}), 422, "kind.0")
