@@ -1,4 +1,5 @@
-"""The ``akg`` command line: ``serve``, ``migrate``, ``load-data``."""
+"""The ``akg`` command line: ``serve``, ``migrate``, ``load-data``, and the HTTP client
+commands of :mod:`app.cli_http`."""
 
 from __future__ import annotations
 
@@ -77,6 +78,15 @@ def load_data(
     width = max(len(name) for name in report)
     for name, counts in report.items():
         typer.echo(f"{name:<{width}}  created {counts['created']:>3}  kept {counts['kept']:>3}")
+
+
+def _register_http_commands() -> None:
+    from app.cli_http import register
+
+    register(cli)
+
+
+_register_http_commands()
 
 
 def main() -> None:

@@ -94,3 +94,41 @@ def test_serve_answers_over_http(tmp_path):
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+@pytest.mark.slow
+def test_http_commands_drive_the_loop(tmp_path):
+    """demonstrate, generate, select, claim, outcome, predict and run, over HTTP."""
+    import json as _json
+
+    from tests.app.servers import servers
+    from tests.app.test_runs import toy_labels
+
+    url = f"sqlite:///{tmp_path / 'akg.db'}"
+    assert _akg("migrate", url=url).returncode == 0
+    assert _akg("load-data", url=url).returncode == 0
+    with servers(url, count=1) as [base]:
+        def cli(*args):
+            result = _akg(*args, "--url", base, url=url)
+            assert result.returncode == 0, result.stdout + result.stderr
+            return result.stdout
+
+        assert "Red Cube" in cli("demonstrate", "--affordance", "carry", "--tool", "Red Cube",
+                                 "--environment", "toy")
+        pools = _json.loads(cli("generate", "--json"))["pools"]
+        assert {p["affordance"] for p in pools} == {"carry", "place", "stack", "insert"}
+        assert "consistent" in cli("generate", "--affordance", "carry")
+        [proposed] = _json.loads(cli("select", "--environment", "toy", "--json"))
+        claimed = _json.loads(cli("claim", "--actor", "pr2", "--json"))
+        assert claimed["id"] == proposed["id"] and claimed["claimed_by"] == "pr2"
+        first = cli("outcome", str(claimed["id"]), "--failure", "--key", "cli-1", "--json")
+        assert cli("outcome", str(claimed["id"]), "--failure", "--key", "cli-1", "--json") == first
+        table = cli("predict", "--environment", "breakfast", "--affordance", "carry")
+        assert "Cereal Box" in table and "certainty" in table
+        refused = _akg("outcome", str(claimed["id"]), "--success", "--url", base, url=url)
+        assert refused.returncode == 1 and "error 409" in refused.stdout
+        httpx.put(f"{base}/ground-truth", json={"environment": "toy",
+                                                "labels": toy_labels(httpx.Client(base_url=base))})
+        final = _json.loads(cli("run", "--environment", "toy", "--max-experiments", "60",
+                                "--json"))
+        assert final["status"] == "done" and final["experiments_done"] > 0

@@ -1,0 +1,199 @@
+"""``akg`` commands that drive a running service over HTTP (what a lab script or a robot
+operator types): demonstrate, generate, select, claim, outcome, predict, run."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from typing import Annotated, Any, Optional
+
+import httpx2 as httpx
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn
+from rich.table import Table
+
+__all__ = ["register"]
+
+URL = Annotated[str, typer.Option("--url", envvar="AKG_URL", help="Base URL of the service.")]
+AS_JSON = Annotated[bool, typer.Option("--json", help="Print the JSON response.")]
+DEFAULT_URL = os.environ.get("AKG_URL", "http://127.0.0.1:8000")
+console = Console()
+
+
+def _call(url: str, method: str, path: str, **kwargs: Any) -> Any:
+    try:
+        response = httpx.request(method, url.rstrip("/") + path, timeout=60, **kwargs)
+    except httpx.TransportError as error:
+        console.print(f"[red]error:[/red] cannot reach {url}: {error}")
+        raise typer.Exit(2) from error
+    if response.status_code >= 400:
+        try:
+            body = response.json()
+            where = f" ({body['field']})" if body.get("field") else ""
+            message = f"{body.get('title', 'error')}: {body.get('detail', '')}{where}"
+        except ValueError:
+            message = response.text
+        console.print(f"[red]error {response.status_code}:[/red] {message}")
+        raise typer.Exit(1)
+    if response.status_code == 204 or not response.content:
+        return None
+    return response.json()
+
+
+def _table(title: str, rows: list[dict[str, Any]], columns: list[str]) -> None:
+    table = Table(title=title)
+    for column in columns:
+        table.add_column(column)
+    for row in rows:
+        table.add_row(*[_cell(row.get(c)) for c in columns])
+    console.print(table)
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    if isinstance(value, (list, dict)):
+        return json.dumps(value)
+    return "" if value is None else str(value)
+
+
+def _emit(as_json: bool, data: Any, show) -> None:
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+    else:
+        show(data)
+
+
+_EXPERIMENT_COLUMNS = ["id", "affordance", "tool", "affected", "gain", "p_success", "status",
+                       "claimed_by"]
+
+
+def register(cli: typer.Typer) -> None:
+    @cli.command()
+    def demonstrate(
+        affordance: Annotated[str, typer.Option()], tool: Annotated[str, typer.Option()],
+        environment: Annotated[str, typer.Option()],
+        affected: Annotated[Optional[str], typer.Option()] = None,
+        actor: Annotated[str, typer.Option()] = "human-teleop",
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Record a demonstration (a successful action)."""
+        body = {"affordance": affordance, "tool": tool, "affected": affected,
+                "environment": environment, "actor": actor}
+        data = _call(url, "POST", "/demonstrations", json=body)
+        _emit(as_json, data, lambda d: _table("demonstrations", d,
+                                              ["id", "affordance", "tool", "affected", "actor"]))
+
+    @cli.command()
+    def generate(
+        affordance: Annotated[Optional[list[str]], typer.Option(help="Repeatable; all if none.")] = None,
+        threshold: float = 0.2, epsilon: float = 0.05,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Generate hypothesis pools from the demonstrations (replaying every outcome)."""
+        data = _call(url, "POST", "/hypotheses/generate",
+                     json={"affordances": affordance or None, "threshold": threshold,
+                           "epsilon": epsilon})
+        _emit(as_json, data, lambda d: _table(
+            "pools", d["pools"], ["affordance", "role", "power_set", "salient_super_set",
+                                  "consistent", "size", "entropy_bits"]))
+
+    @cli.command("select")
+    def select_(
+        environment: Annotated[str, typer.Option()], strategy: str = "info_gain",
+        mode: str = "available", k: int = 1, seed: int = 0,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Propose the experiments that would teach most."""
+        data = _call(url, "POST", "/experiments/select",
+                     json={"environment": environment, "strategy": strategy, "mode": mode,
+                           "k": k, "seed": seed})
+        _emit(as_json, data, lambda d: _table("proposed experiments", d, _EXPERIMENT_COLUMNS))
+
+    @cli.command()
+    def claim(
+        experiment: Annotated[Optional[int], typer.Argument(help="Id; the best open one if left out.")] = None,
+        actor: Annotated[str, typer.Option()] = "pr2", ttl: float = 60.0,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Claim an experiment under a lease."""
+        if experiment is None:
+            data = _call(url, "GET", "/experiments/next", params={"actor": actor,
+                                                                 "ttl_seconds": ttl})
+            if data is None:
+                console.print("no open experiment")
+                return
+        else:
+            data = _call(url, "POST", f"/experiments/{experiment}/claim",
+                         json={"actor": actor, "ttl_seconds": ttl})
+        _emit(as_json, data, lambda d: _table("claimed", [d], _EXPERIMENT_COLUMNS))
+
+    @cli.command()
+    def outcome(
+        experiment: Annotated[int, typer.Argument()],
+        success: Annotated[bool, typer.Option("--success/--failure")],
+        actor: Annotated[str, typer.Option()] = "pr2",
+        key: Annotated[Optional[str], typer.Option(help="Idempotency-Key (safe retries).")] = None,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Report the outcome of a claimed experiment."""
+        headers = {"Idempotency-Key": key} if key else {}
+        data = _call(url, "POST", f"/experiments/{experiment}/outcome",
+                     json={"actor": actor, "success": success}, headers=headers)
+        _emit(as_json, data, lambda d: _table(f"pools after experiment {experiment}", d["pools"],
+                                              ["pool", "size", "entropy_bits"]))
+
+    @cli.command()
+    def predict(
+        environment: Annotated[str, typer.Option()],
+        affordance: Annotated[Optional[list[str]], typer.Option()] = None,
+        threshold: float = 0.33, pairs: int = 5,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Predict what the environment's objects afford, with explanations."""
+        data = _call(url, "POST", "/predictions",
+                     json={"environment": environment, "affordances": affordance or None,
+                           "threshold": threshold, "top_pairs": pairs})
+
+        def show(d):
+            for a in d["affordances"]:
+                _table(a["affordance"], a["objects"], ["name", "certainty", "affords",
+                                                       "explanation"])
+                if a["pairs"]:
+                    _table(f"{a['affordance']}: best pairs", a["pairs"],
+                           ["tool", "affected", "certainty", "affords", "explanation"])
+        _emit(as_json, data, show)
+
+    @cli.command()
+    def run(
+        environment: Annotated[str, typer.Option()], max_experiments: int = 50,
+        strategy: str = "info_gain", min_gain: float = 0.01, noise: float = 0.0, seed: int = 0,
+        actor: str = "pr2", url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Start a learning run and follow its progress until it ends."""
+        started = _call(url, "POST", "/runs", json={
+            "environment": environment, "max_experiments": max_experiments,
+            "strategy": strategy, "min_gain": min_gain, "noise": noise, "seed": seed,
+            "actor": actor})
+        run_id = started["id"]
+        with Progress(TextColumn("run {task.fields[run]}"), BarColumn(),
+                      TextColumn("{task.completed}/{task.total} experiments"),
+                      TextColumn("gain {task.fields[gain]}"), console=console,
+                      disable=as_json) as bar:
+            task = bar.add_task("run", total=max_experiments, run=run_id, gain="-")
+            while True:
+                state = _call(url, "GET", f"/runs/{run_id}")
+                gain = state["last_gain"]
+                bar.update(task, completed=state["experiments_done"],
+                           gain="-" if gain is None else f"{gain:.3f}")
+                if state["status"] not in ("queued", "running"):
+                    break
+                time.sleep(0.5)
+        _emit(as_json, state, lambda d: (
+            console.print(f"run {d['id']} {d['status']}: {d['experiments_done']} experiments"
+                          f" ({(d['result'] or {}).get('reason', '')})"),
+            _table("pools", (d["result"] or {}).get("pools", []), ["pool", "size", "entropy_bits"])))
+        if state["status"] != "done":
+            raise typer.Exit(1)
