@@ -17,6 +17,8 @@ __all__ = [
     "SessionDep",
     "get_write_session",
     "WriteSessionDep",
+    "get_read_session",
+    "ReadSessionDep",
     "PathId",
     "Limit",
     "Offset",
@@ -60,6 +62,19 @@ def get_write_session(request: Request) -> Iterator[Session]:
 
 
 WriteSessionDep = Annotated[Session, Depends(get_write_session)]
+
+
+def get_read_session(request: Request) -> Iterator[Session]:
+    """A read session whatever the method (POST endpoints that only compute, such as
+    predictions, must not queue behind SQLite's write lock)."""
+    session = request.app.state.sessionmaker()
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 Limit = Annotated[int, Query(ge=1, le=1000, description="Page size.")]
 Offset = Annotated[int, Query(ge=0, le=MAX_ID, description="Rows to skip.")]
 

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 
-from app.deps import SessionDep
+from app.deps import ReadSessionDep, SessionDep
 from app.schemas.common import Name
 from app.schemas.evaluation import EvaluateIn, EvaluateRead, GroundTruthIn, LabelRead
 from app.services import evaluation as service
@@ -25,5 +25,5 @@ def list_labels(environment: Annotated[Name, Query()], session: SessionDep) -> l
 
 
 @router.post("/evaluations", summary="Accuracy of predictions against ground-truth labels")
-def evaluate(data: EvaluateIn, session: SessionDep) -> EvaluateRead:
+def evaluate(data: EvaluateIn, session: ReadSessionDep) -> EvaluateRead:
     return service.evaluate(session=session, data=data)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from app.deps import SessionDep
+from app.deps import ReadSessionDep
 from app.schemas.predictions import PredictIn, PredictRead
 from app.services import predictions as service
 
@@ -12,5 +12,5 @@ router = APIRouter(tags=["learning"])
 
 
 @router.post("/predictions", summary="Certainty, label and explanation per object and pair")
-def predict(data: PredictIn, session: SessionDep) -> PredictRead:
+def predict(data: PredictIn, session: ReadSessionDep) -> PredictRead:
     return service.predict(session=session, data=data)

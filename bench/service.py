@@ -1,0 +1,164 @@
+"""Service benchmark on SQLite and PostgreSQL (figures for the closing note).
+
+1. Store and load a belief whose pool has 2^20 = 1,048,576 models (bulk model rows).
+2. Outcome posting with 8 concurrent robots over two server processes, for carry pools of
+   1,024 and 131,072 models: throughput and p50/p99 latency of POST .../outcome.
+3. POST /predictions for 100 ad-hoc objects with 50 concurrent readers: p50/p99.
+
+Run: ``.venv/bin/python bench/service.py`` (PostgreSQL from AKG_TEST_POSTGRES_URL, default
+the local server; skipped if it does not answer).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import threading
+import time
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import httpx2 as httpx
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import sessionmaker
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from app.migrate import upgrade  # noqa: E402
+from app.services.bundled_data import load_bundled_data  # noqa: E402
+from graph.learning_store import load_belief, save_belief, universe_of  # noqa: E402
+from graph.models import Affordance, Belief  # noqa: E402
+from graph.repositories.property_schema import list_categories  # noqa: E402
+from learning.belief import RoleBelief  # noqa: E402
+from learning.generation import PoolCounts, superset_space  # noqa: E402
+from learning.pools import AffordanceBelief  # noqa: E402
+from tests.app.servers import child_url, servers  # noqa: E402
+from tests.backends import fresh_database, postgres_unavailable  # noqa: E402
+
+SALIENT = {1_024: (2, 2, 1, 1, 1, 1, 1, 1), 131_072: (2, 2, 3, 3, 2, 2, 2, 1),
+           1_048_576: (2, 2, 3, 3, 2, 3, 2, 3)}
+OUTCOMES = 160
+ROBOTS = 8
+
+
+def install_carry_pool(engine, size: int) -> tuple[float, float]:
+    """Replace carry's belief by a salient super-set pool of ``size`` models; returns the
+    seconds to store (commit included) and to load it."""
+    with sessionmaker(bind=engine)() as session:
+        universe = universe_of(list_categories(session))
+        carry = session.scalars(select(Affordance).where(Affordance.name == "carry")).one()
+        space = superset_space(universe, [(1 << k) - 1 for k in SALIENT[size]])
+        assert space.size == size
+        belief = AffordanceBelief("carry", ("tool",), universe,
+                                  {"tool": PoolCounts(2 ** 52, space.size, space.size)},
+                                  single=RoleBelief(space, 0.05))
+        start = time.perf_counter()
+        save_belief(session, affordance_id=carry.id, belief=belief, threshold=0.2, evidence=0)
+        session.commit()
+        stored = time.perf_counter() - start
+        row = session.scalars(select(Belief).where(Belief.affordance_id == carry.id)).one()
+        start = time.perf_counter()
+        load_belief(session, row, name="carry", roles=("tool",))
+        loaded = time.perf_counter() - start
+    return stored, loaded
+
+
+def percentiles(samples: list[float]) -> str:
+    a = np.array(samples) * 1e3
+    return f"p50 {np.percentile(a, 50):6.1f} ms  p99 {np.percentile(a, 99):6.1f} ms"
+
+
+def robots(bases: list[str]) -> tuple[float, list[float]]:
+    lock = threading.Lock()
+    latencies: list[float] = []
+
+    def robot(i: int) -> None:
+        name = f"robot-{i}"
+        with httpx.Client(base_url=bases[i % len(bases)], timeout=60) as http:
+            while True:
+                with lock:
+                    if len(latencies) >= OUTCOMES:
+                        return
+                http.post("/experiments/select", json={"environment": "toy", "k": 1,
+                                                        "strategy": "random", "seed": i,
+                                                        "affordances": ["carry"]})
+                claimed = http.get("/experiments/next", params={"actor": name})
+                if claimed.status_code != 200:
+                    continue
+                e = claimed.json()
+                start = time.perf_counter()
+                response = http.post(f"/experiments/{e['id']}/outcome",
+                                     json={"actor": name, "success": bool(e["id"] % 2)},
+                                     headers={"Idempotency-Key": str(uuid.uuid4())})
+                elapsed = time.perf_counter() - start
+                assert response.status_code == 200, response.text
+                with lock:
+                    latencies.append(elapsed)
+
+    start = time.perf_counter()
+    with ThreadPoolExecutor(ROBOTS) as pool:
+        list(pool.map(robot, range(ROBOTS)))
+    return time.perf_counter() - start, latencies
+
+
+def readers(base: str) -> list[float]:
+    rng = np.random.default_rng(0)
+    with httpx.Client(base_url=base) as http:
+        schema = http.get("/property-categories").json()
+    objects = [{"name": f"o{i}", "properties": {c["name"]: c["values"][int(rng.integers(len(c["values"])))]["name"]
+                                                for c in schema}} for i in range(100)]
+    body = {"objects": objects, "affordances": ["carry", "place"], "top_pairs": 10}
+    latencies: list[float] = []
+    lock = threading.Lock()
+
+    def reader(_: int) -> None:
+        with httpx.Client(base_url=base, timeout=60) as http:
+            for _ in range(6):
+                start = time.perf_counter()
+                response = http.post("/predictions", json=body)
+                assert response.status_code == 200, response.text
+                with lock:
+                    latencies.append(time.perf_counter() - start)
+
+    with ThreadPoolExecutor(50) as pool:
+        list(pool.map(reader, range(50)))
+    return latencies
+
+
+def bench(backend: str) -> None:
+    with tempfile.TemporaryDirectory() as folder, \
+            fresh_database(backend, Path(folder)) as (engine, _):
+        upgrade(engine)
+        with sessionmaker(bind=engine)() as session:
+            load_bundled_data(session=session, data_dir=ROOT / "data")
+        stored, loaded = install_carry_pool(engine, 1_048_576)
+        print(f"[{backend}] 1,048,576-model pool: store {stored:.2f} s, load {loaded * 1e3:.0f} ms")
+        url = child_url(engine)
+        with servers(url, count=2) as bases:
+            with httpx.Client(base_url=bases[0], timeout=60) as http:
+                assert http.post("/hypotheses/generate", json={}).status_code == 200
+                for i in range(ROBOTS):
+                    http.post("/actors", json={"name": f"robot-{i}", "kind": "robot"})
+            for size in (1_024, 131_072):
+                install_carry_pool(engine, size)
+                seconds, latencies = robots(bases)
+                print(f"[{backend}] outcomes, carry pool {size:>7,} models, {ROBOTS} robots, "
+                      f"2 servers: {len(latencies) / seconds:6.1f} outcomes/s  "
+                      f"{percentiles(latencies)}")
+            with httpx.Client(base_url=bases[0], timeout=60) as http:
+                assert http.post("/hypotheses/generate", json={}).status_code == 200
+            latencies = readers(bases[0])
+            print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, one "
+                  f"server: {percentiles(latencies)}")
+
+
+if __name__ == "__main__":
+    bench("sqlite")
+    reason = postgres_unavailable()
+    if reason:
+        print(f"[postgresql] skipped: {reason}")
+    else:
+        bench("postgresql")
