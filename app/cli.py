@@ -35,7 +35,8 @@ def serve(
     # /ready inspects the migration state on every call; keep Alembic's notes out of the log.
     logging.getLogger("alembic.runtime.migration").setLevel(logging.WARNING)
     uvicorn.run("app.main:create_app", factory=True, host=host or settings.host,
-                port=port or settings.port, log_level=settings.log_level)
+                port=port or settings.port, log_level=settings.log_level,
+                workers=settings.workers)
 
 
 @cli.command()

@@ -28,6 +28,7 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=1, le=65535)
     log_level: Literal["critical", "error", "warning", "info", "debug"] = "info"
+    workers: int = Field(1, ge=1, le=64, description="Server processes (uvicorn workers).")
     data_dir: Path = Field(PROJECT_ROOT / "data", description="Folder of the bundled data.")
 
 

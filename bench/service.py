@@ -150,9 +150,12 @@ def bench(backend: str) -> None:
                       f"{percentiles(latencies)}")
             with httpx.Client(base_url=bases[0], timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
-            latencies = readers(bases[0])
+        with servers(url, count=1, workers=2) as [base]:
+            start = time.perf_counter()
+            latencies = readers(base)
+            rate = len(latencies) / (time.perf_counter() - start)
             print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, one "
-                  f"server: {percentiles(latencies)}")
+                  f"server with 2 workers: {percentiles(latencies)}  {rate:.0f} requests/s")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,14 @@ from learning.contraction import marginals
 from learning.generation import check_threshold
 from learning.pools import AffordanceBelief
 
-__all__ = ["Reason", "Explanation", "PairExplanation", "explain", "explain_pair"]
+__all__ = [
+    "Reason",
+    "Explanation",
+    "PairExplanation",
+    "explain",
+    "explain_many",
+    "explain_pair",
+]
 
 
 @dataclass(frozen=True)
@@ -48,30 +55,76 @@ def explain(
     top: int = 3,
 ) -> Explanation:
     """Why ``role``'s pool of ``belief`` accepts or rejects the object (or relation) ``codes``."""
+    return explain_many(belief, np.asarray(codes)[None], role=role, threshold=threshold,
+                        top=top)[0]
+
+
+#: Above this many (objects x models), heaviest models are found one object at a time.
+_DENSE_LIMIT = 4_000_000
+
+
+def explain_many(
+    belief: AffordanceBelief,
+    objects: np.ndarray,
+    *,
+    role: str = "tool",
+    threshold: float = 0.33,
+    top: int = 3,
+) -> list[Explanation]:
+    """:func:`explain` for many objects at once: the posterior's per-category marginals are
+    computed once and every object's shares come from one matrix product per category."""
     check_threshold(threshold)
     space = belief.space(role)
-    codes = np.asarray(codes, dtype=np.int64)
+    objects = np.asarray(objects, dtype=np.int64).reshape(-1, len(space.shape))
     weights = belief.model_weights(role)
     weights = weights / weights.sum()
     per_category = marginals(weights) if weights.ndim else []
+    rejecting, requiring = [], []
+    for c, (accept, marginal) in enumerate(zip(space.accept, per_category)):
+        allows = accept[:, objects[:, c]]  # (options, N)
+        constrains = (accept.sum(axis=1) < accept.shape[1]).astype(np.float64)
+        rejecting.append(marginal @ (1 - allows))
+        requiring.append((marginal * constrains) @ allows)
+    flat = weights.reshape(-1)
+    if len(objects) * len(flat) <= _DENSE_LIMIT:
+        accepted = _acceptance(space, objects) * flat[None, :]
+    else:
+        accepted = None
+    logic: dict[int, str] = {}
+    out = []
+    for i, codes in enumerate(objects):
+        row = accepted[i] if accepted is not None else (weights * space.accepts(codes)).reshape(-1)
+        out.append(_explanation(belief, role, space, codes, row, threshold, top, logic,
+                                [r[i] for r in rejecting], [q[i] for q in requiring]))
+    return out
+
+
+def _acceptance(space, objects: np.ndarray) -> np.ndarray:
+    """``(N, models)`` acceptance of each object by each model."""
+    index = np.unravel_index(np.arange(space.size), space.shape) if space.shape else ()
+    result = np.ones((len(objects), space.size))
+    for c, a in enumerate(space.accept):
+        result *= a[index[c]][:, objects[:, c]].T
+    return result
+
+
+def _explanation(belief, role, space, codes, accepting, threshold, top, logic, rejecting,
+                 requiring) -> Explanation:
     rejected, satisfied = [], []
-    for c, (category, accept, marginal) in enumerate(
-            zip(space.universe.categories, space.accept, per_category)):
+    for c, category in enumerate(space.universe.categories):
         value = category.values[int(codes[c])]
-        allows = accept[:, int(codes[c])]
-        constrains = accept.sum(axis=1) < accept.shape[1]
-        share_rejecting = float(marginal @ (1 - allows))
-        share_requiring = float(marginal @ (allows * constrains))
-        if share_rejecting > 1e-12:
-            rejected.append(Reason(category.name, value, share_rejecting))
-        if share_requiring > 1e-12:
-            satisfied.append(Reason(category.name, value, share_requiring))
+        if rejecting[c] > 1e-12:
+            rejected.append(Reason(category.name, value, float(rejecting[c])))
+        if requiring[c] > 1e-12:
+            satisfied.append(Reason(category.name, value, float(requiring[c])))
     rejected.sort(key=lambda r: (-r.weight, r.category))
     satisfied.sort(key=lambda r: (-r.weight, r.category))
-    accepting = (weights * space.accepts(codes)).reshape(-1)
     k = min(top, int(np.count_nonzero(accepting)))
     heaviest = np.argsort(-accepting, kind="stable")[:k]
-    models = tuple((space.model(int(i)).logic(belief.name), float(accepting[i])) for i in heaviest)
+    for i in heaviest:
+        if int(i) not in logic:
+            logic[int(i)] = space.model(int(i)).logic(belief.name)
+    models = tuple((logic[int(i)], float(accepting[i])) for i in heaviest)
     certainty = float(accepting.sum())
     affords = certainty >= threshold
     what = f"{belief.name} ({role})" if belief.two_role else belief.name

@@ -19,7 +19,7 @@ from graph.learning_store import object_codes
 from graph.models import Environment, Object
 from graph.repositories.common import get_node_by_name
 from learning.errors import LearningError
-from learning.explanations import explain, explain_pair
+from learning.explanations import explain_many, explain_pair
 from learning.voting import label
 
 __all__ = ["predict"]
@@ -47,10 +47,11 @@ def predict(*, session: Session, data: PredictIn) -> PredictRead:
         belief = loaded.belief
         certainty = belief.role_vote("tool", codes)
         labels = label(certainty, data.threshold)
-        objects = [ObjectPrediction(
-            name=n, object_id=i, certainty=float(c), affords=bool(a),
-            explanation=explain(belief, codes[k], role="tool", threshold=data.threshold).text)
-            for k, (n, i, c, a) in enumerate(zip(names, ids, certainty, labels))]
+        reasons = explain_many(belief, codes, role="tool", threshold=data.threshold)
+        # Built from values computed here, so validation is skipped (hot path).
+        objects = [ObjectPrediction.model_construct(name=n, object_id=i, certainty=float(c),
+                                                    affords=bool(a), explanation=why.text)
+                   for n, i, c, a, why in zip(names, ids, certainty, labels, reasons)]
         pairs = []
         if belief.two_role and len(codes) > 1:
             votes = belief.vote_pairs(codes, codes)

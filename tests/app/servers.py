@@ -39,14 +39,14 @@ def free_port() -> int:
 
 
 @contextmanager
-def servers(url: str, count: int = 2):
+def servers(url: str, count: int = 2, workers: int = 1):
     """Start ``count`` server processes on one database; yield their base URLs."""
     procs, bases = [], []
     try:
         for _ in range(count):
             port = free_port()
             env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_PORT": str(port),
-                   "AKG_LOG_LEVEL": "warning"}
+                   "AKG_LOG_LEVEL": "warning", "AKG_WORKERS": str(workers)}
             procs.append(subprocess.Popen([AKG, "serve"], env=env, stdout=subprocess.PIPE,
                                           stderr=subprocess.STDOUT, text=True))
             bases.append(f"http://127.0.0.1:{port}")
