@@ -82,3 +82,5 @@ class ModelRead(ReadSchema):
     logic: str
     requires: dict[str, list[str]]
     weight: float
+    weight_history: list[float] | None = Field(
+        None, description="With ?history=true: the weight after generation and each outcome.")

@@ -25,7 +25,7 @@ from graph.models import Action, Actor, Affordance, Belief, Environment, Model, 
 from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.events import emit
-from learning.pools import Demonstration, Outcome
+from learning.pools import Demonstration, Outcome, generate_beliefs
 from learning.replay import replay
 
 __all__ = ["record_demonstrations", "generate", "list_pools", "list_models", "pool_history",
@@ -138,23 +138,43 @@ def _pool(session: Session, affordance: str, role: str) -> tuple[Affordance, Poo
     return aff, pool
 
 
-def list_models(*, session: Session, affordance: str, role: str, limit: int, offset: int):
-    """A pool's models, heaviest first, with logic form and REQUIRES values."""
+def _weight_history(session: Session, aff: Affordance, row: Belief, role: str,
+                    page: np.ndarray) -> list[list[float]]:
+    """Each page model's posterior after generation and after every outcome, by replaying
+    the recorded evidence (the posterior is not stored per step)."""
+    universe = current_universe(session)
+    demos, outcomes = _evidence(session, aff, universe)
+    beliefs = generate_beliefs(universe, {aff.name: tuple(aff.roles)}, demos,
+                               threshold=row.threshold, epsilon=row.epsilon, floor=row.floor)
+    belief = beliefs[aff.name]
+    steps = [belief.model_weights(role).reshape(-1)[page]]
+    for outcome in outcomes:
+        belief.update(outcome.tool, outcome.affected, outcome.success)
+        steps.append(belief.model_weights(role).reshape(-1)[page])
+    return np.stack(steps, axis=1).tolist()
+
+
+def list_models(*, session: Session, affordance: str, role: str, limit: int, offset: int,
+                history: bool = False):
+    """A pool's models, heaviest first, with logic form and REQUIRES values (and, when
+    asked, each model's weight after generation and after every outcome)."""
     aff, pool = _pool(session, affordance, role)
     loaded = load(session, aff)
     weights = loaded.belief.model_weights(role).reshape(-1)
     order = np.lexsort((np.arange(len(weights)), -weights))
     page = order[offset:offset + limit]
+    histories = _weight_history(session, aff, loaded.row, role, page) if history else None
     ids = dict(session.execute(select(Model.flat_index, Model.id).where(
         Model.pool_id == pool.id, Model.flat_index.in_([int(i) for i in page]))).all())
     space = loaded.belief.space(role)
     items = []
-    for index in page:
+    for position, index in enumerate(page):
         model = space.model(int(index))
         items.append(ModelRead(id=ids[int(index)], affordance=aff.name, role=role,
                                flat_index=int(index), logic=model.logic(aff.name),
                                requires={k: list(v) for k, v in model.constraints.items()},
-                               weight=float(weights[index])))
+                               weight=float(weights[index]),
+                               weight_history=None if histories is None else histories[position]))
     return items, len(weights)
 
 

@@ -73,6 +73,11 @@ def test_select_claim_outcome_updates_the_posterior(client):
     history = client.get("/pools/carry/tool/history").json()
     assert [h["event"] for h in history] == ["generated", "outcome"]
     assert history[1]["experiment_id"] == experiment["id"]
+    models = client.get("/pools/carry/tool/models", params={"history": True}).json()["items"]
+    for model in models:
+        assert model["weight_history"][0] == pytest.approx(0.25)
+        assert model["weight_history"][-1] == pytest.approx(model["weight"], abs=1e-12)
+    assert models[0]["weight_history"][1] > 0.25 > models[-1]["weight_history"][1]
 
 
 def test_idempotent_outcome(client):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Path
+from fastapi import APIRouter, Path, Query
 
 from app.deps import Limit, Offset, SessionDep
 from app.schemas.common import Name, Page
@@ -28,9 +28,12 @@ def list_pools(session: SessionDep) -> list[PoolRead]:
 
 @router.get("/pools/{affordance}/{role}/models", summary="A pool's models, heaviest first")
 def list_models(affordance: Annotated[Name, Path()], role: Role, session: SessionDep,
-                limit: Limit = 50, offset: Offset = 0) -> Page[ModelRead]:
+                limit: Limit = 50, offset: Offset = 0,
+                history: Annotated[bool, Query(description="Add each model's weight history "
+                                               "(replays the evidence).")] = False,
+                ) -> Page[ModelRead]:
     items, total = service.list_models(session=session, affordance=affordance, role=role,
-                                       limit=limit, offset=offset)
+                                       limit=limit, offset=offset, history=history)
     return Page(items=items, total=total, limit=limit, offset=offset)
 
 
