@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import threading
+from collections import OrderedDict
+
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, defer
 
 from graph.errors import NodeInUse, NodeNotFound
 from graph.learning_store import check_universe, load_belief, universe_of
@@ -47,10 +50,38 @@ def load(session: Session, affordance: Affordance, *, for_update: bool = False,
     return _loaded(session, row, universe or current_universe(session))
 
 
+#: Read-only beliefs by (row id, version, created): a process rebuilds a belief from its
+#: stored arrays only when an outcome or a regeneration has changed it.
+_CACHE: OrderedDict[tuple, AffordanceBelief] = OrderedDict()
+_CACHE_SIZE = 64
+_CACHE_LOCK = threading.Lock()
+
+
+def _cached(session: Session, row: Belief, universe: Universe) -> Loaded:
+    check_universe(row, universe)
+    key = (row.id, row.version, row.created_at)
+    with _CACHE_LOCK:
+        belief = _CACHE.get(key)
+        if belief is not None:
+            _CACHE.move_to_end(key)
+            return Loaded(row, belief)
+    affordance = row.affordance
+    belief = load_belief(session, row, name=affordance.name, roles=affordance.roles)
+    with _CACHE_LOCK:
+        _CACHE[key] = belief
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return Loaded(row, belief)
+
+
 def load_all(session: Session, names: list[str] | None = None) -> dict[str, Loaded]:
-    """Beliefs by affordance name: the named ones (each must exist) or every stored one."""
+    """Beliefs by affordance name: the named ones (each must exist) or every stored one.
+
+    The beliefs are shared read-only copies: use :func:`load` with ``for_update`` to change one.
+    """
     universe = current_universe(session)
-    rows = session.scalars(select(Belief).join(Affordance).order_by(Affordance.name)).all()
+    rows = session.scalars(select(Belief).join(Affordance).options(defer(Belief.state))
+                           .order_by(Affordance.name)).all()
     by_name = {r.affordance.name: r for r in rows}
     if names is not None:
         for i, name in enumerate(names):
@@ -63,4 +94,4 @@ def load_all(session: Session, names: list[str] | None = None) -> dict[str, Load
         by_name = {n: by_name[n] for n in names}
     if not by_name:
         raise NodeInUse("No hypotheses yet; POST /hypotheses/generate first.", field="affordances")
-    return {name: _loaded(session, row, universe) for name, row in by_name.items()}
+    return {name: _cached(session, row, universe) for name, row in by_name.items()}
