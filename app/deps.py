@@ -34,6 +34,14 @@ __all__ = [
 _READS = frozenset({"GET", "HEAD", "OPTIONS"})
 
 
+def _session(maker) -> Iterator[Session]:
+    session = maker()
+    try:
+        yield session
+    finally:
+        session.close()
+
+
 def get_session(request: Request) -> Iterator[Session]:
     """One session per request; whatever a service did not commit is rolled back.
 
@@ -41,39 +49,24 @@ def get_session(request: Request) -> Iterator[Session]:
     write lock at BEGIN, so concurrent writers wait for each other (busy timeout)
     instead of failing when a read transaction would upgrade to a write.
     """
-    makers = request.app.state
-    session = (makers.sessionmaker if request.method in _READS else makers.write_sessionmaker)()
-    try:
-        yield session
-    finally:
-        session.close()
-
-
-SessionDep = Annotated[Session, Depends(get_session)]
+    state = request.app.state
+    yield from _session(state.sessionmaker if request.method in _READS
+                        else state.write_sessionmaker)
 
 
 def get_write_session(request: Request) -> Iterator[Session]:
     """A write session whatever the method (``GET /experiments/next`` claims)."""
-    session = request.app.state.write_sessionmaker()
-    try:
-        yield session
-    finally:
-        session.close()
-
-
-WriteSessionDep = Annotated[Session, Depends(get_write_session)]
+    yield from _session(request.app.state.write_sessionmaker)
 
 
 def get_read_session(request: Request) -> Iterator[Session]:
     """A read session whatever the method (POST endpoints that only compute, such as
     predictions, must not queue behind SQLite's write lock)."""
-    session = request.app.state.sessionmaker()
-    try:
-        yield session
-    finally:
-        session.close()
+    yield from _session(request.app.state.sessionmaker)
 
 
+SessionDep = Annotated[Session, Depends(get_session)]
+WriteSessionDep = Annotated[Session, Depends(get_write_session)]
 ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 Limit = Annotated[int, Query(ge=1, le=1000, description="Page size.")]
 Offset = Annotated[int, Query(ge=0, le=MAX_ID, description="Rows to skip.")]

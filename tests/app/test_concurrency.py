@@ -14,28 +14,20 @@ import pytest
 from sqlalchemy import func, select
 from sqlalchemy.orm import sessionmaker
 
-from app.migrate import upgrade
 from app.services.beliefs import load
-from app.services.bundled_data import load_bundled_data
 from graph.models import Action, Affordance, Experiment
 from tests import rules
 from tests.app.servers import child_url, servers
 from tests.app.test_learning_api import _replayed_posterior
-from tests.backends import BACKENDS, fresh_database
-from tests.conftest import DATA_DIR
 
 OUTCOMES = 100
 ROBOTS = 8
 
 
-@pytest.fixture(params=BACKENDS)
-def shared(request, tmp_path):
-    with fresh_database(request.param, tmp_path) as (engine, _):
-        upgrade(engine)
-        with sessionmaker(bind=engine)() as session:
-            load_bundled_data(session=session, data_dir=DATA_DIR)
-        with servers(child_url(engine), count=2) as bases:
-            yield engine, bases
+@pytest.fixture
+def shared(database):
+    with servers(child_url(database), count=2) as bases:
+        yield database, bases
 
 
 def _objects(http):

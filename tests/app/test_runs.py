@@ -15,15 +15,11 @@ import pytest
 from sqlalchemy import func, select
 from sqlalchemy.orm import sessionmaker
 
-from app.migrate import upgrade
 from app.services.beliefs import load
-from app.services.bundled_data import load_bundled_data
 from graph.models import Action, Affordance, Belief, Experiment, Run
 from tests import rules
 from tests.app.servers import child_url, servers
 from tests.app.test_learning_api import _replayed_posterior
-from tests.backends import BACKENDS, fresh_database
-from tests.conftest import DATA_DIR
 
 
 def toy_labels(http) -> list[dict]:
@@ -38,15 +34,6 @@ def toy_labels(http) -> list[dict]:
                         "label": rules.outcome(name, t["properties"], a["properties"])}
                        for t, a in itertools.permutations(objects, 2)]
     return labels
-
-
-@pytest.fixture(params=BACKENDS)
-def database(request, tmp_path):
-    with fresh_database(request.param, tmp_path) as (engine, _):
-        upgrade(engine)
-        with sessionmaker(bind=engine)() as session:
-            load_bundled_data(session=session, data_dir=DATA_DIR)
-        yield engine
 
 
 def _prepare(base):
