@@ -104,19 +104,27 @@ def robots(bases: list[str]) -> tuple[float, list[float]]:
     return time.perf_counter() - start, latencies
 
 
-def readers(base: str) -> list[float]:
+def readers(base: str, distinct: bool) -> list[float]:
+    """50 readers, 6 requests each; ``distinct``: every request asks about other objects
+    (no cached answer can serve it)."""
     rng = np.random.default_rng(0)
     with httpx.Client(base_url=base) as http:
         schema = http.get("/property-categories").json()
-    objects = [{"name": f"o{i}", "properties": {c["name"]: c["values"][int(rng.integers(len(c["values"])))]["name"]
-                                                for c in schema}} for i in range(100)]
-    body = {"objects": objects, "affordances": ["carry", "place"], "top_pairs": 10}
+
+    def body_of() -> dict:
+        objects = [{"name": f"o{i}", "properties": {
+            c["name"]: c["values"][int(rng.integers(len(c["values"])))]["name"] for c in schema}}
+            for i in range(100)]
+        return {"objects": objects, "affordances": ["carry", "place"], "top_pairs": 10}
+
+    bodies = [body_of() for _ in range(300 if distinct else 1)]
     latencies: list[float] = []
     lock = threading.Lock()
 
-    def reader(_: int) -> None:
+    def reader(n: int) -> None:
         with httpx.Client(base_url=base, timeout=60) as http:
-            for _ in range(6):
+            for k in range(6):
+                body = bodies[(n * 6 + k) % len(bodies)]
                 start = time.perf_counter()
                 response = http.post("/predictions", json=body)
                 assert response.status_code == 200, response.text
@@ -151,11 +159,13 @@ def bench(backend: str) -> None:
             with httpx.Client(base_url=bases[0], timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
         with servers(url, count=1, workers=2) as [base]:
-            start = time.perf_counter()
-            latencies = readers(base)
-            rate = len(latencies) / (time.perf_counter() - start)
-            print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, one "
-                  f"server with 2 workers: {percentiles(latencies)}  {rate:.0f} requests/s")
+            for distinct, label in ((True, "all different"), (False, "all the same")):
+                start = time.perf_counter()
+                latencies = readers(base, distinct)
+                rate = len(latencies) / (time.perf_counter() - start)
+                print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, "
+                      f"requests {label}, 1 server x 2 workers: {percentiles(latencies)}  "
+                      f"{rate:.0f} requests/s")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
+
 import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -22,7 +25,7 @@ from learning.errors import LearningError
 from learning.explanations import explain_many, explain_pair
 from learning.voting import label
 
-__all__ = ["predict"]
+__all__ = ["predict", "predict_json"]
 
 
 def _candidates(session: Session, data: PredictIn, universe):
@@ -39,11 +42,42 @@ def _candidates(session: Session, data: PredictIn, universe):
     return [o.name for o in data.objects], [None] * len(data.objects), codes
 
 
+#: Responses by (beliefs' versions, objects' values, options): predictions are a pure
+#: function of these, and dashboards and robots ask the same question again and again.
+_CACHE: OrderedDict[tuple, str] = OrderedDict()
+_CACHE_SIZE = 128
+_CACHE_LOCK = threading.Lock()
+
+
+def predict_json(*, session: Session, data: PredictIn) -> str:
+    """:func:`predict` as JSON text, answered from a per-process cache when nothing that
+    the answer depends on has changed."""
+    universe = current_universe(session)
+    names, ids, codes = _candidates(session, data, universe)
+    loaded = load_all(session, data.affordances)
+    key = (tuple((n, l.row.id, l.row.version, l.row.created_at) for n, l in loaded.items()),
+           tuple(names), tuple(ids), codes.tobytes(), data.threshold, data.top_pairs)
+    with _CACHE_LOCK:
+        if key in _CACHE:
+            _CACHE.move_to_end(key)
+            return _CACHE[key]
+    body = _predict(data, names, ids, codes, loaded).model_dump_json()
+    with _CACHE_LOCK:
+        _CACHE[key] = body
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return body
+
+
 def predict(*, session: Session, data: PredictIn) -> PredictRead:
     universe = current_universe(session)
     names, ids, codes = _candidates(session, data, universe)
+    return _predict(data, names, ids, codes, load_all(session, data.affordances))
+
+
+def _predict(data: PredictIn, names, ids, codes, loaded) -> PredictRead:
     results = []
-    for name, loaded in load_all(session, data.affordances).items():
+    for name, loaded in loaded.items():
         belief = loaded.belief
         certainty = belief.role_vote("tool", codes)
         labels = label(certainty, data.threshold)

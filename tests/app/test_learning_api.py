@@ -327,3 +327,25 @@ def test_events_report_the_loop_in_order(client):
     outcomes = _sse(client.get("/events", params={"kind": "experiment.outcome", "wait": 1}).text)
     assert [x["event"] for x in outcomes] == ["experiment.outcome"]
     assert_problem(client.get("/events", params={"kind": "gossip"}), 422, "kind.0")
+
+
+def test_cached_predictions_follow_every_outcome(client):
+    """The per-process prediction cache is keyed by the beliefs' versions: an outcome, or
+    a change to an object, is seen by the next prediction."""
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+
+    def certainty(name):
+        body = client.post("/predictions", json={"environment": "toy"}).json()
+        return next(o for o in body["affordances"][0]["objects"] if o["name"] == name)["certainty"]
+
+    first = certainty("Beach Ball")
+    assert certainty("Beach Ball") == first
+    toy = _objects(client, "toy")
+    beach = next(i for i, o in toy.items() if o["name"] == "Beach Ball")
+    [e] = client.post("/experiments/select", json={"environment": "toy"}).json()
+    client.post(f"/experiments/{e['id']}/claim", json={"actor": "pr2"})
+    client.post(f"/experiments/{e['id']}/outcome", json={"actor": "pr2", "success": False})
+    assert certainty("Beach Ball") != first
+    before = certainty("Beach Ball")
+    client.patch(f"/objects/{beach}", json={"properties": {"size": "small"}})
+    assert certainty("Beach Ball") != before
