@@ -11,11 +11,10 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session, defer
 
 from graph.errors import NodeInUse, NodeNotFound
-from graph.learning_store import check_universe, load_belief, universe_of
-from graph.models import Affordance, Belief
-from graph.repositories.property_schema import list_categories
+from graph.learning_store import check_universe, load_belief
+from graph.models import Affordance, Belief, PropertyCategory, PropertyValue
 from learning.pools import AffordanceBelief
-from learning.universe import Universe
+from learning.universe import Category, Universe
 
 __all__ = ["Loaded", "current_universe", "load", "load_all"]
 
@@ -27,7 +26,18 @@ class Loaded:
 
 
 def current_universe(session: Session) -> Universe:
-    return universe_of(list_categories(session))
+    """The learning universe of the stored schema (one plain query: this is on hot paths)."""
+    rows = session.execute(
+        select(PropertyCategory.id, PropertyCategory.name, PropertyCategory.ordinal,
+               PropertyValue.name)
+        .join(PropertyValue, PropertyValue.category_id == PropertyCategory.id)
+        .order_by(PropertyCategory.position, PropertyCategory.id, PropertyValue.rank,
+                  PropertyValue.id)).all()
+    categories: dict[int, tuple[str, bool, list[str]]] = {}
+    for category_id, name, ordinal, value in rows:
+        categories.setdefault(category_id, (name, ordinal, []))[2].append(value)
+    return Universe(tuple(Category(name, tuple(values), ordinal)
+                          for name, ordinal, values in categories.values()))
 
 
 def _loaded(session: Session, row: Belief, universe: Universe) -> Loaded:
@@ -74,12 +84,13 @@ def _cached(session: Session, row: Belief, universe: Universe) -> Loaded:
     return Loaded(row, belief)
 
 
-def load_all(session: Session, names: list[str] | None = None) -> dict[str, Loaded]:
+def load_all(session: Session, names: list[str] | None = None, *,
+             universe: Universe | None = None) -> dict[str, Loaded]:
     """Beliefs by affordance name: the named ones (each must exist) or every stored one.
 
     The beliefs are shared read-only copies: use :func:`load` with ``for_update`` to change one.
     """
-    universe = current_universe(session)
+    universe = universe or current_universe(session)
     rows = session.scalars(select(Belief).join(Affordance).options(defer(Belief.state))
                            .order_by(Affordance.name)).all()
     by_name = {r.affordance.name: r for r in rows}

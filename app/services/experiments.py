@@ -51,7 +51,8 @@ def select_experiments(*, session: Session, data: SelectIn,
                        run_id: int | None = None) -> list[ExperimentRead]:
     """Rank candidate experiments with a strategy and store the top ``k`` as proposed."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
-    loaded = load_all(session, data.affordances)
+    universe = current_universe(session)
+    loaded = load_all(session, data.affordances, universe=universe)
     beliefs = {name: item.belief for name, item in loaded.items()}
     created = []
     if data.mode == "ideal":
@@ -68,7 +69,7 @@ def select_experiments(*, session: Session, data: SelectIn,
         if not objects:
             raise InvalidReference(f"Environment {environment.name!r} has no objects.",
                                    field="environment")
-        codes = object_codes(current_universe(session), objects)
+        codes = object_codes(universe, objects)
         strategy = make_strategy(data.strategy, seed=data.seed)
         for choice in strategy.choose(beliefs, codes, data.k):
             created.append(Experiment(

@@ -54,7 +54,7 @@ def predict_json(*, session: Session, data: PredictIn) -> str:
     the answer depends on has changed."""
     universe = current_universe(session)
     names, ids, codes = _candidates(session, data, universe)
-    loaded = load_all(session, data.affordances)
+    loaded = load_all(session, data.affordances, universe=universe)
     key = (tuple((n, l.row.id, l.row.version, l.row.created_at) for n, l in loaded.items()),
            tuple(names), tuple(ids), codes.tobytes(), data.threshold, data.top_pairs)
     with _CACHE_LOCK:
@@ -72,7 +72,8 @@ def predict_json(*, session: Session, data: PredictIn) -> str:
 def predict(*, session: Session, data: PredictIn) -> PredictRead:
     universe = current_universe(session)
     names, ids, codes = _candidates(session, data, universe)
-    return _predict(data, names, ids, codes, load_all(session, data.affordances))
+    return _predict(data, names, ids, codes,
+                    load_all(session, data.affordances, universe=universe))
 
 
 def _predict(data: PredictIn, names, ids, codes, loaded) -> PredictRead:
