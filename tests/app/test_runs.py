@@ -134,3 +134,15 @@ def test_a_cancelled_run_stops(database):
             assert http.post(f"/runs/{run['id']}/cancel").status_code == 409
             assert http.post(f"/runs/{run['id']}/resume").status_code == 409
         _consistent(database)
+
+
+@pytest.mark.slow
+def test_a_run_without_ground_truth_fails_with_the_reason(database):
+    with servers(child_url(database), count=1) as [base]:
+        with httpx.Client(base_url=base, timeout=30) as http:
+            assert http.post("/hypotheses/generate", json={}).status_code == 200
+            run = http.post("/runs", json={"environment": "breakfast"}).json()
+            final = _wait(http, run["id"], {"done", "failed"})
+            assert final["status"] == "failed"
+            assert "MissingGroundTruth" in final["error"] and "no ground truth" in final["error"]
+    _consistent(database)
