@@ -10,8 +10,6 @@ entry per problem found. Unexpected errors are logged with the request id and an
 from __future__ import annotations
 
 import logging
-import uuid
-from collections.abc import Awaitable, Callable
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -19,7 +17,6 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.responses import Response
 
 from graph.errors import DuplicateNode, GraphError, InvalidReference, NodeInUse, NodeNotFound
 from learning.errors import EmptyPool, LearningError, UnknownAffordance
@@ -151,7 +148,7 @@ def _on_unexpected(request: Request, exc: Exception) -> JSONResponse:
 
 
 def install_error_handlers(app: FastAPI) -> None:
-    """Map each exception root to its problem response and tag every request with an id."""
+    """Map each exception root to its problem response (request ids: :mod:`app.middleware`)."""
     app.add_exception_handler(RequestValidationError, _on_validation)  # type: ignore[arg-type]
     app.add_exception_handler(GraphError, _on_graph_error)  # type: ignore[arg-type]
     app.add_exception_handler(LearningError, _on_learning_error)  # type: ignore[arg-type]
@@ -159,25 +156,3 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(IntegrityError, _on_integrity)  # type: ignore[arg-type]
     app.add_exception_handler(OperationalError, _on_operational)  # type: ignore[arg-type]
     app.add_exception_handler(Exception, _on_unexpected)
-
-    @app.middleware("http")
-    async def _request_id(
-        request: Request, call_next: Callable[[Request], Awaitable[Response]]
-    ) -> Response:
-        incoming = request.headers.get(REQUEST_ID_HEADER, "")
-        request.state.request_id = (
-            incoming if 0 < len(incoming) <= 64 and incoming.isprintable() else uuid.uuid4().hex
-        )
-        length = request.headers.get("content-length", "0")
-        if not length.isdigit() or int(length) > MAX_BODY_BYTES:
-            response: Response = problem(
-                413 if length.isdigit() else 400,
-                "Request too large" if length.isdigit() else "Bad request",
-                f"Bodies are limited to {MAX_BODY_BYTES} bytes." if length.isdigit()
-                else "Content-Length is not a number.",
-                slug="too-large" if length.isdigit() else "bad-request",
-                field="body", request=request)
-        else:
-            response = await call_next(request)
-        response.headers[REQUEST_ID_HEADER] = request.state.request_id
-        return response

@@ -29,6 +29,8 @@ from app.api.routes import (
 )
 from app.config import Settings, get_settings
 from app.errors import install_error_handlers
+from app.middleware import RequestIdMiddleware
+from app.openapi import document_request_models
 from app.services.runs import launch_worker
 from graph.db import make_engine, make_sessionmaker
 
@@ -89,7 +91,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.write_sessionmaker = make_sessionmaker(engine, immediate=True)
     app.state.launch_worker = launch_worker
     install_error_handlers(app)
+    app.add_middleware(RequestIdMiddleware)
     for module in (health, property_schema, environments, objects, affordances, actors, actions,
                    demonstrations, hypotheses, experiments, predictions, evaluation, runs, events):
         app.include_router(module.router)
+    document_request_models(app)
     return app

@@ -16,6 +16,9 @@ import numpy as np
 __all__ = ["votes", "grid_votes", "marginals"]
 
 _LOOP_PREFIXES = 48
+#: At or below this many (objects x weights), votes come from the dense acceptance matrix:
+#: for small pools one matrix product beats grouping objects by prefix.
+_DENSE_CELLS = 1 << 16
 
 
 def _order(accept: Sequence[np.ndarray], objects: np.ndarray) -> list[int]:
@@ -47,6 +50,8 @@ def votes(weights: np.ndarray, accept: Sequence[np.ndarray], objects: np.ndarray
         return np.zeros((0, *channels))
     if n_categories == 0:
         return np.broadcast_to(weights, (len(objects), *channels)).copy()
+    if len(objects) * weights.size <= _DENSE_CELLS:
+        return _dense_votes(weights, accept, objects)
     order = _order(accept, objects)
     x = np.transpose(weights, order + list(range(n_categories, weights.ndim)))
     x = x.reshape(1, *x.shape)
@@ -68,6 +73,20 @@ def votes(weights: np.ndarray, accept: Sequence[np.ndarray], objects: np.ndarray
         x = out.reshape(len(keys), *rest)
         prefix = inverse.reshape(-1)
     return x[prefix]
+
+
+def _dense_votes(weights: np.ndarray, accept: Sequence[np.ndarray],
+                 objects: np.ndarray) -> np.ndarray:
+    """:func:`votes` through the ``(N, models)`` acceptance matrix."""
+    shape = weights.shape[: len(accept)]
+    acceptance = np.ones((len(objects), *shape))
+    for c, a in enumerate(accept):
+        along = [1] * len(shape)
+        along[c] = shape[c]
+        acceptance *= a[:, objects[:, c]].T.reshape(len(objects), *along)
+    flat = weights.reshape(acceptance[0].size, -1)
+    return (acceptance.reshape(len(objects), -1) @ flat).reshape(len(objects),
+                                                                *weights.shape[len(accept):])
 
 
 def grid_votes(weights: np.ndarray, accept: Sequence[np.ndarray]) -> np.ndarray:

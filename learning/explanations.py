@@ -21,6 +21,7 @@ __all__ = [
     "PairExplanation",
     "explain",
     "explain_many",
+    "explain_texts",
     "explain_pair",
 ]
 
@@ -78,13 +79,7 @@ def explain_many(
     objects = np.asarray(objects, dtype=np.int64).reshape(-1, len(space.shape))
     weights = belief.model_weights(role)
     weights = weights / weights.sum()
-    per_category = marginals(weights) if weights.ndim else []
-    rejecting, requiring = [], []
-    for c, (accept, marginal) in enumerate(zip(space.accept, per_category)):
-        allows = accept[:, objects[:, c]]  # (options, N)
-        constrains = (accept.sum(axis=1) < accept.shape[1]).astype(np.float64)
-        rejecting.append(marginal @ (1 - allows))
-        requiring.append((marginal * constrains) @ allows)
+    rejecting, requiring = _shares(space, weights, objects)
     flat = weights.reshape(-1)
     if len(objects) * len(flat) <= _DENSE_LIMIT:
         accepted = _acceptance(space, objects) * flat[None, :]
@@ -97,6 +92,69 @@ def explain_many(
         out.append(_explanation(belief, role, space, codes, row, threshold, top, logic,
                                 [r[i] for r in rejecting], [q[i] for q in requiring]))
     return out
+
+
+def explain_texts(
+    belief: AffordanceBelief,
+    objects: np.ndarray,
+    certainty: np.ndarray,
+    *,
+    role: str = "tool",
+    threshold: float = 0.33,
+    top: int = 3,
+) -> list[str]:
+    """The ``text`` of :func:`explain_many` alone, for objects whose ``certainty`` (their
+    vote) the caller has: the shares are sorted for all objects at once and no model is
+    looked up, so this is what a prediction for many objects uses."""
+    check_threshold(threshold)
+    space = belief.space(role)
+    objects = np.asarray(objects, dtype=np.int64).reshape(-1, len(space.shape))
+    weights = belief.model_weights(role)
+    weights = weights / weights.sum()
+    rejecting, requiring = (np.array(shares).reshape(len(space.shape), len(objects))
+                            for shares in _shares(space, weights, objects))
+    categories = space.universe.categories
+    by_name = np.argsort(np.argsort([c.name for c in categories], kind="stable"))
+    names = np.broadcast_to(by_name[:, None], rejecting.shape)
+    # Heaviest share first, ties by category name: the order explain_many sorts reasons in.
+    rejecting_order = np.lexsort((names, -rejecting), axis=0)[:top]
+    requiring_order = np.lexsort((names, -requiring), axis=0)[:top]
+    what = f"{belief.name} ({role})" if belief.two_role else belief.name
+    texts = []
+    for i, codes in enumerate(objects.tolist()):
+        affords = certainty[i] >= threshold
+        shares, order = (requiring, requiring_order) if affords else (rejecting, rejecting_order)
+        reasons = [(categories[c].name, categories[c].values[codes[c]], float(shares[c, i]))
+                   for c in order[:, i].tolist() if shares[c, i] > _NEGLIGIBLE]
+        texts.append(_text(what, float(certainty[i]), affords, reasons))
+    return texts
+
+
+#: Shares of model weight at or below this are not reasons.
+_NEGLIGIBLE = 1e-12
+
+
+def _shares(space, weights: np.ndarray, objects: np.ndarray) -> tuple[list, list]:
+    """Per category, each object's share of model weight that rejects its value, and the
+    share that constrains the category and accepts the value."""
+    per_category = marginals(weights) if weights.ndim else []
+    rejecting, requiring = [], []
+    for c, (accept, marginal) in enumerate(zip(space.accept, per_category)):
+        allows = accept[:, objects[:, c]]  # (options, N)
+        constrains = (accept.sum(axis=1) < accept.shape[1]).astype(np.float64)
+        rejecting.append(marginal @ (1 - allows))
+        requiring.append((marginal * constrains) @ allows)
+    return rejecting, requiring
+
+
+def _text(what: str, certainty: float, affords: bool, reasons) -> str:
+    """The sentence of an explanation; ``reasons`` are (category, value, share), heaviest
+    first: the constraints met if it affords, else the rejections."""
+    if affords:
+        needs = ", ".join(f"{c}={v}" for c, v, _ in reasons) or "no constraint"
+        return f"can {what} ({certainty:.0%}): meets {needs}"
+    because = "; ".join(f"{c}={v} is rejected by {w:.0%} of model weight" for c, v, w in reasons)
+    return f"cannot {what} ({certainty:.0%}): {because or 'no single value explains it'}"
 
 
 def _acceptance(space, objects: np.ndarray) -> np.ndarray:
@@ -113,9 +171,9 @@ def _explanation(belief, role, space, codes, accepting, threshold, top, logic, r
     rejected, satisfied = [], []
     for c, category in enumerate(space.universe.categories):
         value = category.values[int(codes[c])]
-        if rejecting[c] > 1e-12:
+        if rejecting[c] > _NEGLIGIBLE:
             rejected.append(Reason(category.name, value, float(rejecting[c])))
-        if requiring[c] > 1e-12:
+        if requiring[c] > _NEGLIGIBLE:
             satisfied.append(Reason(category.name, value, float(requiring[c])))
     rejected.sort(key=lambda r: (-r.weight, r.category))
     satisfied.sort(key=lambda r: (-r.weight, r.category))
@@ -128,13 +186,8 @@ def _explanation(belief, role, space, codes, accepting, threshold, top, logic, r
     certainty = float(accepting.sum())
     affords = certainty >= threshold
     what = f"{belief.name} ({role})" if belief.two_role else belief.name
-    if affords:
-        needs = ", ".join(f"{r.category}={r.value}" for r in satisfied[:top]) or "no constraint"
-        text = f"can {what} ({certainty:.0%}): meets {needs}"
-    else:
-        because = "; ".join(f"{r.category}={r.value} is rejected by {r.weight:.0%} of model weight"
-                            for r in rejected[:top])
-        text = f"cannot {what} ({certainty:.0%}): {because or 'no single value explains it'}"
+    reasons = satisfied if affords else rejected
+    text = _text(what, certainty, affords, [(r.category, r.value, r.weight) for r in reasons[:top]])
     return Explanation(belief.name, role, certainty, affords, tuple(rejected), tuple(satisfied),
                        models, text)
 

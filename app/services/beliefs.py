@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import threading
 from collections import OrderedDict
+from dataclasses import dataclass
 
-from sqlalchemy import select
+from sqlalchemy import Connection, select
 from sqlalchemy.orm import Session, defer
 
 from graph.errors import NodeInUse, NodeNotFound
@@ -16,7 +15,10 @@ from graph.models import Affordance, Belief, PropertyCategory, PropertyValue
 from learning.pools import AffordanceBelief
 from learning.universe import Category, Universe
 
-__all__ = ["Loaded", "current_universe", "load", "load_all"]
+__all__ = ["Loaded", "current_universe", "schema_fingerprint", "belief_versions", "load", "load_all"]
+
+
+_CACHE_LOCK = threading.Lock()
 
 
 @dataclass
@@ -25,19 +27,48 @@ class Loaded:
     belief: AffordanceBelief
 
 
-def current_universe(session: Session) -> Universe:
+_SCHEMA_ROWS = (
+    select(PropertyCategory.id, PropertyCategory.name, PropertyCategory.ordinal, PropertyValue.name)
+    .join(PropertyValue, PropertyValue.category_id == PropertyCategory.id)
+    .order_by(PropertyCategory.position, PropertyCategory.id, PropertyValue.rank, PropertyValue.id))
+_BELIEF_VERSIONS = (select(Affordance.name, Belief.id, Belief.version, Belief.created_at)
+                    .join(Affordance, Affordance.id == Belief.affordance_id)
+                    .order_by(Affordance.name))
+
+
+def schema_fingerprint(db: Session | Connection) -> tuple:
+    """The stored schema as one hashable value (categories and values, in schema order)."""
+    return tuple(db.execute(_SCHEMA_ROWS).all())
+
+
+def belief_versions(db: Session | Connection) -> tuple:
+    """(affordance, belief id, version, created) of every stored belief: a belief's answers
+    change exactly when this does."""
+    return tuple(db.execute(_BELIEF_VERSIONS).all())
+
+
+#: Universes by schema fingerprint: the universe is rebuilt only when the schema changed.
+_UNIVERSES: OrderedDict[tuple, Universe] = OrderedDict()
+_UNIVERSES_SIZE = 8
+
+
+def current_universe(session: Session, fingerprint: tuple | None = None) -> Universe:
     """The learning universe of the stored schema (one plain query: this is on hot paths)."""
-    rows = session.execute(
-        select(PropertyCategory.id, PropertyCategory.name, PropertyCategory.ordinal,
-               PropertyValue.name)
-        .join(PropertyValue, PropertyValue.category_id == PropertyCategory.id)
-        .order_by(PropertyCategory.position, PropertyCategory.id, PropertyValue.rank,
-                  PropertyValue.id)).all()
+    rows = schema_fingerprint(session) if fingerprint is None else fingerprint
+    with _CACHE_LOCK:
+        universe = _UNIVERSES.get(rows)
+    if universe is not None:
+        return universe
     categories: dict[int, tuple[str, bool, list[str]]] = {}
     for category_id, name, ordinal, value in rows:
         categories.setdefault(category_id, (name, ordinal, []))[2].append(value)
-    return Universe(tuple(Category(name, tuple(values), ordinal)
-                          for name, ordinal, values in categories.values()))
+    universe = Universe(tuple(Category(name, tuple(values), ordinal)
+                              for name, ordinal, values in categories.values()))
+    with _CACHE_LOCK:
+        _UNIVERSES[rows] = universe
+        while len(_UNIVERSES) > _UNIVERSES_SIZE:
+            _UNIVERSES.popitem(last=False)
+    return universe
 
 
 def _loaded(session: Session, row: Belief, universe: Universe) -> Loaded:
@@ -64,7 +95,6 @@ def load(session: Session, affordance: Affordance, *, for_update: bool = False,
 #: stored arrays only when an outcome or a regeneration has changed it.
 _CACHE: OrderedDict[tuple, AffordanceBelief] = OrderedDict()
 _CACHE_SIZE = 64
-_CACHE_LOCK = threading.Lock()
 
 
 def _cached(session: Session, row: Belief, universe: Universe) -> Loaded:

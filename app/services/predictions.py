@@ -2,30 +2,26 @@
 
 from __future__ import annotations
 
+import hashlib
 import threading
 from collections import OrderedDict
 
 import numpy as np
-from sqlalchemy import select
+from pydantic_core import to_json
+from sqlalchemy import Connection, bindparam, select
 from sqlalchemy.orm import Session
 
-from app.schemas.predictions import (
-    AffordancePrediction,
-    ObjectPrediction,
-    PairPrediction,
-    PredictIn,
-    PredictRead,
-)
-from app.services.beliefs import current_universe, load_all
+from app.schemas.predictions import PredictIn
+from app.services.beliefs import belief_versions, current_universe, load_all, schema_fingerprint
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
-from graph.models import Environment, Object
+from graph.models import Environment, HasValue, Object
 from graph.repositories.common import get_node_by_name
 from learning.errors import LearningError
-from learning.explanations import explain_many, explain_pair
+from learning.explanations import explain_pair, explain_texts
 from learning.voting import label
 
-__all__ = ["predict", "predict_json"]
+__all__ = ["predict", "body_digest", "cached_answer", "compute_answer"]
 
 
 def _candidates(session: Session, data: PredictIn, universe):
@@ -42,51 +38,80 @@ def _candidates(session: Session, data: PredictIn, universe):
     return [o.name for o in data.objects], [None] * len(data.objects), codes
 
 
-#: Responses by (beliefs' versions, objects' values, options): predictions are a pure
-#: function of these, and dashboards and robots ask the same question again and again.
-_CACHE: OrderedDict[tuple, str] = OrderedDict()
-_CACHE_SIZE = 128
+#: Answers by request body: (environment, state it was computed from, JSON bytes). Predictions
+#: are a pure function of the body and that state, and dashboards and robots ask the same
+#: question again and again; a hit costs three small queries and no parsing.
+_CACHE: OrderedDict[bytes, tuple[str | None, tuple, bytes]] = OrderedDict()
+_CACHE_SIZE = 256
 _CACHE_LOCK = threading.Lock()
 
+_ENVIRONMENT_VALUES = (
+    select(Object.id, Object.name, HasValue.category_id, HasValue.property_value_id)
+    .join(Environment, Environment.id == Object.environment_id)
+    .outerjoin(HasValue, HasValue.object_id == Object.id)
+    .where(Environment.name == bindparam("environment"))
+    .order_by(Object.id, HasValue.category_id))
 
-def predict_json(*, session: Session, data: PredictIn) -> str:
-    """:func:`predict` as JSON text, answered from a per-process cache when nothing that
-    the answer depends on has changed."""
-    universe = current_universe(session)
-    names, ids, codes = _candidates(session, data, universe)
-    loaded = load_all(session, data.affordances, universe=universe)
-    key = (tuple((n, l.row.id, l.row.version, l.row.created_at) for n, l in loaded.items()),
-           tuple(names), tuple(ids), codes.tobytes(), data.threshold, data.top_pairs)
+
+def _state(db: Session | Connection, environment: str | None) -> tuple:
+    """Everything an answer depends on besides the body: schema, beliefs and, for an
+    environment, its objects and their values."""
+    objects = () if environment is None else tuple(
+        db.execute(_ENVIRONMENT_VALUES, {"environment": environment}).all())
+    return schema_fingerprint(db), belief_versions(db), objects
+
+
+def body_digest(body: bytes) -> bytes:
+    return hashlib.blake2b(body, digest_size=20).digest()
+
+
+def cached_answer(*, db: Session | Connection, digest: bytes) -> bytes | None:
+    """The cached JSON answer to the body with this digest, if nothing it depends on has
+    changed since it was computed (three small reads, no parsing)."""
     with _CACHE_LOCK:
-        if key in _CACHE:
-            _CACHE.move_to_end(key)
-            return _CACHE[key]
-    body = _predict(data, names, ids, codes, loaded).model_dump_json()
+        entry = _CACHE.get(digest)
+    if entry is None:
+        return None
+    environment, state, answer = entry
+    if _state(db, environment) != state:
+        return None
     with _CACHE_LOCK:
-        _CACHE[key] = body
+        if digest in _CACHE:
+            _CACHE.move_to_end(digest)
+    return answer
+
+
+def compute_answer(*, session: Session, body: bytes, digest: bytes) -> bytes:
+    """Validate the body (pydantic's ``ValidationError`` if bad), answer it and cache the
+    answer under its digest."""
+    data = PredictIn.model_validate_json(body)
+    state = _state(session, data.environment)
+    answer = to_json(_answer(session, data, state[0]))
+    with _CACHE_LOCK:
+        _CACHE[digest] = (data.environment, state, answer)
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
-    return body
+    return answer
 
 
-def predict(*, session: Session, data: PredictIn) -> PredictRead:
-    universe = current_universe(session)
+def _answer(session: Session, data: PredictIn, fingerprint: tuple) -> dict:
+    universe = current_universe(session, fingerprint)
     names, ids, codes = _candidates(session, data, universe)
     return _predict(data, names, ids, codes,
                     load_all(session, data.affordances, universe=universe))
 
 
-def _predict(data: PredictIn, names, ids, codes, loaded) -> PredictRead:
+def _predict(data: PredictIn, names, ids, codes, loaded) -> dict:
+    """The answer as plain data in the shape of :class:`PredictRead` (built from values
+    computed here, so it is serialised without a model per object: this is the hot path)."""
     results = []
     for name, loaded in loaded.items():
         belief = loaded.belief
         certainty = belief.role_vote("tool", codes)
-        labels = label(certainty, data.threshold)
-        reasons = explain_many(belief, codes, role="tool", threshold=data.threshold)
-        # Built from values computed here, so validation is skipped (hot path).
-        objects = [ObjectPrediction.model_construct(name=n, object_id=i, certainty=float(c),
-                                                    affords=bool(a), explanation=why.text)
-                   for n, i, c, a, why in zip(names, ids, certainty, labels, reasons)]
+        labels = label(certainty, data.threshold).tolist()
+        texts = explain_texts(belief, codes, certainty, role="tool", threshold=data.threshold)
+        objects = [{"name": n, "object_id": i, "certainty": c, "affords": a, "explanation": t}
+                   for n, i, c, a, t in zip(names, ids, certainty.tolist(), labels, texts)]
         pairs = []
         if belief.two_role and len(codes) > 1:
             votes = belief.vote_pairs(codes, codes)
@@ -97,9 +122,9 @@ def _predict(data: PredictIn, names, ids, codes, loaded) -> PredictRead:
                 if t == a:
                     continue
                 why = explain_pair(belief, codes[t], codes[a], threshold=data.threshold)
-                pairs.append(PairPrediction(tool=names[t], affected=names[a],
-                                            certainty=float(votes[t, a]),
-                                            affords=why.affords, explanation=why.text))
-        results.append(AffordancePrediction(affordance=name, roles=list(belief.roles),
-                                            objects=objects, pairs=pairs))
-    return PredictRead(threshold=data.threshold, affordances=results)
+                pairs.append({"tool": names[t], "affected": names[a],
+                              "certainty": float(votes[t, a]), "affords": why.affords,
+                              "explanation": why.text})
+        results.append({"affordance": name, "roles": list(belief.roles), "objects": objects,
+                        "pairs": pairs})
+    return {"threshold": data.threshold, "affordances": results}

@@ -349,3 +349,31 @@ def test_cached_predictions_follow_every_outcome(client):
     before = certainty("Beach Ball")
     client.patch(f"/objects/{beach}", json={"properties": {"size": "small"}})
     assert certainty("Beach Ball") != before
+
+
+def test_cached_predictions_follow_the_schema_and_keep_their_shape(client):
+    """A repeated body is answered from the cache only while the schema, the beliefs and
+    the environment are unchanged; answers have the documented PredictRead shape."""
+    from app.schemas.predictions import PredictRead
+
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    first = client.post("/predictions", json={"environment": "toy"})
+    again = client.post("/predictions", json={"environment": "toy"})
+    assert first.content == again.content
+    PredictRead.model_validate_json(first.content)
+    size = next(c for c in client.get("/property-categories").json() if c["name"] == "size")
+    changed = client.patch(f"/property-categories/{size['id']}", json={
+        "values": [v["name"] for v in size["values"]] + ["gigantic"]})
+    assert changed.status_code == 200, changed.text
+    # The hypotheses were generated for the old schema: the same body now says so.
+    assert_problem(client.post("/predictions", json={"environment": "toy"}), 409)
+
+
+def test_predictions_request_body_is_documented(client):
+    operation = client.get("/openapi.json").json()["paths"]["/predictions"]["post"]
+    assert operation["requestBody"]["content"]["application/json"]["schema"] == {
+        "$ref": "#/components/schemas/PredictIn"}
+    schemas = client.get("/openapi.json").json()["components"]["schemas"]
+    assert {"PredictIn", "AdHocObject"} <= set(schemas)
+    assert schemas["PredictIn"]["properties"]["objects"]["anyOf"][0]["items"] == {
+        "$ref": "#/components/schemas/AdHocObject"}
