@@ -92,8 +92,11 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.launch_worker = launch_worker
     install_error_handlers(app)
     app.add_middleware(RequestIdMiddleware)
-    for module in (health, property_schema, environments, objects, affordances, actors, actions,
-                   demonstrations, hypotheses, experiments, predictions, evaluation, runs, events):
+    # FastAPI matches a request against the included routers in order, at a cost per route:
+    # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
+    for module in (predictions, experiments, health, property_schema, environments, objects,
+                   affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
+                   events):
         app.include_router(module.router)
     document_request_models(app)
     return app

@@ -3,7 +3,8 @@
 1. Store and load a belief whose pool has 2^20 = 1,048,576 models (bulk model rows).
 2. Outcome posting with 8 concurrent robots over two server processes, for carry pools of
    1,024 and 131,072 models: throughput and p50/p99 latency of POST .../outcome.
-3. POST /predictions for 100 ad-hoc objects with 50 concurrent readers: p50/p99.
+3. POST /predictions for 100 ad-hoc objects with 50 concurrent readers: p50/p99, for
+   bodies that are all different (each computed) and all the same (answered from cache).
 
 Run: ``.venv/bin/python bench/service.py`` (PostgreSQL from AKG_TEST_POSTGRES_URL, default
 the local server; skipped if it does not answer).
@@ -11,6 +12,10 @@ the local server; skipped if it does not answer).
 
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import subprocess
 import sys
 import tempfile
 import threading
@@ -104,20 +109,78 @@ def robots(bases: list[str]) -> tuple[float, list[float]]:
     return time.perf_counter() - start, latencies
 
 
-def readers(base: str, distinct: bool) -> list[float]:
-    """50 readers, 6 requests each; ``distinct``: every request asks about other objects
-    (no cached answer can serve it)."""
+def prediction_bodies(base: str, count: int) -> list[bytes]:
+    """``count`` request bodies, each about 100 random ad-hoc objects."""
     rng = np.random.default_rng(0)
     with httpx.Client(base_url=base) as http:
         schema = http.get("/property-categories").json()
 
-    def body_of() -> dict:
+    def body_of() -> bytes:
         objects = [{"name": f"o{i}", "properties": {
             c["name"]: c["values"][int(rng.integers(len(c["values"])))]["name"] for c in schema}}
             for i in range(100)]
-        return {"objects": objects, "affordances": ["carry", "place"], "top_pairs": 10}
+        return json.dumps({"objects": objects, "affordances": ["carry", "place"],
+                           "top_pairs": 10}).encode()
 
-    bodies = [body_of() for _ in range(300 if distinct else 1)]
+    return [body_of() for _ in range(count)]
+
+
+#: wrk script: POST the bodies of a file (one per line) in turn, one sequence per connection.
+WRK_SCRIPT = """
+local bodies = {}
+for line in io.lines(os.getenv("AKG_BENCH_BODIES")) do bodies[#bodies + 1] = line end
+local n = 0
+request = function()
+  n = n + 1
+  return wrk.format("POST", "/predictions", {["Content-Type"] = "application/json"},
+                    bodies[(n - 1) % #bodies + 1])
+end
+done = function(summary, latency, requests)
+  io.write(string.format("AKG %d %d %f %f %f\\n", summary.requests,
+    summary.errors.status + summary.errors.connect + summary.errors.read
+    + summary.errors.write + summary.errors.timeout,
+    latency:percentile(50) / 1000, latency:percentile(99) / 1000, summary.duration / 1e6))
+end
+"""
+
+
+def cpu_ticks() -> np.ndarray:
+    """Machine-wide (busy, steal, all) clock ticks from /proc/stat (Linux)."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    user, nice, system, idle, iowait, irq, softirq, steal = fields[:8]
+    return np.array([user + nice + system + irq + softirq, steal, sum(fields[:8])])
+
+
+def readers(base: str, bodies: list[bytes], seconds: int = 10) -> str:
+    """50 concurrent readers posting ``bodies`` in turn. The load comes from wrk (Debian
+    package ``wrk``), which leaves the cores to the server; without it, from 50 Python
+    threads, which share the 2 cores with the server and overstate its latency."""
+    wrk = shutil.which("wrk")
+    if wrk is None:
+        return _thread_readers(base, bodies)
+    with tempfile.TemporaryDirectory() as folder:
+        script, lines = Path(folder, "post.lua"), Path(folder, "bodies.jsonl")
+        script.write_text(WRK_SCRIPT)
+        lines.write_bytes(b"\n".join(bodies) + b"\n")
+        before = cpu_ticks()
+        run = subprocess.run([wrk, "-t1", "-c50", f"-d{seconds}s", "--timeout", "60s", "-s",
+                              str(script), base],
+                             env={**os.environ, "AKG_BENCH_BODIES": str(lines)},
+                             capture_output=True, text=True, check=True)
+        busy, steal, total = cpu_ticks() - before
+    line = next(x for x in run.stdout.splitlines() if x.startswith("AKG "))
+    requests, errors, p50, p99, duration = line.split()[1:]
+    assert int(errors) == 0, run.stdout
+    tick = 1 / os.sysconf("SC_CLK_TCK")
+    # CPU per request (server, wrk and kernel together) does not depend on what the host
+    # takes from this virtual machine; steal says how much it took during the run.
+    return (f"p50 {float(p50):6.1f} ms  p99 {float(p99):6.1f} ms  "
+            f"{int(requests) / float(duration):.0f} requests/s (wrk), "
+            f"{busy * tick / int(requests) * 1e3:.2f} ms CPU/request, "
+            f"steal {steal / total:.0%}")
+
+
+def _thread_readers(base: str, bodies: list[bytes]) -> str:
     latencies: list[float] = []
     lock = threading.Lock()
 
@@ -126,14 +189,17 @@ def readers(base: str, distinct: bool) -> list[float]:
             for k in range(6):
                 body = bodies[(n * 6 + k) % len(bodies)]
                 start = time.perf_counter()
-                response = http.post("/predictions", json=body)
+                response = http.post("/predictions", content=body,
+                                     headers={"Content-Type": "application/json"})
                 assert response.status_code == 200, response.text
                 with lock:
                     latencies.append(time.perf_counter() - start)
 
+    start = time.perf_counter()
     with ThreadPoolExecutor(50) as pool:
         list(pool.map(reader, range(50)))
-    return latencies
+    rate = len(latencies) / (time.perf_counter() - start)
+    return f"{percentiles(latencies)}  {rate:.0f} requests/s (Python threads; install wrk)"
 
 
 def bench(backend: str) -> None:
@@ -159,13 +225,11 @@ def bench(backend: str) -> None:
             with httpx.Client(base_url=bases[0], timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
         with servers(url, count=1, workers=2) as [base]:
-            for distinct, label in ((True, "all different"), (False, "all the same")):
-                start = time.perf_counter()
-                latencies = readers(base, distinct)
-                rate = len(latencies) / (time.perf_counter() - start)
+            distinct = prediction_bodies(base, 3000)
+            for bodies, label in ((distinct[:1], "all the same"), (distinct, "all different")):
+                time.sleep(3)  # let the server finish what an earlier load left queued
                 print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, "
-                      f"requests {label}, 1 server x 2 workers: {percentiles(latencies)}  "
-                      f"{rate:.0f} requests/s")
+                      f"requests {label}, 1 server x 2 workers: {readers(base, bodies)}")
 
 
 if __name__ == "__main__":

@@ -87,7 +87,16 @@ class Universe:
         """Encode objects into an ``(n, categories)`` array."""
         if not objects:
             return np.empty((0, len(self.categories)), dtype=np.int64)
-        return np.stack([self.encode(o, field=f"{field}.{i}") for i, o in enumerate(objects)])
+        lookups = [(name, values) for name, (_, values) in self._index.items()]
+        n = len(lookups)
+        try:  # the common case, every object valid, in one pass
+            rows = [[values[o[name]] for name, values in lookups] for o in objects]
+            valid = all(len(o) == n for o in objects)
+        except (KeyError, TypeError):
+            valid = False
+        if not valid:  # encode names the first problem
+            return np.stack([self.encode(o, field=f"{field}.{i}") for i, o in enumerate(objects)])
+        return np.array(rows, dtype=np.int64).reshape(len(objects), n)
 
     def decode(self, codes: Sequence[int]) -> dict[str, str]:
         return {c.name: c.values[int(k)] for c, k in zip(self.categories, codes)}
@@ -106,3 +115,4 @@ class Universe:
         t = np.asarray(tools)[..., ordinal]
         a = np.asarray(affected)[..., ordinal]
         return (np.sign(t - a) + 1).astype(np.int64)
+

@@ -54,6 +54,19 @@ def test_unknown_value_and_missing_category_name_the_field():
     assert error.value.field == "object.color"
 
 
+def test_encode_many_equals_encode_and_names_the_bad_object():
+    good = [{"weight": w, "size": "small", "color": "red"} for w in ("light", "medium", "heavy")]
+    np.testing.assert_array_equal(U.encode_many(good), np.stack([U.encode(o) for o in good]))
+    assert U.encode_many([]).shape == (0, len(U.categories))
+    for bad, field, kind in (
+            ({"weight": "light", "size": "huge", "color": "red"}, "objects.1.size", UnknownValue),
+            ({**good[0], "smell": "none"}, "objects.1.smell", UnknownValue),
+            ({"weight": "light", "size": "small"}, "objects.1.color", MissingCategory)):
+        with pytest.raises(kind) as error:
+            U.encode_many([good[0], bad, good[1]])
+        assert error.value.field == field
+
+
 def test_empty_demonstrations_for_an_affordance():
     with pytest.raises(EmptyDemonstrations) as error:
         generate_beliefs(U, {"carry": ("tool",), "insert": ("tool", "affected")}, DEMOS[:3])
