@@ -49,6 +49,7 @@ __all__ = [
     "read_jsonl",
     "read_csv",
     "write_jsonl",
+    "with_dimensions",
     "ACTIONS",
 ]
 
@@ -119,7 +120,6 @@ def grasp_intervals(samples: Sequence[Sample], thresholds: Thresholds = Threshol
     out: list[tuple[float, float | None, bool]] = []
     start: float | None = None
     opening = 0.0
-    previous: float | None = None
     for s in samples:
         if s.force is None:
             continue
@@ -131,10 +131,8 @@ def grasp_intervals(samples: Sequence[Sample], thresholds: Thresholds = Threshol
             slipped = s.gripper is not None and now < opening - 0.005
             out.append((start, s.t, slipped))
             start = None
-        previous = s.t
     if start is not None:
         out.append((start, None, False))
-    del previous
     return out
 
 
@@ -153,7 +151,8 @@ def motion_segments(times: np.ndarray, positions: np.ndarray,
     runs: list[list[float]] = []
     for i in np.flatnonzero(moving):
         begin, end = float(grid[i]), float(grid[i + 1])
-        if runs and begin - runs[-1][1] < thresholds.merge_gap - 1e-9:
+        gap = begin - runs[-1][1] if runs else math.inf
+        if gap < 1e-9 or gap < thresholds.merge_gap - 1e-9:  # contiguous, or a short pause
             runs[-1][1] = end
         else:
             runs.append([begin, end])
