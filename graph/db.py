@@ -18,7 +18,9 @@ __all__ = ["DEFAULT_DATABASE_URL", "SQLITE_BUSY_TIMEOUT_MS", "make_engine", "mak
 
 #: The embedded default: a SQLite file under ``var/`` in the working directory.
 DEFAULT_DATABASE_URL = "sqlite:///var/akg.db"
-SQLITE_BUSY_TIMEOUT_MS = 5_000
+#: Writers queue on SQLite's single write lock; under load (several robots on a busy
+#: laptop) a few seconds of waiting is normal, so a writer gives up only after 15 s (503).
+SQLITE_BUSY_TIMEOUT_MS = 15_000
 
 
 def make_engine(url: str, **kwargs: Any) -> Engine:

@@ -1,0 +1,6 @@
+"""The simulated PR2 (PyBullet): objects built from their stored properties, the
+carry/place/stack/insert primitives as real arm motions, and streams that the perception
+pipeline of :mod:`learning.perception` turns into outcomes.
+
+Nothing here knows HTTP or the database; nothing here reads an affordance label.
+"""

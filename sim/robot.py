@@ -1,0 +1,297 @@
+"""The PR2 from ``example-robot-data``: its right arm driven by inverse kinematics within
+joint limits, and its parallel gripper, whose grasps hold only through finger contact.
+
+The URDF's ``package://`` mesh paths resolve when it is loaded by its absolute path in the
+installed package (PyBullet searches the URDF's folder and those above it). Links without
+inertial data get 1 kg in PyBullet; those (tool and sensor frames) are made negligible.
+
+IK is damped least squares on the seven arm joints alone (PyBullet's own solver moves the
+torso and breaks the wrist's limits): Jacobian columns of the arm, clamped to the limits.
+
+A grasp: the fingers close with the squeeze force; if both finger pads touch the object
+with contact normals along the closing axis and the fingers have not closed past it, a
+fixed constraint is created between the tool frame and the object at their pose of that
+moment (nothing moves). It is removed when the gripper opens, and it breaks when the
+force it transmits exceeds :func:`sim.limits.hold_limit`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from contextlib import contextmanager
+from functools import lru_cache
+from importlib.metadata import distribution
+
+import numpy as np
+import pybullet as pb
+
+from sim import limits
+
+__all__ = ["PR2", "pr2_urdf", "DOWN"]
+
+ARM = ("r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
+       "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint")
+FINGERS = ("r_gripper_l_finger_joint", "r_gripper_r_finger_joint")
+TIPS = ("r_gripper_l_finger_tip_joint", "r_gripper_r_finger_tip_joint")
+PARALLEL = ("r_gripper_l_parallel_root_joint", "r_gripper_r_parallel_root_joint")
+TOOL = "r_gripper_tool_frame"
+LEFT_TUCKED = {"l_shoulder_pan_joint": 1.5, "l_shoulder_lift_joint": 1.2,
+               "l_upper_arm_roll_joint": 1.6, "l_elbow_flex_joint": -2.0}
+ARM_START = (-0.5, 0.3, 0.0, -1.6, 0.0, -0.8, 0.0)
+TORSO = 0.30
+_COLLIDING = ("r_upper_arm", "r_elbow", "r_forearm", "r_wrist", "r_gripper")
+OPEN = 0.548                       # finger joint at the largest opening (0.09 m)
+#: The gripper pointing down; its fingers close along the world's y axis.
+DOWN = pb.getQuaternionFromEuler([0, math.pi / 2, 0])
+#: Finger motor torque (N·m) that squeezes with about limits.SQUEEZE_N per pad (measured:
+#: 2 N·m gives 21 N).
+SQUEEZE_TORQUE = 4.0
+
+
+@lru_cache(maxsize=1)
+def pr2_urdf() -> str:
+    share = distribution("example-robot-data").locate_file("cmeel.prefix/share")
+    path = os.path.join(str(share), "example-robot-data", "robots", "pr2_description", "urdf",
+                        "pr2.urdf")
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"the PR2 model is not where example-robot-data puts it: {path}")
+    return path
+
+
+@contextmanager
+def _quiet():
+    """Bullet prints its URDF warnings from C; keep them off the service's output."""
+    saved = os.dup(1), os.dup(2)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)
+
+
+class PR2:
+    def __init__(self, client: int, step) -> None:
+        self.client, self._step = client, step
+        with _quiet():
+            self.id = pb.loadURDF(pr2_urdf(), [0, 0, 0], useFixedBase=True,
+                                  physicsClientId=client)
+        c = client
+        self.joints: dict[str, int] = {}
+        self.links: dict[str, int] = {}
+        for i in range(pb.getNumJoints(self.id, physicsClientId=c)):
+            info = pb.getJointInfo(self.id, i, physicsClientId=c)
+            self.joints[info[1].decode()] = i
+            self.links[info[12].decode()] = i
+            dyn = pb.getDynamicsInfo(self.id, i, physicsClientId=c)
+            if abs(dyn[0] - 1.0) < 1e-9 and max(dyn[2]) < 1e-5:  # a frame without inertia
+                pb.changeDynamics(self.id, i, mass=1e-4, localInertiaDiagonal=[1e-8] * 3,
+                                  physicsClientId=c)
+        self.movable = [i for i in range(pb.getNumJoints(self.id, physicsClientId=c))
+                        if pb.getJointInfo(self.id, i, physicsClientId=c)[2] != pb.JOINT_FIXED]
+        self.arm = [self.joints[n] for n in ARM]
+        self.fingers = [self.joints[n] for n in FINGERS]
+        self.tips = [self.joints[n] for n in TIPS]
+        self.parallel = [self.joints[n] for n in PARALLEL]
+        self.pads = set(self.fingers + self.tips)
+        self.tool = self.links[TOOL]
+        bounds = [pb.getJointInfo(self.id, i, physicsClientId=c)[8:10] for i in self.arm]
+        # Continuous joints report lower 0 > upper -1.
+        self.lower = np.array([lo if lo <= hi else -2 * math.pi for lo, hi in bounds])
+        self.upper = np.array([hi if lo <= hi else 2 * math.pi for lo, hi in bounds])
+        posture = {"torso_lift_joint": TORSO, **LEFT_TUCKED, **dict(zip(ARM, ARM_START))}
+        for name, value in posture.items():
+            pb.resetJointState(self.id, self.joints[name], value, physicsClientId=c)
+        for j in self.fingers + self.tips + self.parallel:
+            pb.resetJointState(self.id, j, OPEN, physicsClientId=c)
+        for i in self.movable:  # hold every joint; the torso carries ~100 kg
+            q = pb.getJointState(self.id, i, physicsClientId=c)[0]
+            force = 10_000 if i == self.joints["torso_lift_joint"] else 500
+            pb.setJointMotorControl2(self.id, i, pb.POSITION_CONTROL, targetPosition=q,
+                                     force=force, physicsClientId=c)
+        for link in self.pads:
+            pb.changeDynamics(self.id, link, lateralFriction=limits.PAD_FRICTION,
+                              physicsClientId=c)
+        # Only the right arm from the elbow on can touch the table's objects; the rest of
+        # the robot (base, torso, head, left arm) is taken out of collision detection,
+        # which halves the cost of a step.
+        for name, link in self.links.items():
+            if not name.startswith(_COLLIDING):
+                pb.setCollisionFilterGroupMask(self.id, link, 0, 0, physicsClientId=c)
+        pb.setCollisionFilterGroupMask(self.id, -1, 0, 0, physicsClientId=c)
+        self.q = np.array(ARM_START)
+        self.grasp: int | None = None        # constraint id
+        self.held: int | None = None         # body id
+        self.hold_limit = 0.0
+        self.closing = False
+
+    # --- kinematics ---------------------------------------------------------------------
+
+    def tool_pose(self) -> tuple[np.ndarray, tuple[float, ...]]:
+        state = pb.getLinkState(self.id, self.tool, computeForwardKinematics=True,
+                                physicsClientId=self.client)
+        return np.array(state[4]), state[5]
+
+    def ik(self, position: Sequence[float], orientation: Sequence[float],
+           iterations: int = 100) -> tuple[np.ndarray, float]:
+        """Arm joints that put the tool frame at the pose (and the remaining position error)."""
+        c = self.client
+        saved = [pb.getJointState(self.id, i, physicsClientId=c)[:2] for i in self.arm]
+        q = self.q.copy()
+        everything = [pb.getJointState(self.id, i, physicsClientId=c)[0] for i in self.movable]
+        columns = [self.movable.index(i) for i in self.arm]
+        zeros = [0.0] * len(self.movable)
+        target = np.asarray(position, dtype=np.float64)
+        error = math.inf
+        for _ in range(iterations):
+            for i, v in zip(self.arm, q):
+                pb.resetJointState(self.id, i, float(v), physicsClientId=c)
+            now, rotation = self.tool_pose()
+            dp = target - now
+            _, delta = pb.multiplyTransforms([0, 0, 0], orientation, [0, 0, 0],
+                                             pb.invertTransform([0, 0, 0], rotation)[1])
+            axis, angle = pb.getAxisAngleFromQuaternion(delta)
+            if angle > math.pi:
+                angle -= 2 * math.pi
+            error = float(np.linalg.norm(dp))
+            if error < 1e-4 and abs(angle) < 1e-3:
+                break
+            for k, col in enumerate(columns):
+                everything[col] = float(q[k])
+            linear, angular = pb.calculateJacobian(self.id, self.tool, [0, 0, 0], everything,
+                                                   zeros, zeros, physicsClientId=c)
+            jacobian = np.vstack([np.array(linear)[:, columns], np.array(angular)[:, columns]])
+            e = np.concatenate([dp, np.array(axis) * angle])
+            dq = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + 1e-4 * np.eye(6), e)
+            q = np.clip(q + dq, self.lower, self.upper)
+        for i, (position_, velocity) in zip(self.arm, saved):
+            pb.resetJointState(self.id, i, position_, velocity, physicsClientId=c)
+        return q, error
+
+    def _command(self, q: np.ndarray) -> None:
+        pb.setJointMotorControlArray(self.id, self.arm, pb.POSITION_CONTROL,
+                                     targetPositions=q.tolist(), forces=[200.0] * 7,
+                                     positionGains=[0.5] * 7, physicsClientId=self.client)
+
+    def move(self, position: Sequence[float], orientation: Sequence[float] = DOWN,
+             seconds: float = 1.0, guard: int | None = None, joint_space: bool = False) -> bool:
+        """Move the tool frame to the pose: a straight line in Cartesian space (or one IK
+        solve and a joint-space path); ``guard``: stop early when the gripper touches that
+        body with anything but its pads. False if stopped by the guard."""
+        steps = max(1, int(seconds * 10))
+        if joint_space:
+            goal, _ = self.ik(position, orientation, iterations=300)
+            start = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
+                              for i in self.arm])
+            path = [start + (goal - start) * k / steps for k in range(1, steps + 1)]
+            self.q = goal
+        else:
+            begin, _ = self.tool_pose()
+            path = []
+            for k in range(1, steps + 1):
+                self.q, _ = self.ik(begin + (np.asarray(position) - begin) * k / steps,
+                                    orientation)
+                path.append(self.q)
+        for q in path:
+            self._command(q)
+            for _ in range(24):
+                self._step()
+                if guard is not None and self._bumped(guard):
+                    self.q = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
+                                       for i in self.arm])
+                    self._command(self.q)
+                    return False
+        for _ in range(12):
+            self._step()
+        return True
+
+    def _bumped(self, body: int) -> bool:
+        return any(c[3] not in self.pads
+                   for c in pb.getContactPoints(self.id, body, physicsClientId=self.client))
+
+    # --- gripper ------------------------------------------------------------------------
+
+    def _fingers(self, angle: float, torque: float) -> None:
+        c = self.client
+        pb.setJointMotorControlArray(self.id, self.fingers + self.tips, pb.POSITION_CONTROL,
+                                     targetPositions=[angle] * 4,
+                                     forces=[torque] * 2 + [torque / 4] * 2,
+                                     positionGains=[0.1] * 4, physicsClientId=c)
+        pb.setJointMotorControlArray(self.id, self.parallel, pb.POSITION_CONTROL,
+                                     targetPositions=[angle] * 2, forces=[torque] * 2,
+                                     physicsClientId=c)
+
+    def opening(self) -> float:
+        """Gap between the pads (m), from the finger angle (0.548 rad ↔ 0.09 m)."""
+        angle = pb.getJointState(self.id, self.fingers[0], physicsClientId=self.client)[0]
+        return max(0.0, min(limits.GRIPPER_OPENING, angle * limits.GRIPPER_OPENING / OPEN))
+
+    def grip_force(self) -> float:
+        """Normal force of the pads on whatever they touch (the gripper's force reading)."""
+        total = 0.0
+        for contact in pb.getContactPoints(bodyA=self.id, physicsClientId=self.client):
+            if contact[3] in self.pads and contact[2] != self.id:
+                total += contact[9]
+        return total / 2
+
+    def close(self, body: int, friction: float, seconds: float = 0.6) -> bool:
+        """Close on ``body``; True if the closing fingers hold it (a grasp was made)."""
+        self._fingers(0.0, SQUEEZE_TORQUE)
+        self.closing = True
+        closing_axis = self._closing_axis()
+        for k in range(int(seconds * 240)):
+            self._step()
+            if k > 24 and self._pinched(body, closing_axis):
+                break
+        if not self._pinched(body, closing_axis):
+            return False
+        tool, rotation = self.tool_pose()
+        position, orientation = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        inverse = pb.invertTransform(tool, rotation)
+        local, local_rotation = pb.multiplyTransforms(*inverse, position, orientation)
+        self.grasp = pb.createConstraint(self.id, self.tool, body, -1, pb.JOINT_FIXED, [0, 0, 0],
+                                         local, [0, 0, 0], local_rotation,
+                                         physicsClientId=self.client)
+        pb.changeConstraint(self.grasp, maxForce=10 * limits.PAYLOAD_KG * limits.GRAVITY,
+                            physicsClientId=self.client)
+        self.held, self.hold_limit = body, limits.hold_limit(friction)
+        return True
+
+    def _closing_axis(self) -> np.ndarray:
+        a = pb.getLinkState(self.id, self.tips[0], physicsClientId=self.client)[4]
+        b = pb.getLinkState(self.id, self.tips[1], physicsClientId=self.client)[4]
+        axis = np.subtract(a, b)
+        return axis / (np.linalg.norm(axis) or 1.0)
+
+    def _pinched(self, body: int, axis: np.ndarray) -> bool:
+        """Both pads press on ``body`` along the closing axis, the fingers not shut."""
+        sides = set()
+        for contact in pb.getContactPoints(self.id, body, physicsClientId=self.client):
+            link, normal, force = contact[3], np.array(contact[7]), contact[9]
+            if link in self.pads and force > 0.2 and abs(normal @ axis) > 0.6:
+                sides.add(0 if link in (self.fingers[0], self.tips[0]) else 1)
+        return sides == {0, 1} and self.opening() > 0.004
+
+    def release(self) -> None:
+        self.drop()
+        self._fingers(OPEN, 5.0)
+        self.closing = False
+
+    def drop(self) -> None:
+        if self.grasp is not None:
+            pb.removeConstraint(self.grasp, physicsClientId=self.client)
+        self.grasp = self.held = None
+
+    def check_grasp(self) -> None:
+        """Break the grasp when it transmits more than it can (called every step)."""
+        if self.grasp is None:
+            return
+        force = np.linalg.norm(pb.getConstraintState(self.grasp, physicsClientId=self.client)[:3])
+        if force > self.hold_limit:
+            self.drop()

@@ -1,0 +1,57 @@
+"""The primitives on the real PR2 model: each succeeds on an object that physically affords
+it and fails on one that does not, by physics and perception alone; colour never changes
+an outcome; the same seed gives the same outcome."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.bodies import COLOURS
+from sim.primitives import attempt
+
+CASES = [
+    ("carry", "Red Cube", None, True),          # small and light
+    ("carry", "Metal Block", None, False),      # 1.95 kg: above the arm's payload, it slips
+    ("carry", "Beach Ball", None, False),       # 0.3 m: does not fit the 0.09 m gripper
+    ("place", "Red Cube", None, True),
+    ("place", "Beach Ball", None, False),
+    ("stack", "Red Cube", "Blue Cube", True),   # a cube on a cube
+    ("stack", "Red Cube", "Tennis Ball", False),  # a cube on a ball tips off
+    ("insert", "Red Cube", "Stacking Cup", True),
+    ("insert", "Red Cube", "Petri Dish", False),  # a flat plate has no cavity to end in
+]
+
+
+@pytest.mark.parametrize("affordance, tool, affected, expected", CASES,
+                         ids=[f"{a}-{t}-{b or ''}" for a, t, b, _ in CASES])
+def test_primitive_outcomes_follow_physics(affordance, tool, affected, expected, spec):
+    result = attempt(affordance, spec(tool), spec(affected) if affected else None)
+    assert result.success is expected, result.reason
+    perceived = [s.action for s in result.segments if s.tool == tool]
+    assert (perceived[-1] == affordance) is expected
+
+
+def test_colour_never_changes_an_outcome(spec):
+    streams = {}
+    for colour in COLOURS:
+        result = attempt("carry", spec("Red Cube", color=colour), seed=1, noise=0.01)
+        assert result.success, (colour, result.reason)
+        streams[colour] = result.stream.samples
+    first = next(iter(streams.values()))
+    assert all(samples == first for samples in streams.values())
+
+
+def test_the_same_seed_gives_the_same_outcome_and_pose_noise_varies_it(spec):
+    a = attempt("stack", spec("Red Cube"), spec("Blue Cube"), seed=7, noise=0.02)
+    b = attempt("stack", spec("Red Cube"), spec("Blue Cube"), seed=7, noise=0.02)
+    c = attempt("stack", spec("Red Cube"), spec("Blue Cube"), seed=8, noise=0.02)
+    assert a.stream.samples == b.stream.samples and a.success == b.success
+    assert c.stream.samples[0].poses != a.stream.samples[0].poses
+
+
+def test_snapshots_are_png_pictures(spec):
+    result = attempt("carry", spec("Red Cube"), snapshots=True)
+    for picture in (result.before_png, result.after_png):
+        assert picture is not None and picture.startswith(b"\x89PNG\r\n\x1a\n")
+        assert int.from_bytes(picture[16:20], "big") == 320  # IHDR width
+    assert result.before_png != result.after_png
