@@ -24,7 +24,8 @@ from app.services.beliefs import load_all
 from app.services.evaluation import labels_by_id
 from app.services.runs import HOST
 from graph.db import make_engine, make_sessionmaker
-from graph.models import Experiment, Run
+from graph.models import Experiment, Object, Run
+from graph.repositories.objects import properties_of
 from graph.repositories.events import emit
 from graph.types import utcnow
 from learning.executors import TableExecutor
@@ -52,6 +53,17 @@ def _finish(session: Session, run: Run, status: str, reason: str, error: str | N
     session.commit()
 
 
+def _executor(session: Session, run: Run):
+    if run.executor == "sim":
+        from sim.bodies import spec_of  # the simulator is loaded only by runs that use it
+        from sim.executor import SimExecutor
+
+        objects = session.scalars(select(Object).where(Object.environment_id == run.environment_id))
+        return SimExecutor({o.id: spec_of(o.name, properties_of(o), o.attributes or {})
+                            for o in objects}, run.noise, run.seed)
+    return TableExecutor(labels_by_id(session, run.environment), run.noise, run.seed)
+
+
 def execute_run(sessions, run_id: int) -> str:
     """Run the loop to its end; returns the final status."""
     with sessions() as session:
@@ -61,7 +73,7 @@ def execute_run(sessions, run_id: int) -> str:
         run.status, run.worker_pid, run.worker_host = "running", os.getpid(), HOST
         run.heartbeat_at = utcnow()
         session.commit()
-        executor = TableExecutor(labels_by_id(session, run.environment), run.noise, run.seed)
+        executor = _executor(session, run)
     while True:
         with sessions() as session:
             run = session.get(Run, run_id)
@@ -94,7 +106,7 @@ def execute_run(sessions, run_id: int) -> str:
             experiment_service.record_outcome(
                 session=session, experiment_id=experiment.id,
                 data=OutcomeIn(actor=actor, success=execution.success, effects=execution.effects),
-                key=f"run-{run_id}-experiment-{experiment.id}")
+                key=f"run-{run_id}-experiment-{experiment.id}", snapshots=execution.snapshots)
         with sessions() as session:
             run = session.get(Run, run_id)
             run.experiments_done += 1

@@ -54,6 +54,7 @@ __all__ = [
     "Model",
     "PoolHistory",
     "Experiment",
+    "Snapshot",
     "IdempotencyKey",
     "POOL_ROLES",
     "EXPERIMENT_STATUSES",
@@ -375,6 +376,22 @@ class Experiment(Base):
     tool: Mapped[Object | None] = relationship(foreign_keys=[tool_id], lazy="joined")
     affected: Mapped[Object | None] = relationship(foreign_keys=[affected_id], lazy="joined")
     claimed_by: Mapped[Actor | None] = relationship(lazy="joined")
+
+
+class Snapshot(Base):
+    """A picture of an experiment's scene (PNG), ``before`` or ``after`` the tested action."""
+
+    __tablename__ = "snapshot"
+    __table_args__ = (
+        UniqueConstraint("experiment_id", "kind"),
+        CheckConstraint("kind IN ('before', 'after')", name="kind"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    experiment_id: Mapped[int] = mapped_column(ForeignKey("experiment.id", ondelete="CASCADE"))
+    kind: Mapped[str] = mapped_column(String(16))
+    png: Mapped[bytes] = mapped_column(LargeBinary)
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
 
 class IdempotencyKey(Base):

@@ -29,6 +29,8 @@ class MissingGroundTruth(LearningError):
 class Execution:
     success: bool
     effects: dict[str, Any] = field(default_factory=dict)
+    #: Pictures of the scene by kind (``before``, ``after``), PNG bytes.
+    snapshots: Mapping[str, bytes] = field(default_factory=dict)
 
 
 class Executor(Protocol):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 from datetime import timedelta
 
 from sqlalchemy import and_, or_, select
@@ -21,7 +22,7 @@ from app.schemas.experiments import ExperimentRead, OutcomeIn, OutcomeRead, Sele
 from app.services.beliefs import current_universe, load, load_all
 from graph.errors import InvalidReference, NodeInUse, NodeNotFound
 from graph.learning_store import append_history, object_codes, store_update
-from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object
+from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object, Snapshot
 from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node, get_node_by_name
 from graph.repositories.events import emit
@@ -165,9 +166,11 @@ def _replayed(session: Session, key: str, digest: str) -> tuple[int, str] | None
 
 
 def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
-                   key: str | None) -> tuple[int, str]:
+                   key: str | None, snapshots: Mapping[str, bytes] | None = None
+                   ) -> tuple[int, str]:
     """Record an outcome in one transaction: the action, the posterior update and pruning,
-    the history points, the closed experiment and the idempotency record.
+    the history points, the closed experiment, its snapshots (PNG by kind, from an
+    executor) and the idempotency record.
 
     Returns (status code, JSON body); a replayed key returns the first body, byte for byte.
     """
@@ -214,6 +217,8 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
     experiment.status = "done"
     experiment.action_id = action.id
     experiment.tool, experiment.affected = tool, affected
+    for kind, png in (snapshots or {}).items():
+        session.add(Snapshot(experiment_id=experiment.id, kind=kind, png=png))
     session.flush()
     append_history(session, loaded.row, event="outcome", experiment_id=experiment.id)
     pools = [{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
@@ -245,3 +250,17 @@ def _objects_of(session: Session, experiment: Experiment, data: OutcomeIn):
             raise InvalidReference(f"{field} differs from the experiment's.", field=field)
     return experiment.tool, experiment.affected
 
+
+def snapshot_kinds(*, session: Session, experiment_id: int) -> list[str]:
+    get_node(session, Experiment, experiment_id, field="experiment_id")
+    return list(session.scalars(select(Snapshot.kind).where(Snapshot.experiment_id == experiment_id)
+                                .order_by(Snapshot.kind.desc())))
+
+
+def snapshot_png(*, session: Session, experiment_id: int, kind: str) -> bytes:
+    get_node(session, Experiment, experiment_id, field="experiment_id")
+    png = session.scalars(select(Snapshot.png).where(Snapshot.experiment_id == experiment_id,
+                                                     Snapshot.kind == kind)).first()
+    if png is None:
+        raise NodeNotFound(f"Experiment {experiment_id} has no {kind!r} snapshot.", field="kind")
+    return png

@@ -17,7 +17,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.schemas.runs import RunIn, RunRead
-from graph.errors import NodeInUse
+from graph.errors import InvalidReference, NodeInUse
 from graph.models import Actor, Environment, Experiment, Run
 from graph.repositories.common import get_node, get_node_by_name
 from graph.types import utcnow
@@ -28,6 +28,9 @@ __all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", 
 #: A running run whose worker has not beaten for this long is taken as interrupted.
 STALE_SECONDS = float(os.environ.get("AKG_RUN_STALE_SECONDS", "15"))
 HOST = socket.gethostname()
+#: The sim executor's largest pose noise (m); sim.executor.MAX_POSE_NOISE, not imported
+#: here so that the service does not load the simulator.
+SIM_MAX_POSE_NOISE = 0.05
 _ACTIVE = ("queued", "running")
 
 
@@ -42,6 +45,9 @@ def run_read(run: Run) -> RunRead:
 
 
 def create_run(*, session: Session, data: RunIn) -> Run:
+    if data.executor == "sim" and data.noise > SIM_MAX_POSE_NOISE:
+        raise InvalidReference(f"the sim executor's noise is a pose noise of at most "
+                               f"{SIM_MAX_POSE_NOISE} m", field="noise")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     actor = get_node_by_name(session, Actor, data.actor, field="actor")
     run = Run(environment=environment, actor=actor, strategy=data.strategy,

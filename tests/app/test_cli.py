@@ -14,7 +14,7 @@ def test_migrate_then_load_data_twice(backend, tmp_path):
         url = child_url(engine)
         migrated = akg("migrate", url=url)
         assert migrated.returncode == 0, migrated.stderr
-        assert "revision 0003" in migrated.stdout
+        assert "revision 0004" in migrated.stdout
         first = akg("load-data", url=url)
         assert first.returncode == 0, first.stderr
         assert "objects" in first.stdout and "created  47" in first.stdout

@@ -17,7 +17,7 @@ def test_health_and_ready(client, backend):
     assert client.get("/health").json() == {"status": "ok"}
     ready = client.get("/ready")
     assert ready.status_code == 200
-    assert ready.json() == {"status": "ready", "database": backend, "revision": ["0003"]}
+    assert ready.json() == {"status": "ready", "database": backend, "revision": ["0004"]}
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -25,7 +25,7 @@ def test_not_ready_until_migrated(backend, tmp_path):
     with fresh_database(backend, tmp_path) as (engine, _):
         with TestClient(create_app(Settings(), engine=engine)) as client:
             body = assert_problem(client.get("/ready"), 503)
-            assert body["current"] == [] and body["head"] == ["0003"]
+            assert body["current"] == [] and body["head"] == ["0004"]
             assert "akg migrate" in body["detail"]
             upgrade(engine)
             assert client.get("/ready").status_code == 200

@@ -146,3 +146,32 @@ def test_a_run_without_ground_truth_fails_with_the_reason(database):
             assert final["status"] == "failed"
             assert "MissingGroundTruth" in final["error"] and "no ground truth" in final["error"]
     _consistent(database)
+
+
+@pytest.mark.slow
+def test_a_sim_run_reaches_the_stopping_rule_with_pictures(database):
+    """The sim executor: every experiment is a physical attempt on the simulated PR2 whose
+    outcome the perception pipeline decides; no ground truth is stored or read."""
+    with servers(child_url(database), count=1) as [base]:
+        with httpx.Client(base_url=base, timeout=30) as http:
+            assert http.post("/hypotheses/generate", json={}).status_code == 200
+            assert http.post("/runs", json={"environment": "toy", "executor": "sim",
+                                            "noise": 0.2}).status_code == 422
+            started = http.post("/runs", json={"environment": "toy", "executor": "sim",
+                                               "max_experiments": 80, "noise": 0.005})
+            assert started.status_code == 202, started.text
+            run = _wait(http, started.json()["id"], {"done", "failed"}, timeout=900)
+            assert run["status"] == "done", run
+            assert run["result"]["reason"].startswith("stopping rule"), run["result"]
+            assert run["experiments_done"] == _consistent(database)
+            with sessionmaker(bind=database)() as session:
+                experiment = session.scalars(select(Experiment).where(
+                    Experiment.run_id == run["id"]).order_by(Experiment.id)).first()
+                action = session.get(Action, experiment.action_id)
+                assert action.effects["executor"] == "sim" and "perceived" in action.effects
+            kinds = http.get(f"/experiments/{experiment.id}/snapshots").json()
+            assert kinds == {"snapshots": ["before", "after"]}
+            picture = http.get(f"/experiments/{experiment.id}/snapshots/after")
+            assert picture.headers["content-type"] == "image/png"
+            assert picture.content.startswith(b"\x89PNG")
+            assert http.get(f"/experiments/{experiment.id}/snapshots/sideways").status_code == 422

@@ -1,8 +1,8 @@
-"""Routes of experiments: select, claim under a lease, next, outcome."""
+"""Routes of experiments: select, claim under a lease, next, outcome, snapshots."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Header, Query, Response, status
 
@@ -55,3 +55,17 @@ def outcome(experiment_id: PathId, data: OutcomeIn, session: SessionDep,
     code, body = service.record_outcome(session=session, experiment_id=experiment_id, data=data,
                                         key=idempotency_key)
     return Response(body, status_code=code, media_type="application/json")
+
+
+@router.get("/{experiment_id}/snapshots", summary="Kinds of snapshot an experiment has")
+def snapshots(experiment_id: PathId, session: SessionDep) -> dict[str, list[str]]:
+    return {"snapshots": service.snapshot_kinds(session=session, experiment_id=experiment_id)}
+
+
+@router.get("/{experiment_id}/snapshots/{kind}", summary="A picture of the scene (PNG)",
+            response_class=Response,
+            responses={200: {"content": {"image/png": {}}, "description": "PNG picture"}})
+def snapshot(experiment_id: PathId, kind: Literal["before", "after"],
+             session: SessionDep) -> Response:
+    return Response(service.snapshot_png(session=session, experiment_id=experiment_id, kind=kind),
+                    media_type="image/png")
