@@ -6,8 +6,8 @@ demonstrations recorded elsewhere (paper 001, section III-a):
 
 1. **Grasp event delimitation** from the gripper's force: a grasp begins when the grip
    force rises to ``grasp_force`` and ends when it falls below half of it. A grasp that
-   ends while the fingers close further (opening smaller than at the grasp) lost its
-   object: it slipped out, nobody released it.
+   ends while the gripper is not opening lost its object: it slipped out, nobody
+   released it.
 2. **Object-motion segmentation** with the noise rules of paper 004, section 3.2: each
    object's displacement is measured over ``window`` (100 ms) steps; a step above
    ``motion`` is movement; movements whose gap is under ``merge_gap`` (300 ms, a tracking
@@ -95,6 +95,7 @@ class Thresholds:
     min_segment: float = 0.5       # s: shorter movements are noise
     merge_gap: float = 0.3         # s: shorter pauses are tracking losses
     grasp_force: float = 2.0       # N: grip force of a grasp
+    release_window: float = 0.1    # s: a release is the gripper opening over this time
     lift: float = 0.05             # m: a carried object is raised at least this much
     carry_distance: float = 0.1    # m: ... and moved at least this far
     place_distance: float = 0.05   # m: a placed object ends at least this far from its start
@@ -116,19 +117,27 @@ class Segment:
 
 def grasp_intervals(samples: Sequence[Sample], thresholds: Thresholds = Thresholds()
                     ) -> list[tuple[float, float | None, bool]]:
-    """(grasp time, release time or None if still held, slipped) from the grip force."""
+    """(grasp time, release time or None if still held, slipped) from the grip force.
+
+    A grasp ends when the force falls below half of ``grasp_force``. If the gripper was
+    opening then (wider than ``release_window`` before), someone let go; otherwise the
+    object slipped out of fingers that were not opening.
+    """
     out: list[tuple[float, float | None, bool]] = []
     start: float | None = None
-    opening = 0.0
+    recent: list[tuple[float, float | None]] = []
     for s in samples:
         if s.force is None:
             continue
+        recent.append((s.t, s.gripper))
+        while recent and recent[0][0] < s.t - thresholds.release_window - 1e-9:
+            recent.pop(0)
         if start is None and s.force >= thresholds.grasp_force:
-            start, opening = s.t, (s.gripper if s.gripper is not None else 0.0)
+            start = s.t
         elif start is not None and s.force < thresholds.grasp_force / 2:
-            now = s.gripper if s.gripper is not None else opening
-            # Fingers that closed on through the object's width lost it.
-            slipped = s.gripper is not None and now < opening - 0.005
+            before = recent[0][1]
+            slipped = (s.gripper is not None and before is not None
+                       and s.gripper <= before + 0.001)
             out.append((start, s.t, slipped))
             start = None
     if start is not None:
@@ -345,7 +354,9 @@ def read_jsonl(lines: Iterable[str]) -> Stream:
         if not isinstance(record, dict):
             raise StreamError("each line is a JSON object", field=where)
         if "objects" in record and "t" not in record:
-            for name, body in (record["objects"] or {}).items():
+            if not isinstance(record["objects"], dict):
+                raise StreamError("objects map names to {dimensions}", field=f"{where}.objects")
+            for name, body in record["objects"].items():
                 dims = body.get("dimensions") if isinstance(body, dict) else None
                 if not isinstance(dims, list) or len(dims) != 3:
                     raise StreamError("dimensions are [x, y, z]",
@@ -376,11 +387,13 @@ def read_csv(text: str) -> Stream:
     """A stream in CSV: a header ``t[,gripper][,force],<object>.x,<object>.y,<object>.z
     [,<object>.qx,...,<object>.qw],...``, then one sample per row; an empty pose cell
     means the object was not tracked at that instant."""
-    reader = csv.reader(io.StringIO(text))
     try:
-        header = [h.strip() for h in next(reader)]
-    except StopIteration:
-        raise StreamError("empty CSV", field="line 1") from None
+        rows = list(csv.reader(io.StringIO(text)))
+    except csv.Error as error:
+        raise StreamError(f"not CSV: {error}", field="body") from None
+    if not rows:
+        raise StreamError("empty CSV", field="line 1")
+    header, reader = [h.strip() for h in rows[0]], iter(rows[1:])
     if not header or header[0] != "t":
         raise StreamError("the first column is t", field="line 1.t")
     columns: dict[str, dict[str, int]] = {}

@@ -10,9 +10,9 @@
 - ``PAD_FRICTION`` 1.0: rubber pads. An object's own friction comes from its surface
   (:mod:`sim.bodies`); Bullet multiplies the two.
 
-A grasp holds while the force it must transmit stays below the smaller of the payload's
-weight and the friction the squeeze can give (2 pads x mu x squeeze); above that it breaks
-and the object falls.
+A grasp constraint holds while the force it must transmit stays below the smaller of the
+payload's weight and the friction the squeeze can give (2 pads x mu x squeeze); above that
+it breaks. See :mod:`sim.robot` for why, today, objects end up held by friction.
 """
 
 from __future__ import annotations

@@ -13,6 +13,13 @@ with contact normals along the closing axis and the fingers have not closed past
 fixed constraint is created between the tool frame and the object at their pose of that
 moment (nothing moves). It is removed when the gripper opens, and it breaks when the
 force it transmits exceeds :func:`sim.limits.hold_limit`.
+
+Known limitation: the fingers' squeeze wedges the object along the approach axis, and
+that force alone exceeds the hold limit, so the constraint breaks in its first step for
+every object measured; objects are then held by the pads' friction. Holding by friction
+alone without that first step makes the emulated (independently driven) fingers jitter
+and drop objects while lowering them. Gear-coupled fingers and a load measured without
+the squeeze are the next step.
 """
 
 from __future__ import annotations

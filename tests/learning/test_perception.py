@@ -189,3 +189,19 @@ def test_jsonl_and_csv_round_trip_and_name_bad_fields():
     with pytest.raises(StreamError) as error:
         read_csv("t,cube.x,cube.y,cube.z\n0,1,2,oops\n")
     assert error.value.field == "line 2.cube"
+
+
+STREAMS = __import__("pathlib").Path(__file__).parent / "streams"
+
+
+def test_a_committed_simulator_stream_is_segmented_into_one_stack():
+    """Recorded from the simulated PR2 stacking the Red Cube on the Blue Cube (30 Hz)."""
+    stream = read_jsonl((STREAMS / "stack_red_cube_on_blue_cube.jsonl").read_text().splitlines())
+    [s] = segment(stream)
+    assert (s.action, s.tool, s.affected, s.source) == ("stack", "Red Cube", "Blue Cube",
+                                                        "gripper")
+    # The grasp begins when the pads close on the cube and is read 2 s after the release.
+    forces = [(x.t, x.force) for x in stream.samples]
+    grasp = next(t for t, f in forces if f >= Thresholds().grasp_force)
+    assert s.start == pytest.approx(grasp)
+    assert 0 < s.start < s.end <= stream.samples[-1].t

@@ -28,7 +28,7 @@ def test_primitive_outcomes_follow_physics(affordance, tool, affected, expected,
     result = attempt(affordance, spec(tool), spec(affected) if affected else None)
     assert result.success is expected, result.reason
     perceived = [s.action for s in result.segments if s.tool == tool]
-    assert (perceived[-1] == affordance) is expected
+    assert (perceived[-1:] == [affordance]) is expected
 
 
 def test_colour_never_changes_an_outcome(spec):

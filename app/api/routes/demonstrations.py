@@ -1,13 +1,19 @@
-"""Route of demonstrations: successful actions shown by a person."""
+"""Routes of demonstrations: successful actions shown by a person, given as actions or as
+a recorded stream that the perception pipeline segments."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, status
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Depends, Query, Request, status
+from fastapi.exceptions import RequestValidationError
 
 from app.deps import SessionDep
 from app.schemas.actions import ActionRead
+from app.schemas.common import Name
 from app.schemas.learning import DemonstrationBatch, DemonstrationIn
 from app.services import learning as service
+from app.services import streams
 
 router = APIRouter(prefix="/demonstrations", tags=["learning"])
 
@@ -17,3 +23,28 @@ router = APIRouter(prefix="/demonstrations", tags=["learning"])
 def record(data: DemonstrationIn | DemonstrationBatch, session: SessionDep) -> list[ActionRead]:
     items = data.items if isinstance(data, DemonstrationBatch) else [data]
     return service.record_demonstrations(session=session, items=items)
+
+
+_STREAM_BODY = {"requestBody": {"required": True, "content": {
+    "application/x-ndjson": {"schema": {"type": "string"}},
+    "text/csv": {"schema": {"type": "string"}}}}}
+
+
+async def _text(request: Request) -> str:
+    try:
+        return (await request.body()).decode("utf-8")
+    except UnicodeDecodeError:
+        raise RequestValidationError([{"type": "encoding", "loc": ("body",),
+                                       "msg": "the stream must be UTF-8 text"}]) from None
+
+
+@router.post("/stream", status_code=status.HTTP_201_CREATED, openapi_extra=_STREAM_BODY,
+             summary="Segment a recorded stream into actions and record them (or dry_run)")
+def record_stream(text: Annotated[str, Depends(_text)], session: SessionDep,
+                  environment: Annotated[Name, Query()], actor: Annotated[Name, Query()],
+                  format: Annotated[Literal["jsonl", "csv"], Query()] = "jsonl",
+                  dry_run: bool = False) -> dict[str, Any]:
+    """JSON lines or CSV (documented in the README); objects are named as in the
+    environment, whose stored dimensions the perception pipeline uses."""
+    return streams.segment_stream(session=session, environment=environment, actor=actor,
+                                  text=text, fmt=format, dry_run=dry_run)

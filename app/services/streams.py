@@ -1,0 +1,50 @@
+"""Demonstrations recorded as streams (gripper and object poses over time), segmented by
+the perception pipeline into actions and recorded as demonstrations."""
+
+from __future__ import annotations
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.schemas.learning import DemonstrationIn
+from app.services.learning import record_demonstrations
+from graph.errors import InvalidReference
+from graph.models import Environment, Object
+from graph.repositories.common import get_node_by_name
+from learning.perception import Segment, read_csv, read_jsonl, segment, with_dimensions
+
+__all__ = ["segment_stream", "FORMATS"]
+
+FORMATS = ("jsonl", "csv")
+
+
+def _segment_read(s: Segment) -> dict:
+    return {"start": round(s.start, 3), "end": round(s.end, 3), "action": s.action,
+            "tool": s.tool, "affected": s.affected, "source": s.source,
+            "evidence": dict(s.evidence)}
+
+
+def segment_stream(*, session: Session, environment: str, actor: str, text: str, fmt: str,
+                   dry_run: bool) -> dict:
+    """Segment the stream; unless ``dry_run``, record each perceived action (all or none)."""
+    env = get_node_by_name(session, Environment, environment, field="environment")
+    objects = {o.name: o for o in session.scalars(select(Object)
+                                                  .where(Object.environment_id == env.id))}
+    stream = read_csv(text) if fmt == "csv" else read_jsonl(text.splitlines())
+    unknown = sorted(set(stream.objects()) - set(objects))
+    if unknown:
+        raise InvalidReference(f"the stream tracks objects not in {environment!r}: "
+                               f"{', '.join(unknown)}", field=f"body.poses.{unknown[0]}")
+    dimensions = {name: o.attributes["dimensions_m"] for name, o in objects.items()
+                  if isinstance((o.attributes or {}).get("dimensions_m"), list)}
+    segments = segment(with_dimensions(stream, dimensions))
+    actions = [s for s in segments if s.action is not None]
+    recorded = []
+    if not dry_run and actions:
+        recorded = record_demonstrations(session=session, items=[
+            DemonstrationIn(affordance=s.action, actor=actor, environment=environment,
+                            tool=s.tool, affected=s.affected,
+                            effects={"source": "stream", "segment": _segment_read(s)})
+            for s in actions])
+    return {"samples": len(stream.samples), "segments": [_segment_read(s) for s in segments],
+            "recorded": [a.id for a in recorded], "dry_run": dry_run}

@@ -1,0 +1,93 @@
+"""Simulator benchmark (figures for the closing note).
+
+1. Wall time per experiment, median and p90, per affordance, on the toy environment's
+   objects (every object for carry and place, a sample of ordered pairs for stack and
+   insert), with the physics step time.
+2. A full toy learning run with the ``sim`` executor in a worker process, to the stopping
+   rule: wall time and experiments.
+
+Run: ``.venv/bin/python bench/sim.py [--pairs N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx2 as httpx
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from sim.bodies import spec_of  # noqa: E402
+from sim.primitives import attempt  # noqa: E402
+from tests.app.servers import child_url, servers  # noqa: E402
+from tests.backends import fresh_database  # noqa: E402
+
+
+def toy_specs():
+    objects = json.loads((ROOT / "data" / "environments" / "toy.json").read_text())["objects"]
+    return [spec_of(o["name"], o["properties"], o["attributes"]) for o in objects]
+
+
+def per_affordance(pairs: int) -> None:
+    specs = toy_specs()
+    rng = np.random.default_rng(0)
+    ordered = list(itertools.permutations(specs, 2))
+    sample = [ordered[i] for i in rng.choice(len(ordered), size=min(pairs, len(ordered)),
+                                             replace=False)]
+    cases = {"carry": [(s, None) for s in specs], "place": [(s, None) for s in specs],
+             "stack": sample, "insert": sample}
+    for affordance, items in cases.items():
+        walls, sims, successes = [], [], 0
+        for tool, affected in items:
+            result = attempt(affordance, tool, affected)
+            walls.append(result.wall_seconds)
+            sims.append(result.sim_seconds)
+            successes += result.success
+        walls_a = np.array(walls)
+        steps = np.sum(sims) * 240
+        print(f"{affordance:>6}: {len(items):2d} experiments  wall median {np.median(walls_a):.2f} s"
+              f"  p90 {np.percentile(walls_a, 90):.2f} s  (simulated {np.mean(sims):.1f} s each,"
+              f" {np.sum(walls_a) / steps * 1e3:.2f} ms wall per 1/240 s step), "
+              f"{successes} succeeded", flush=True)
+
+
+def learning_run() -> None:
+    from sqlalchemy.orm import sessionmaker
+
+    from app.migrate import upgrade
+    from app.services.bundled_data import load_bundled_data
+
+    with tempfile.TemporaryDirectory() as folder, \
+            fresh_database("sqlite", Path(folder)) as (engine, _):
+        upgrade(engine)
+        with sessionmaker(bind=engine)() as session:
+            load_bundled_data(session=session, data_dir=ROOT / "data")
+        with servers(child_url(engine), count=1) as [base], \
+                httpx.Client(base_url=base, timeout=60) as http:
+            assert http.post("/hypotheses/generate", json={}).status_code == 200
+            start = time.perf_counter()
+            run = http.post("/runs", json={"environment": "toy", "executor": "sim",
+                                           "max_experiments": 200}).json()
+            while run["status"] in ("queued", "running"):
+                time.sleep(0.5)
+                run = http.get(f"/runs/{run['id']}").json()
+            seconds = time.perf_counter() - start
+            print(f"toy learning run, sim executor: {run['status']} ({run['result']['reason']}) "
+                  f"after {run['experiments_done']} experiments in {seconds:.1f} s "
+                  f"({seconds / max(run['experiments_done'], 1):.2f} s per experiment)")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--pairs", type=int, default=12, help="ordered pairs for stack/insert")
+    args = parser.parse_args()
+    per_affordance(args.pairs)
+    learning_run()
