@@ -258,8 +258,10 @@ def test_ground_truth_and_evaluations(client):
 def test_runs_are_validated_and_recorded(client, app):
     assert_problem(client.post("/runs", json={"environment": "mars"}), 404, "environment")
     assert_problem(client.post("/runs", json={"environment": "toy", "noise": 0.7}), 422, "noise")
-    assert_problem(client.post("/runs", json={"environment": "toy", "executor": "sim"}), 422,
-                   "executor")
+    assert_problem(client.post("/runs", json={"environment": "toy", "executor": "telepathy"}),
+                   422, "executor")
+    assert_problem(client.post("/runs", json={"environment": "toy", "executor": "sim",
+                                              "noise": 0.2}), 422, "noise")
     started = client.post("/runs", json={"environment": "toy", "max_experiments": 5})
     assert started.status_code == 202 and started.json()["status"] == "queued"
     assert app.state.launched == [started.json()["id"]]
