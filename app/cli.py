@@ -81,6 +81,33 @@ def load_data(
         typer.echo(f"{name:<{width}}  created {counts['created']:>3}  kept {counts['kept']:>3}")
 
 
+@cli.command("record-demonstrations")
+def record_demonstrations(
+    environment: Annotated[str, typer.Option(help="A bundled environment.")] = "toy",
+    data_dir: Annotated[
+        Optional[Path], typer.Option(help="Default: AKG_DATA_DIR or the bundled data/.")
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the scenes.")] = 0,
+) -> None:
+    """Perform the environment's bundled demonstrations on the simulated PR2 and write their
+    streams to data/streams/ENVIRONMENT/ (ingest them with POST /demonstrations/stream)."""
+    import json
+
+    from sim.bodies import spec_of
+    from sim.demonstrator import demonstrate
+
+    root = data_dir or get_settings().data_dir
+    objects = json.loads((root / "environments" / f"{environment}.json").read_text())["objects"]
+    demos = json.loads((root / "demonstrations" / f"{environment}.json").read_text())
+    bodies = {o["name"]: spec_of(o["name"], o["properties"], o.get("attributes", {}))
+              for o in objects}
+    for r in demonstrate(bodies, demos["demonstrations"], root / "streams" / environment,
+                         seed=seed):
+        where = r.path.name if r.path else f"not recorded: {r.reason}"
+        typer.echo(f"{r.id}  {r.affordance} {r.tool}{' -> ' + r.affected if r.affected else ''}"
+                   f"  {where}")
+
+
 def _register_http_commands() -> None:
     from app.cli_http import register
 

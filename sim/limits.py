@@ -1,4 +1,4 @@
-"""The PR2's physical limits that the simulation enforces, and where the figures come from.
+"""The PR2's physical limits in the simulation, and where the figures come from.
 
 - ``GRIPPER_OPENING`` 0.09 m: the parallel gripper's largest gap; the URDF's finger joint
   limit (0.548 rad) gives 0.090 m between the pads in PyBullet (measured).
@@ -10,9 +10,10 @@
 - ``PAD_FRICTION`` 1.0: rubber pads. An object's own friction comes from its surface
   (:mod:`sim.bodies`); Bullet multiplies the two.
 
-A grasp constraint holds while the force it must transmit stays below the smaller of the
-payload's weight and the friction the squeeze can give (2 pads x mu x squeeze); above that
-it breaks. See :mod:`sim.robot` for why, today, objects end up held by friction.
+The opening and the squeeze are enforced by the gripper's joint limit and motor torque;
+a grasp is held by friction alone (:mod:`sim.robot`). The payload is not enforced apart
+from that friction: Bullet's contact friction holds less than the Coulomb bound
+2 x mu x squeeze, and the 1.95 kg Metal Block (smooth) slips.
 """
 
 from __future__ import annotations
@@ -23,8 +24,3 @@ PAYLOAD_KG = 1.8
 SQUEEZE_N = 40.0
 PAD_FRICTION = 1.0
 
-
-def hold_limit(object_friction: float) -> float:
-    """Largest force (N) a grasp transmits before it breaks."""
-    friction = 2 * PAD_FRICTION * object_friction * SQUEEZE_N
-    return min(PAYLOAD_KG * GRAVITY, friction)

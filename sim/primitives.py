@@ -76,7 +76,7 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, fl
     z = max(top - 0.025, TABLE_TOP + 0.035)
     robot.move([position[0], position[1], top + 0.12], orientation, 0.8, joint_space=True)
     robot.move([position[0], position[1], z], orientation, 0.5, guard=scene.bodies[name])
-    grasped = robot.close(scene.bodies[name], spec.friction)
+    grasped = robot.close(scene.bodies[name])
     held_z = robot.tool_pose()[0][2]
     bottom = float(pb.getAABB(scene.bodies[name], physicsClientId=scene.client)[0][2])
     robot.move([position[0], position[1], max(held_z + LIFT, clearance)], orientation, 0.5)
@@ -89,7 +89,7 @@ def _lower_and_release(scene: Scene, xy, surface: float, offset: float, orientat
     open, retreat and wait ``settle`` seconds."""
     robot = scene.robot
     now, _ = robot.tool_pose()
-    robot.move([xy[0], xy[1], now[2]], orientation, 0.7)
+    robot.move([xy[0], xy[1], now[2]], orientation, 0.8, joint_space=True)
     robot.move([xy[0], xy[1], surface + drop + offset], orientation, 0.4)
     robot.release()
     for _ in range(36):

@@ -8,18 +8,14 @@ inertial data get 1 kg in PyBullet; those (tool and sensor frames) are made negl
 IK is damped least squares on the seven arm joints alone (PyBullet's own solver moves the
 torso and breaks the wrist's limits): Jacobian columns of the arm, clamped to the limits.
 
-A grasp: the fingers close with the squeeze force; if both finger pads touch the object
-with contact normals along the closing axis and the fingers have not closed past it, a
-fixed constraint is created between the tool frame and the object at their pose of that
-moment (nothing moves). It is removed when the gripper opens, and it breaks when the
-force it transmits exceeds :func:`sim.limits.hold_limit`.
-
-Known limitation: the fingers' squeeze wedges the object along the approach axis, and
-that force alone exceeds the hold limit, so the constraint breaks in its first step for
-every object measured; objects are then held by the pads' friction. Holding by friction
-alone without that first step makes the emulated (independently driven) fingers jitter
-and drop objects while lowering them. Gear-coupled fingers and a load measured without
-the squeeze are the next step.
+The URDF's mimic joints (the right finger and both finger tips follow the left finger),
+which PyBullet ignores, are gear constraints, so the fingers close evenly, driven by one
+motor as on the PR2. A grasp is held by the pads' friction alone: the fingers close with a
+squeeze of about 40 N and keep squeezing; nothing attaches the object to the hand. Whether
+it holds through the lift and the motion is Bullet's contact friction (pads 1.0 times the
+object's surface friction) against the object's weight and inertia: large objects do not
+fit between the pads, heavy and smooth ones slip. ``close`` reports whether both pads
+press on the object across the closing axis (recorded as ``grasped`` in the effects).
 """
 
 from __future__ import annotations
@@ -48,13 +44,16 @@ LEFT_TUCKED = {"l_shoulder_pan_joint": 1.5, "l_shoulder_lift_joint": 1.2,
                "l_upper_arm_roll_joint": 1.6, "l_elbow_flex_joint": -2.0}
 ARM_START = (-0.5, 0.3, 0.0, -1.6, 0.0, -0.8, 0.0)
 TORSO = 0.30
+#: Fingers geared to one motor (the URDF's mimic joints); False drives each separately,
+#: which makes them close unevenly and jitter under load.
+GEARED = True
 _COLLIDING = ("r_upper_arm", "r_elbow", "r_forearm", "r_wrist", "r_gripper")
 OPEN = 0.548                       # finger joint at the largest opening (0.09 m)
 #: The gripper pointing down; its fingers close along the world's y axis.
 DOWN = pb.getQuaternionFromEuler([0, math.pi / 2, 0])
 #: Finger motor torque (N·m) that squeezes with about limits.SQUEEZE_N per pad (measured:
-#: 2 N·m gives 21 N).
-SQUEEZE_TORQUE = 4.0
+#: 2 N·m gives 21 N with each finger driven, half that with the fingers geared to one motor).
+SQUEEZE_TORQUE = 8.0
 
 
 @lru_cache(maxsize=1)
@@ -125,6 +124,18 @@ class PR2:
         for link in self.pads:
             pb.changeDynamics(self.id, link, lateralFriction=limits.PAD_FRICTION,
                               physicsClientId=c)
+        # The URDF's <mimic> joints (the other finger and both tips follow the left finger),
+        # which PyBullet ignores, as gear constraints: the fingers close evenly, driven by
+        # the one motor as on the PR2.
+        if GEARED:
+            master = self.fingers[0]
+            for follower in (self.fingers[1], *self.tips):
+                gear = pb.createConstraint(self.id, master, self.id, follower, pb.JOINT_GEAR,
+                                           [0, 0, 1], [0, 0, 0], [0, 0, 0], physicsClientId=c)
+                pb.changeConstraint(gear, gearRatio=-1, erp=0.2, maxForce=200,
+                                    physicsClientId=c)
+                pb.setJointMotorControl2(self.id, follower, pb.VELOCITY_CONTROL, targetVelocity=0,
+                                         force=0, physicsClientId=c)
         # Only the right arm from the elbow on can touch the table's objects; the rest of
         # the robot (base, torso, head, left arm) is taken out of collision detection,
         # which halves the cost of a step.
@@ -133,9 +144,6 @@ class PR2:
                 pb.setCollisionFilterGroupMask(self.id, link, 0, 0, physicsClientId=c)
         pb.setCollisionFilterGroupMask(self.id, -1, 0, 0, physicsClientId=c)
         self.q = np.array(ARM_START)
-        self.grasp: int | None = None        # constraint id
-        self.held: int | None = None         # body id
-        self.hold_limit = 0.0
         self.closing = False
 
     # --- kinematics ---------------------------------------------------------------------
@@ -226,6 +234,14 @@ class PR2:
 
     def _fingers(self, angle: float, torque: float) -> None:
         c = self.client
+        if GEARED:
+            pb.setJointMotorControl2(self.id, self.fingers[0], pb.POSITION_CONTROL,
+                                     targetPosition=angle, force=torque, positionGain=0.1,
+                                     physicsClientId=c)
+            pb.setJointMotorControlArray(self.id, self.parallel, pb.POSITION_CONTROL,
+                                         targetPositions=[angle] * 2, forces=[torque] * 2,
+                                         physicsClientId=c)
+            return
         pb.setJointMotorControlArray(self.id, self.fingers + self.tips, pb.POSITION_CONTROL,
                                      targetPositions=[angle] * 4,
                                      forces=[torque] * 2 + [torque / 4] * 2,
@@ -247,8 +263,8 @@ class PR2:
                 total += contact[9]
         return total / 2
 
-    def close(self, body: int, friction: float, seconds: float = 0.6) -> bool:
-        """Close on ``body``; True if the closing fingers hold it (a grasp was made)."""
+    def close(self, body: int, seconds: float = 0.6) -> bool:
+        """Close on ``body``; True if both pads press on it across the closing axis."""
         self._fingers(0.0, SQUEEZE_TORQUE)
         self.closing = True
         closing_axis = self._closing_axis()
@@ -256,19 +272,7 @@ class PR2:
             self._step()
             if k > 24 and self._pinched(body, closing_axis):
                 break
-        if not self._pinched(body, closing_axis):
-            return False
-        tool, rotation = self.tool_pose()
-        position, orientation = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
-        inverse = pb.invertTransform(tool, rotation)
-        local, local_rotation = pb.multiplyTransforms(*inverse, position, orientation)
-        self.grasp = pb.createConstraint(self.id, self.tool, body, -1, pb.JOINT_FIXED, [0, 0, 0],
-                                         local, [0, 0, 0], local_rotation,
-                                         physicsClientId=self.client)
-        pb.changeConstraint(self.grasp, maxForce=10 * limits.PAYLOAD_KG * limits.GRAVITY,
-                            physicsClientId=self.client)
-        self.held, self.hold_limit = body, limits.hold_limit(friction)
-        return True
+        return self._pinched(body, closing_axis)
 
     def _closing_axis(self) -> np.ndarray:
         a = pb.getLinkState(self.id, self.tips[0], physicsClientId=self.client)[4]
@@ -286,19 +290,5 @@ class PR2:
         return sides == {0, 1} and self.opening() > 0.004
 
     def release(self) -> None:
-        self.drop()
         self._fingers(OPEN, 5.0)
         self.closing = False
-
-    def drop(self) -> None:
-        if self.grasp is not None:
-            pb.removeConstraint(self.grasp, physicsClientId=self.client)
-        self.grasp = self.held = None
-
-    def check_grasp(self) -> None:
-        """Break the grasp when it transmits more than it can (called every step)."""
-        if self.grasp is None:
-            return
-        force = np.linalg.norm(pb.getConstraintState(self.grasp, physicsClientId=self.client)[:3])
-        if force > self.hold_limit:
-            self.drop()

@@ -87,7 +87,6 @@ class Scene:
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)
-        self.robot.check_grasp()
         self._steps += 1
         self.t = self._steps * _DT
         if self.recording and self._steps % (240 // RATE) == 0:
