@@ -108,6 +108,48 @@ def record_demonstrations(
                    f"  {where}")
 
 
+@cli.command()
+def calibrate(
+    environment: Annotated[str, typer.Option(help="A bundled environment.")],
+    trials: Annotated[int, typer.Option(min=1, help="Seeded trials per case.")] = 3,
+    noise: Annotated[float, typer.Option(min=0, max=0.05, help="Pose noise (m).")] = 0.01,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    workers: Annotated[int, typer.Option(min=1, help="Simulator processes.")] = 1,
+    data_dir: Annotated[
+        Optional[Path], typer.Option(help="Default: AKG_DATA_DIR or the bundled data/.")
+    ] = None,
+) -> None:
+    """Measure ground truth on the simulated PR2: every single-role affordance on every
+    object and every ordered pair for stack and insert; writes data/ground_truth/NAME.json."""
+    import json
+    import time
+
+    from sim.bodies import spec_of
+    from sim.calibration import calibrate as measure
+
+    root = data_dir or get_settings().data_dir
+    objects = json.loads((root / "environments" / f"{environment}.json").read_text())["objects"]
+    bodies = {o["name"]: spec_of(o["name"], o["properties"], o.get("attributes", {}))
+              for o in objects}
+    started = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        if done % 20 == 0 or done == total:
+            typer.echo(f"{done}/{total} cases, {time.perf_counter() - started:.0f} s", err=True)
+
+    labels = measure(bodies, trials=trials, noise=noise, seed=seed, workers=workers,
+                     progress=progress)
+    folder = root / "ground_truth"
+    folder.mkdir(exist_ok=True)
+    document = {"environment": environment, "source": "akg calibrate", "trials": trials,
+                "pose_noise_m": noise, "seed": seed, "labels": labels}
+    path = folder / f"{environment}.json"
+    path.write_text(json.dumps(document, indent=1) + "\n")
+    positive = sum(label["label"] for label in labels)
+    typer.echo(f"{path}: {len(labels)} cases, {positive} afford, "
+               f"{time.perf_counter() - started:.0f} s")
+
+
 def _register_http_commands() -> None:
     from app.cli_http import register
 

@@ -20,7 +20,7 @@ from sqlalchemy.orm import Session
 from app.schemas.agents import ActorKind
 from app.schemas.objects import ObjectAttributes
 from graph.errors import GraphError, InvalidReference
-from graph.models import Action, Actor, Affordance, Environment, Object
+from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
 from graph.repositories import actions as action_repo
 from graph.repositories import agents as agent_repo
 from graph.repositories import environments as environment_repo
@@ -213,6 +213,52 @@ def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
     for path in sorted((data_dir / "demonstrations").glob("*.json")):
         _with_file(path, lambda: _load_demonstrations(
             session, _read(path, _Demonstrations), report))
+    for path in sorted((data_dir / "ground_truth").glob("*.json")):
+        _with_file(path, lambda: _load_ground_truth(session, _read(path, _GroundTruth), report))
+
+
+class _Label(_File):
+    affordance: str
+    tool: str
+    affected: str | None = None
+    label: bool
+    rate: float | None = Field(None, ge=0, le=1)
+
+
+class _GroundTruth(_File):
+    environment: str
+    source: str = "akg calibrate"
+    trials: int = Field(1, ge=1)
+    pose_noise_m: float = Field(0.0, ge=0)
+    seed: int = 0
+    labels: list[_Label]
+
+
+def _load_ground_truth(session: Session, doc: _GroundTruth, report: LoadReport) -> None:
+    environment = get_node_by_name(session, Environment, doc.environment, field="environment")
+    objects = {o.name: o for o in session.scalars(
+        select(Object).filter_by(environment_id=environment.id))}
+    affordances = {a.name: a for a in session.scalars(select(Affordance))}
+    for i, item in enumerate(doc.labels):
+        at = f"labels.{i}"
+        affordance = affordances.get(item.affordance)
+        if affordance is None:
+            raise InvalidReference(f"No affordance {item.affordance!r}.", field=f"{at}.affordance")
+        for field, name in (("tool", item.tool), ("affected", item.affected)):
+            if name is not None and name not in objects:
+                raise InvalidReference(f"No object {name!r} in {doc.environment!r}.",
+                                       field=f"{at}.{field}")
+        tool = objects[item.tool]
+        affected = objects[item.affected] if item.affected else None
+        if _exists(session, GroundTruth, affordance_id=affordance.id, tool_id=tool.id,
+                   affected_id=affected.id if affected else None):
+            report["ground truth"]["kept"] += 1
+            continue
+        session.add(GroundTruth(affordance_id=affordance.id, tool_id=tool.id,
+                                affected_id=affected.id if affected else None,
+                                label=item.label, rate=item.rate, source=doc.source))
+        report["ground truth"]["created"] += 1
+    session.flush()
 
 
 def _with_file(path: Path, step: Callable[[], None]) -> None:
@@ -223,7 +269,8 @@ def _with_file(path: Path, step: Callable[[], None]) -> None:
 
 
 def load_bundled_data(*, session: Session, data_dir: Path) -> LoadReport:
-    """Load schema, affordances, actors, environments and demonstrations; commit once.
+    """Load schema, affordances, actors, environments, demonstrations and calibrated ground
+    truth (``ground_truth/*.json``); commit once.
 
     Raises
     ------
@@ -232,7 +279,7 @@ def load_bundled_data(*, session: Session, data_dir: Path) -> LoadReport:
     """
     report: LoadReport = {name: Counter(created=0, kept=0) for name in (
         "property categories", "affordances", "actors", "environments", "objects",
-        "demonstrations")}
+        "demonstrations", "ground truth")}
     try:
         _load_all(session, data_dir, report)
     except GraphError as error:

@@ -251,8 +251,11 @@ def test_ground_truth_and_evaluations(client):
         labels[0], {**labels[1], "affected": "Tray"}]}), 422, "labels.1.affected")
     assert_problem(client.put("/ground-truth", json={"environment": "breakfast", "labels": [
         {**labels[0], "tool": "Unicorn"}]}), 404, "labels.0.tool")
-    assert_problem(client.post("/evaluations", json={"environment": "toy"}), 422, "labels")
+    assert_problem(client.post("/evaluations", json={"environment": "bathroom"}), 422, "labels")
     assert counts(client) == before
+    # The toy environment's labels come from the committed calibration (data/ground_truth/).
+    [toy] = client.post("/evaluations", json={"environment": "toy"}).json()["results"]
+    assert toy["cases"] == 9
 
 
 def test_runs_are_validated_and_recorded(client, app):

@@ -1,0 +1,65 @@
+"""Ground truth by calibration: every single-role affordance on every object and stack and
+insert on every ordered pair, several seeded trials each with small pose perturbations.
+
+A case's label is its success rate ≥ 0.5. Trial ``k`` of a case runs with seed
+``seed + k`` whatever else is calibrated, so any case can be re-run alone and gives the
+same outcomes (the reproduction test relies on it).
+"""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing
+from collections.abc import Callable, Mapping, Sequence
+
+from sim.bodies import BodySpec
+from sim.primitives import attempt
+
+__all__ = ["cases_of", "run_case", "calibrate", "SINGLE", "PAIRED"]
+
+SINGLE = ("carry", "place")
+PAIRED = ("stack", "insert")
+
+Case = tuple[str, str, str | None]
+
+
+def cases_of(names: Sequence[str]) -> list[Case]:
+    singles = [(a, n, None) for a in SINGLE for n in names]
+    pairs = [(a, t, o) for a in PAIRED for t, o in itertools.permutations(names, 2)]
+    return singles + pairs
+
+
+def run_case(bodies: Mapping[str, BodySpec], case: Case, trials: int, noise: float,
+             seed: int) -> dict:
+    affordance, tool, affected = case
+    successes = sum(
+        attempt(affordance, bodies[tool], bodies[affected] if affected else None,
+                seed=seed + k, noise=noise).success
+        for k in range(trials))
+    rate = successes / trials
+    return {"affordance": affordance, "tool": tool, "affected": affected,
+            "label": rate >= 0.5, "rate": round(rate, 4)}
+
+
+def _work(job):
+    return run_case(*job)
+
+
+def calibrate(bodies: Mapping[str, BodySpec], *, trials: int = 3, noise: float = 0.01,
+              seed: int = 0, workers: int = 1,
+              progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Labels for every case of ``bodies``, in :func:`cases_of` order."""
+    jobs = [(bodies, case, trials, noise, seed) for case in cases_of(list(bodies))]
+    out: list[dict] = []
+    if workers <= 1:
+        for job in jobs:
+            out.append(_work(job))
+            if progress:
+                progress(len(out), len(jobs))
+        return out
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        for label in pool.imap(_work, jobs):
+            out.append(label)
+            if progress:
+                progress(len(out), len(jobs))
+    return out

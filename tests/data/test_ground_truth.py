@@ -1,0 +1,46 @@
+"""Calibrated ground truth (``akg calibrate``): every case measured once, labels from
+rates, and a sample of cases reproduced by the simulator with the recorded seeds."""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import pytest
+
+from sim.bodies import spec_of
+from sim.calibration import cases_of, run_case
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+FILES = sorted((DATA / "ground_truth").glob("*.json"))
+
+
+def _load(path: Path):
+    truth = json.loads(path.read_text())
+    objects = json.loads((DATA / "environments" / f"{truth['environment']}.json").read_text())
+    bodies = {o["name"]: spec_of(o["name"], o["properties"], o["attributes"])
+              for o in objects["objects"]}
+    return truth, bodies
+
+
+def test_the_toy_environment_is_calibrated():
+    assert DATA / "ground_truth" / "toy.json" in FILES
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_every_case_is_measured_once_and_labelled_by_its_rate(path):
+    truth, bodies = _load(path)
+    measured = [(x["affordance"], x["tool"], x["affected"]) for x in truth["labels"]]
+    assert sorted(measured, key=str) == sorted(cases_of(list(bodies)), key=str)
+    assert all(x["label"] == (x["rate"] >= 0.5) for x in truth["labels"])
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_a_sample_of_cases_is_reproduced_by_the_simulator(path):
+    truth, bodies = _load(path)
+    sample = random.Random(0).sample(truth["labels"], 3)
+    for label in sample:
+        case = (label["affordance"], label["tool"], label["affected"])
+        again = run_case(bodies, case, truth["trials"], truth["pose_noise_m"], truth["seed"])
+        assert again == label, case
