@@ -5,8 +5,10 @@
    insert), with the physics step time.
 2. A full toy learning run with the ``sim`` executor in a worker process, to the stopping
    rule: wall time and experiments.
+3. With ``--calibrate ENV ...``: the time to calibrate each environment (3 trials per case,
+   2 simulator processes), as ``akg calibrate`` does it.
 
-Run: ``.venv/bin/python bench/sim.py [--pairs N]``.
+Run: ``.venv/bin/python bench/sim.py [--pairs N] [--calibrate toy breakfast ...]``.
 """
 
 from __future__ import annotations
@@ -85,9 +87,25 @@ def learning_run() -> None:
                   f"({seconds / max(run['experiments_done'], 1):.2f} s per experiment)")
 
 
+def calibration(environments: list[str]) -> None:
+    from sim.calibration import calibrate, cases_of
+
+    for name in environments:
+        objects = json.loads((ROOT / "data" / "environments" / f"{name}.json").read_text())
+        bodies = {o["name"]: spec_of(o["name"], o["properties"], o["attributes"])
+                  for o in objects["objects"]}
+        start = time.perf_counter()
+        labels = calibrate(bodies, trials=3, noise=0.01, workers=2)
+        seconds = time.perf_counter() - start
+        print(f"calibration of {name}: {len(cases_of(list(bodies)))} cases x 3 trials in "
+              f"{seconds:.0f} s with 2 processes ({sum(x['label'] for x in labels)} afford)")
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("--pairs", type=int, default=12, help="ordered pairs for stack/insert")
+    parser.add_argument("--calibrate", nargs="*", default=[], metavar="ENV")
     args = parser.parse_args()
     per_affordance(args.pairs)
     learning_run()
+    calibration(args.calibrate)
