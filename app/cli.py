@@ -81,6 +81,16 @@ def load_data(
         typer.echo(f"{name:<{width}}  created {counts['created']:>3}  kept {counts['kept']:>3}")
 
 
+def _bundled_bodies(root: Path, environment: str):
+    """Simulator bodies of a bundled environment's objects (loads the simulator)."""
+    import json
+
+    from sim.bodies import bodies_of
+
+    path = root / "environments" / f"{environment}.json"
+    return bodies_of(json.loads(path.read_text())["objects"])
+
+
 @cli.command("record-demonstrations")
 def record_demonstrations(
     environment: Annotated[str, typer.Option(help="A bundled environment.")] = "toy",
@@ -93,14 +103,11 @@ def record_demonstrations(
     streams to data/streams/ENVIRONMENT/ (ingest them with POST /demonstrations/stream)."""
     import json
 
-    from sim.bodies import spec_of
     from sim.demonstrator import demonstrate
 
     root = data_dir or get_settings().data_dir
-    objects = json.loads((root / "environments" / f"{environment}.json").read_text())["objects"]
     demos = json.loads((root / "demonstrations" / f"{environment}.json").read_text())
-    bodies = {o["name"]: spec_of(o["name"], o["properties"], o.get("attributes", {}))
-              for o in objects}
+    bodies = _bundled_bodies(root, environment)
     for r in demonstrate(bodies, demos["demonstrations"], root / "streams" / environment,
                          seed=seed):
         where = r.path.name if r.path else f"not recorded: {r.reason}"
@@ -124,13 +131,10 @@ def calibrate(
     import json
     import time
 
-    from sim.bodies import spec_of
     from sim.calibration import calibrate as measure
 
     root = data_dir or get_settings().data_dir
-    objects = json.loads((root / "environments" / f"{environment}.json").read_text())["objects"]
-    bodies = {o["name"]: spec_of(o["name"], o["properties"], o.get("attributes", {}))
-              for o in objects}
+    bodies = _bundled_bodies(root, environment)
     started = time.perf_counter()
 
     def progress(done: int, total: int) -> None:

@@ -27,19 +27,19 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim.bodies import spec_of  # noqa: E402
+from sim.bodies import bodies_of  # noqa: E402
 from sim.primitives import attempt  # noqa: E402
 from tests.app.servers import child_url, servers  # noqa: E402
 from tests.backends import fresh_database  # noqa: E402
 
 
-def toy_specs():
-    objects = json.loads((ROOT / "data" / "environments" / "toy.json").read_text())["objects"]
-    return [spec_of(o["name"], o["properties"], o["attributes"]) for o in objects]
+def bodies(environment: str):
+    path = ROOT / "data" / "environments" / f"{environment}.json"
+    return bodies_of(json.loads(path.read_text())["objects"])
 
 
 def per_affordance(pairs: int) -> None:
-    specs = toy_specs()
+    specs = list(bodies("toy").values())
     rng = np.random.default_rng(0)
     ordered = list(itertools.permutations(specs, 2))
     sample = [ordered[i] for i in rng.choice(len(ordered), size=min(pairs, len(ordered)),
@@ -91,13 +91,11 @@ def calibration(environments: list[str]) -> None:
     from sim.calibration import calibrate, cases_of
 
     for name in environments:
-        objects = json.loads((ROOT / "data" / "environments" / f"{name}.json").read_text())
-        bodies = {o["name"]: spec_of(o["name"], o["properties"], o["attributes"])
-                  for o in objects["objects"]}
+        specs = bodies(name)
         start = time.perf_counter()
-        labels = calibrate(bodies, trials=3, noise=0.01, workers=2)
+        labels = calibrate(specs, trials=3, noise=0.01, workers=2)
         seconds = time.perf_counter() - start
-        print(f"calibration of {name}: {len(cases_of(list(bodies)))} cases x 3 trials in "
+        print(f"calibration of {name}: {len(cases_of(list(specs)))} cases x 3 trials in "
               f"{seconds:.0f} s with 2 processes ({sum(x['label'] for x in labels)} afford)")
 
 

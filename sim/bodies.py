@@ -21,13 +21,14 @@ the renderer.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pybullet as pb
 
-__all__ = ["BodySpec", "spec_of", "build", "FRICTION", "DEPTH", "COLOURS"]
+__all__ = ["BodySpec", "spec_of", "bodies_of", "build", "FRICTION", "DEPTH", "COLOURS"]
 
 FRICTION = {"smooth": 0.4, "medium": 0.7, "rough": 1.0}
 #: Depth of the opening as a share of the height, by concavity.
@@ -80,6 +81,13 @@ def spec_of(name: str, properties: Mapping[str, str], attributes: Mapping[str, o
         contact=CONTACT.get(properties.get("rigidity", "hard")),
         rgba=(*COLOURS.get(colour, (0.5, 0.5, 0.5)), alpha),
     )
+
+
+def bodies_of(objects: Iterable[Mapping[str, Any]]) -> dict[str, BodySpec]:
+    """Bodies by name of objects given as in the bundled environment files
+    (``name``, ``properties``, ``attributes``)."""
+    return {o["name"]: spec_of(o["name"], o["properties"], o.get("attributes") or {})
+            for o in objects}
 
 
 def _hull(points: np.ndarray, client: int) -> int:

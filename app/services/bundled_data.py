@@ -18,7 +18,9 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.schemas.agents import ActorKind
+from app.schemas.evaluation import LabelIn
 from app.schemas.objects import ObjectAttributes
+from app.services.evaluation import resolve_labels
 from graph.errors import GraphError, InvalidReference
 from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
 from graph.repositories import actions as action_repo
@@ -217,39 +219,18 @@ def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
         _with_file(path, lambda: _load_ground_truth(session, _read(path, _GroundTruth), report))
 
 
-class _Label(_File):
-    affordance: str
-    tool: str
-    affected: str | None = None
-    label: bool
-    rate: float | None = Field(None, ge=0, le=1)
-
-
 class _GroundTruth(_File):
     environment: str
     source: str = "akg calibrate"
     trials: int = Field(1, ge=1)
     pose_noise_m: float = Field(0.0, ge=0)
     seed: int = 0
-    labels: list[_Label]
+    labels: list[LabelIn]
 
 
 def _load_ground_truth(session: Session, doc: _GroundTruth, report: LoadReport) -> None:
     environment = get_node_by_name(session, Environment, doc.environment, field="environment")
-    objects = {o.name: o for o in session.scalars(
-        select(Object).filter_by(environment_id=environment.id))}
-    affordances = {a.name: a for a in session.scalars(select(Affordance))}
-    for i, item in enumerate(doc.labels):
-        at = f"labels.{i}"
-        affordance = affordances.get(item.affordance)
-        if affordance is None:
-            raise InvalidReference(f"No affordance {item.affordance!r}.", field=f"{at}.affordance")
-        for field, name in (("tool", item.tool), ("affected", item.affected)):
-            if name is not None and name not in objects:
-                raise InvalidReference(f"No object {name!r} in {doc.environment!r}.",
-                                       field=f"{at}.{field}")
-        tool = objects[item.tool]
-        affected = objects[item.affected] if item.affected else None
+    for affordance, tool, affected, item in resolve_labels(session, environment, doc.labels):
         if _exists(session, GroundTruth, affordance_id=affordance.id, tool_id=tool.id,
                    affected_id=affected.id if affected else None):
             report["ground truth"]["kept"] += 1

@@ -16,7 +16,7 @@ from graph.learning_store import object_codes
 from graph.models import Affordance, Environment, GroundTruth, Object
 from graph.repositories.common import get_node_by_name
 
-__all__ = ["store_labels", "list_labels", "evaluate", "labels_by_id"]
+__all__ = ["resolve_labels", "store_labels", "list_labels", "evaluate", "labels_by_id"]
 
 
 def _objects(session: Session, environment: Environment) -> dict[str, Object]:
@@ -24,7 +24,9 @@ def _objects(session: Session, environment: Environment) -> dict[str, Object]:
         select(Object).where(Object.environment_id == environment.id))}
 
 
-def _resolve(session: Session, environment: Environment, labels: Sequence[LabelIn]):
+def resolve_labels(session: Session, environment: Environment, labels: Sequence[LabelIn]):
+    """(affordance, tool, affected, label) of each label, by names in ``environment``;
+    raises on an unknown name, a role mismatch or a tool that is its own affected."""
     objects = _objects(session, environment)
     affordances = {a.name: a for a in session.scalars(select(Affordance))}
     out = []
@@ -53,7 +55,7 @@ def store_labels(*, session: Session, data: GroundTruthIn) -> int:
     """Insert or replace labels, all or none; returns how many were written."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     try:
-        resolved = _resolve(session, environment, data.labels)
+        resolved = resolve_labels(session, environment, data.labels)
     except GraphError:
         session.rollback()
         raise
@@ -98,7 +100,7 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     if data.labels is not None:
         cases = [(a.name, t.id, x.id if x else None, item.label)
-                 for a, t, x, item in _resolve(session, environment, data.labels)]
+                 for a, t, x, item in resolve_labels(session, environment, data.labels)]
     else:
         cases = [(*key, label) for key, label in labels_by_id(session, environment).items()]
     if not cases:

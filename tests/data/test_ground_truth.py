@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.bodies import spec_of
+from sim.bodies import bodies_of
 from sim.calibration import cases_of, run_case
 
 DATA = Path(__file__).resolve().parents[2] / "data"
@@ -19,9 +19,7 @@ FILES = sorted((DATA / "ground_truth").glob("*.json"))
 def _load(path: Path):
     truth = json.loads(path.read_text())
     objects = json.loads((DATA / "environments" / f"{truth['environment']}.json").read_text())
-    bodies = {o["name"]: spec_of(o["name"], o["properties"], o["attributes"])
-              for o in objects["objects"]}
-    return truth, bodies
+    return truth, bodies_of(objects["objects"])
 
 
 def test_the_toy_environment_is_calibrated():
