@@ -38,6 +38,8 @@ TOOL_XY = (0.62, -0.22)
 TARGET_XY = (0.62, 0.08)
 PLACE_TOLERANCE = 0.05
 LIFT = 0.15
+#: How far the held object's bottom clears the tallest object on the way to the target (m).
+CLEARANCE = 0.04
 AFFORDANCES = ("carry", "place", "stack", "insert")
 PERCEPTION = Thresholds()
 
@@ -67,8 +69,9 @@ def _orientation(spec: BodySpec):
 
 
 def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, float, object]:
-    """Approach from above, descend, close, lift to ``clearance``; (grasped, tool frame
-    height above the object's bottom at the grasp, orientation)."""
+    """Approach from above, descend, close, lift by ``LIFT`` and at least until the held
+    object's bottom is at ``clearance``; (grasped, tool frame height above the object's
+    bottom at the grasp, orientation)."""
     robot, spec = scene.robot, scene.specs[name]
     position, _ = scene.pose(name)
     orientation = _orientation(spec)
@@ -79,8 +82,10 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, fl
     grasped = robot.close(scene.bodies[name])
     held_z = robot.tool_pose()[0][2]
     bottom = float(pb.getAABB(scene.bodies[name], physicsClientId=scene.client)[0][2])
-    robot.move([position[0], position[1], max(held_z + LIFT, clearance)], orientation, 0.5)
-    return grasped, held_z - bottom, orientation
+    offset = held_z - bottom
+    robot.move([position[0], position[1], max(held_z + LIFT, clearance + offset)], orientation,
+               0.5)
+    return grasped, offset, orientation
 
 
 def _lower_and_release(scene: Scene, xy, surface: float, offset: float, orientation,
@@ -118,7 +123,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
         start_positions = {n: scene.pose(n)[0] for n in scene.bodies}
         scene.start_recording()
         tallest = max(scene.top(n) for n in scene.bodies)
-        grasped, offset, orientation = _grasp_and_lift(scene, tool.name, tallest + 0.08)
+        grasped, offset, orientation = _grasp_and_lift(scene, tool.name, tallest + CLEARANCE)
         if affordance == "carry":
             now, _ = scene.robot.tool_pose()
             scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)

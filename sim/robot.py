@@ -54,6 +54,8 @@ DOWN = pb.getQuaternionFromEuler([0, math.pi / 2, 0])
 #: Finger motor torque (N·m) that squeezes with about limits.SQUEEZE_N per pad (measured:
 #: 2 N·m gives 21 N with each finger driven, half that with the fingers geared to one motor).
 SQUEEZE_TORQUE = 8.0
+#: Within this many radians of a limit, IK moves the joint back in the null space.
+LIMIT_MARGIN = 0.3
 
 
 @lru_cache(maxsize=1)
@@ -183,11 +185,20 @@ class PR2:
                                                    zeros, zeros, physicsClientId=c)
             jacobian = np.vstack([np.array(linear)[:, columns], np.array(angular)[:, columns]])
             e = np.concatenate([dp, np.array(axis) * angle])
-            dq = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + 1e-4 * np.eye(6), e)
+            pseudo = jacobian.T @ np.linalg.inv(jacobian @ jacobian.T + 1e-4 * np.eye(6))
+            dq = pseudo @ e + (np.eye(7) - pseudo @ jacobian) @ self._away_from_limits(q)
             q = np.clip(q + dq, self.lower, self.upper)
         for i, (position_, velocity) in zip(self.arm, saved):
             pb.resetJointState(self.id, i, position_, velocity, physicsClientId=c)
         return q, error
+
+    def _away_from_limits(self, q: np.ndarray) -> np.ndarray:
+        """A joint motion away from the limits a joint is within ``LIMIT_MARGIN`` of, taken
+        in the Jacobian's null space: without it the solver pins the wrist at its flex limit
+        when reaching high and then flips the forearm and wrist rolls by half a turn."""
+        low = np.clip(self.lower + LIMIT_MARGIN - q, 0.0, None)
+        high = np.clip(q - (self.upper - LIMIT_MARGIN), 0.0, None)
+        return 0.5 * (low - high)
 
     def _command(self, q: np.ndarray) -> None:
         pb.setJointMotorControlArray(self.id, self.arm, pb.POSITION_CONTROL,

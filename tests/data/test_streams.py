@@ -15,13 +15,10 @@ DATA = Path(__file__).resolve().parents[2] / "data"
 DEMOS = {d["id"]: d for d in json.loads((DATA / "demonstrations" / "toy.json").read_text())
          ["demonstrations"]}
 STREAMS = sorted((DATA / "streams" / "toy").glob("*.jsonl"))
-#: Not performed by the simulated PR2 yet: the tool slips out while the arm reaches over
-#: the Toy Box's 0.15 m walls (see the closing note of the simulator issue).
-NOT_YET = {"toy-demo-18", "toy-demo-19", "toy-demo-20"}
 
 
-def test_every_demonstration_but_the_known_ones_has_a_stream():
-    assert {p.stem for p in STREAMS} == set(DEMOS) - NOT_YET
+def test_every_demonstration_has_a_stream():
+    assert {p.stem for p in STREAMS} == set(DEMOS)
 
 
 @pytest.mark.parametrize("path", STREAMS, ids=[p.stem for p in STREAMS])
