@@ -78,7 +78,8 @@ def load_data(
         engine.dispose()
     width = max(len(name) for name in report)
     for name, counts in report.items():
-        typer.echo(f"{name:<{width}}  created {counts['created']:>3}  kept {counts['kept']:>3}")
+        typer.echo(f"{name:<{width}}  created {counts['created']:>3}  "
+                   f"updated {counts['updated']:>3}  kept {counts['kept']:>3}")
 
 
 def _bundled_bodies(root: Path, environment: str):

@@ -139,6 +139,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
         stream = scene.stream()
         after = scene.snapshot() if snapshots else None
         final = {n: scene.pose(n) for n in scene.bodies}
+        contacts = scene.contacts()
         sim_seconds = scene.t
     segments = segment(stream, PERCEPTION)
     success, reason = _judge(affordance, tool.name, affected.name if affected else None,
@@ -149,6 +150,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
                            for n in final},
         "final_poses": {n: [round(float(v), 4) for v in (*final[n][0], *final[n][1])]
                         for n in final},
+        "contacts": contacts,
         "perceived": [{"action": s.action, "tool": s.tool, "affected": s.affected,
                        "start": round(s.start, 3), "end": round(s.end, 3)} for s in segments],
     }

@@ -80,6 +80,19 @@ class Scene:
                                                                  physicsClientId=self.client)
         return np.array(position), np.array(orientation)
 
+    def contacts(self) -> list[list[str]]:
+        """The pairs of things touching now, by name: objects, ``table``, ``floor`` and
+        ``gripper`` (any link of the robot); each pair sorted, the list sorted."""
+        names = {self.table: "table", self.plane: "floor", self.robot.id: "gripper",
+                 **{body: name for name, body in self.bodies.items()}}
+        pairs = set()
+        for body in self.bodies.values():
+            for contact in pb.getContactPoints(bodyA=body, physicsClientId=self.client):
+                other = names.get(contact[2])
+                if other is not None and other != names[body]:
+                    pairs.add(tuple(sorted((names[body], other))))
+        return [list(pair) for pair in sorted(pairs)]
+
     def top(self, name: str) -> float:
         return float(pb.getAABB(self.bodies[name], physicsClientId=self.client)[1][2])
 

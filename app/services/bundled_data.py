@@ -231,9 +231,17 @@ class _GroundTruth(_File):
 def _load_ground_truth(session: Session, doc: _GroundTruth, report: LoadReport) -> None:
     environment = get_node_by_name(session, Environment, doc.environment, field="environment")
     for affordance, tool, affected, item in resolve_labels(session, environment, doc.labels):
-        if _exists(session, GroundTruth, affordance_id=affordance.id, tool_id=tool.id,
-                   affected_id=affected.id if affected else None):
-            report["ground truth"]["kept"] += 1
+        row = session.scalars(select(GroundTruth).filter_by(
+            affordance_id=affordance.id, tool_id=tool.id,
+            affected_id=affected.id if affected else None)).first()
+        if row is not None:
+            # A recalibrated file replaces what an earlier file loaded; labels written by
+            # users (another source) are theirs and kept.
+            if row.source == doc.source and (row.label, row.rate) != (item.label, item.rate):
+                row.label, row.rate = item.label, item.rate
+                report["ground truth"]["updated"] += 1
+            else:
+                report["ground truth"]["kept"] += 1
             continue
         session.add(GroundTruth(affordance_id=affordance.id, tool_id=tool.id,
                                 affected_id=affected.id if affected else None,
@@ -258,7 +266,7 @@ def load_bundled_data(*, session: Session, data_dir: Path) -> LoadReport:
     BundledDataError
         When a file is missing or malformed; nothing is written then.
     """
-    report: LoadReport = {name: Counter(created=0, kept=0) for name in (
+    report: LoadReport = {name: Counter(created=0, updated=0, kept=0) for name in (
         "property categories", "affordances", "actors", "environments", "objects",
         "demonstrations", "ground truth")}
     try:

@@ -120,7 +120,7 @@ def test_loading_twice_leaves_the_same_counts(backend, tmp_path):
             second = load_bundled_data(session=session, data_dir=DATA_DIR)
             assert _counts(session) == after_first
         assert all(c["kept"] == 0 for c in first.values())
-        assert all(c["created"] == 0 for c in second.values())
+        assert all(c["created"] == 0 and c["updated"] == 0 for c in second.values())
         assert {k: c["kept"] for k, c in second.items()} == {
             k: c["created"] for k, c in first.items()}
         assert after_first["property_category"] == 8 and after_first["property_value"] == 52
@@ -144,3 +144,34 @@ def test_a_bad_file_writes_nothing(tmp_path, session):
     with pytest.raises(BundledDataError, match=r"broken\.json: objects\.4\.properties\.size"):
         load_bundled_data(session=session, data_dir=data)
     assert _counts(session) == before
+
+
+def test_a_recalibrated_file_replaces_calibrated_labels_and_keeps_a_users(client, session,
+                                                                          tmp_path):
+    """Loading a changed ground-truth file updates the labels an earlier file loaded; a label
+    a user wrote (another source) stays theirs."""
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(DATA_DIR, data)
+    path = data / "ground_truth" / "toy.json"
+    truth = json.loads(path.read_text())
+    calibrated, users = truth["labels"][0], truth["labels"][1]
+    mine = {**users, "label": not users["label"], "rate": None}
+    assert client.put("/ground-truth", json={"environment": "toy",
+                                             "labels": [mine]}).status_code == 200
+    for label in (calibrated, users):
+        label["label"], label["rate"] = not label["label"], 1.0 - label["rate"]
+    path.write_text(json.dumps(truth))
+    report = load_bundled_data(session=session, data_dir=data)
+    assert report["ground truth"] == Counter(created=0, updated=1, kept=len(truth["labels"]) - 1)
+    stored = {(x["affordance"], x["tool"], x["affected"]): x
+              for x in client.get("/ground-truth", params={"environment": "toy"}).json()}
+
+    def key(x):
+        return x["affordance"], x["tool"], x["affected"]
+
+    assert stored[key(calibrated)]["label"] == calibrated["label"]
+    assert stored[key(calibrated)]["rate"] == calibrated["rate"]
+    assert stored[key(users)]["source"] == "manual" and stored[key(users)]["rate"] is None
+    assert stored[key(users)]["label"] == mine["label"]

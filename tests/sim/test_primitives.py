@@ -29,6 +29,13 @@ def test_primitive_outcomes_follow_physics(affordance, tool, affected, expected,
     assert result.success is expected, result.reason
     perceived = [s.action for s in result.segments if s.tool == tool]
     assert (perceived[-1:] == [affordance]) is expected
+    # The contact facts at the end agree with the outcome.
+    touching = {tuple(pair) for pair in result.effects["contacts"]}
+    if expected:
+        held_by = {"carry": "gripper", "place": "table"}.get(affordance, affected)
+        assert tuple(sorted((tool, held_by))) in touching, touching
+    if expected and affordance == "stack":
+        assert tuple(sorted((tool, "table"))) not in touching, touching
 
 
 def test_colour_never_changes_an_outcome(spec):
