@@ -4,3 +4,8 @@ pipeline of :mod:`learning.perception` turns into outcomes.
 
 Nothing here knows HTTP or the database; nothing here reads an affordance label.
 """
+
+from sim.quiet import quiet
+
+with quiet():
+    import pybullet  # noqa: F401  (prints its build time from C when first imported)

@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from contextlib import contextmanager
 from functools import lru_cache
 from importlib.metadata import distribution
 
@@ -31,6 +30,7 @@ import numpy as np
 import pybullet as pb
 
 from sim import limits
+from sim.quiet import quiet
 
 __all__ = ["PR2", "pr2_urdf", "DOWN"]
 
@@ -68,26 +68,10 @@ def pr2_urdf() -> str:
     return path
 
 
-@contextmanager
-def _quiet():
-    """Bullet prints its URDF warnings from C; keep them off the service's output."""
-    saved = os.dup(1), os.dup(2)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
-        os.dup2(null, 2)
-        yield
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        for fd in (*saved, null):
-            os.close(fd)
-
-
 class PR2:
     def __init__(self, client: int, step) -> None:
         self.client, self._step = client, step
-        with _quiet():
+        with quiet():
             self.id = pb.loadURDF(pr2_urdf(), [0, 0, 0], useFixedBase=True,
                                   physicsClientId=client)
         c = client
