@@ -88,13 +88,17 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, fl
     return grasped, offset, orientation
 
 
-def _lower_and_release(scene: Scene, xy, surface: float, offset: float, orientation,
-                       drop: float, settle: float) -> None:
+def _lower_and_release(scene: Scene, name: str, xy, surface: float, offset: float,
+                       orientation, drop: float, settle: float) -> None:
     """Bring the held object above ``xy`` with its bottom ``drop`` above ``surface``,
-    open, retreat and wait ``settle`` seconds."""
+    open, retreat and wait ``settle`` seconds. Where the object's bottom is below the
+    hand is seen again above the target (it may have slid or tilted in the grasp since)."""
     robot = scene.robot
     now, _ = robot.tool_pose()
     robot.move([xy[0], xy[1], now[2]], orientation, 0.8, joint_space=True)
+    if robot.grip_force() > 1.0:
+        bottom = float(pb.getAABB(scene.bodies[name], physicsClientId=scene.client)[0][2])
+        offset = robot.tool_pose()[0][2] - bottom
     robot.move([xy[0], xy[1], surface + drop + offset], orientation, 0.4)
     robot.release()
     for _ in range(36):
@@ -129,12 +133,12 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
             scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)
             scene.settle(1.0)
         elif affordance == "place":
-            _lower_and_release(scene, TARGET_XY, TABLE_TOP, offset, orientation, 0.01, 1.0)
+            _lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, offset, orientation, 0.01, 1.0)
         else:
             assert affected is not None
             target = scene.pose(affected.name)[0]
             drop = 0.01 if affordance == "stack" else 0.02
-            _lower_and_release(scene, target[:2], scene.top(affected.name), offset, orientation,
+            _lower_and_release(scene, tool.name, target[:2], scene.top(affected.name), offset, orientation,
                                drop, 2.0)
         stream = scene.stream()
         after = scene.snapshot() if snapshots else None

@@ -1,12 +1,13 @@
 """The PR2 from ``example-robot-data``: its right arm driven by inverse kinematics within
 joint limits, and its parallel gripper, whose grasps hold only through finger contact.
 
-The URDF's ``package://`` mesh paths resolve when it is loaded by its absolute path in the
-installed package (PyBullet searches the URDF's folder and those above it). Links without
-inertial data get 1 kg in PyBullet; those (tool and sensor frames) are made negligible.
+The model is :mod:`sim.model`'s: the joints an experiment does not move (torso, head,
+left arm, base) are fixed in the standing posture. Links without inertial data get 1 kg
+in PyBullet; those (tool and sensor frames) are made negligible.
 
 IK is damped least squares on the seven arm joints alone (PyBullet's own solver moves the
-torso and breaks the wrist's limits): Jacobian columns of the arm, clamped to the limits.
+torso and breaks the wrist's limits): Jacobian columns of the arm, clamped to the limits,
+and joints near a limit moved back in the Jacobian's null space.
 
 The URDF's mimic joints (the right finger and both finger tips follow the left finger),
 which PyBullet ignores, are gear constraints, so the fingers close evenly, driven by one
@@ -21,18 +22,16 @@ press on the object across the closing axis (recorded as ``grasped`` in the effe
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
-from functools import lru_cache
-from importlib.metadata import distribution
 
 import numpy as np
 import pybullet as pb
 
 from sim import limits
+from sim.model import locked_urdf, pr2_urdf
 from sim.quiet import quiet
 
-__all__ = ["PR2", "pr2_urdf", "DOWN"]
+__all__ = ["PR2", "DOWN"]
 
 ARM = ("r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
        "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint")
@@ -44,6 +43,11 @@ LEFT_TUCKED = {"l_shoulder_pan_joint": 1.5, "l_shoulder_lift_joint": 1.2,
                "l_upper_arm_roll_joint": 1.6, "l_elbow_flex_joint": -2.0}
 ARM_START = (-0.5, 0.3, 0.0, -1.6, 0.0, -0.8, 0.0)
 TORSO = 0.30
+#: The posture of the joints an experiment does not move.
+STANDING = {"torso_lift_joint": TORSO, **LEFT_TUCKED}
+#: Those joints fixed in their posture (:mod:`sim.model`); False loads the full model and
+#: holds them with motors, about four times the cost of a step of the robot.
+LOCKED = True
 #: Fingers geared to one motor (the URDF's mimic joints); False drives each separately,
 #: which makes them close unevenly and jitter under load.
 GEARED = True
@@ -58,22 +62,13 @@ SQUEEZE_TORQUE = 8.0
 LIMIT_MARGIN = 0.3
 
 
-@lru_cache(maxsize=1)
-def pr2_urdf() -> str:
-    share = distribution("example-robot-data").locate_file("cmeel.prefix/share")
-    path = os.path.join(str(share), "example-robot-data", "robots", "pr2_description", "urdf",
-                        "pr2.urdf")
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"the PR2 model is not where example-robot-data puts it: {path}")
-    return path
-
-
 class PR2:
     def __init__(self, client: int, step) -> None:
         self.client, self._step = client, step
         with quiet():
-            self.id = pb.loadURDF(pr2_urdf(), [0, 0, 0], useFixedBase=True,
-                                  physicsClientId=client)
+            path = (locked_urdf(ARM + FINGERS + TIPS + PARALLEL, STANDING) if LOCKED
+                    else pr2_urdf())
+            self.id = pb.loadURDF(path, [0, 0, 0], useFixedBase=True, physicsClientId=client)
         c = client
         self.joints: dict[str, int] = {}
         self.links: dict[str, int] = {}
@@ -97,12 +92,14 @@ class PR2:
         # Continuous joints report lower 0 > upper -1.
         self.lower = np.array([lo if lo <= hi else -2 * math.pi for lo, hi in bounds])
         self.upper = np.array([hi if lo <= hi else 2 * math.pi for lo, hi in bounds])
-        posture = {"torso_lift_joint": TORSO, **LEFT_TUCKED, **dict(zip(ARM, ARM_START))}
+        posture = {**STANDING, **dict(zip(ARM, ARM_START))}
         for name, value in posture.items():
+            if name not in self.joints or self.joints[name] not in self.movable:
+                continue   # fixed in the locked model
             pb.resetJointState(self.id, self.joints[name], value, physicsClientId=c)
         for j in self.fingers + self.tips + self.parallel:
             pb.resetJointState(self.id, j, OPEN, physicsClientId=c)
-        for i in self.movable:  # hold every joint; the torso carries ~100 kg
+        for i in self.movable:  # hold every joint (unlocked, the torso carries ~100 kg)
             q = pb.getJointState(self.id, i, physicsClientId=c)[0]
             force = 10_000 if i == self.joints["torso_lift_joint"] else 500
             pb.setJointMotorControl2(self.id, i, pb.POSITION_CONTROL, targetPosition=q,
@@ -208,15 +205,19 @@ class PR2:
                 self.q, _ = self.ik(begin + (np.asarray(position) - begin) * k / steps,
                                     orientation)
                 path.append(self.q)
+        previous = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
+                             for i in self.arm])
         for q in path:
-            self._command(q)
-            for _ in range(24):
+            for k in range(24):
+                if k % 4 == 0:   # targets interpolated between waypoints: a smooth motion
+                    self._command(previous + (q - previous) * (k + 4) / 24)
                 self._step()
                 if guard is not None and self._bumped(guard):
                     self.q = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
                                        for i in self.arm])
                     self._command(self.q)
                     return False
+            previous = q
         for _ in range(12):
             self._step()
         return True
