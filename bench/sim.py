@@ -7,8 +7,10 @@
    rule: wall time and experiments.
 3. With ``--calibrate ENV ...``: the time to calibrate each environment (3 trials per case,
    2 simulator processes), as ``akg calibrate`` does it.
+4. With ``--compare-models``: item 1 for the full PR2 model (every joint held by a motor)
+   and for the model with the unused joints fixed, side by side, with their ratio.
 
-Run: ``.venv/bin/python bench/sim.py [--pairs N] [--calibrate toy breakfast ...]``.
+Run: ``.venv/bin/python bench/sim.py [--pairs N] [--compare-models] [--calibrate ENV ...]``.
 """
 
 from __future__ import annotations
@@ -38,7 +40,8 @@ def bodies(environment: str):
     return bodies_of(json.loads(path.read_text())["objects"])
 
 
-def per_affordance(pairs: int) -> None:
+def per_affordance(pairs: int, label: str = "") -> dict[str, float]:
+    """Median wall seconds per experiment, by affordance (and prints the figures)."""
     specs = list(bodies("toy").values())
     rng = np.random.default_rng(0)
     ordered = list(itertools.permutations(specs, 2))
@@ -46,6 +49,7 @@ def per_affordance(pairs: int) -> None:
                                              replace=False)]
     cases = {"carry": [(s, None) for s in specs], "place": [(s, None) for s in specs],
              "stack": sample, "insert": sample}
+    medians = {}
     for affordance, items in cases.items():
         walls, sims, successes = [], [], 0
         for tool, affected in items:
@@ -55,10 +59,26 @@ def per_affordance(pairs: int) -> None:
             successes += result.success
         walls_a = np.array(walls)
         steps = np.sum(sims) * 240
-        print(f"{affordance:>6}: {len(items):2d} experiments  wall median {np.median(walls_a):.2f} s"
+        medians[affordance] = float(np.median(walls_a))
+        print(f"{label}{affordance:>6}: {len(items):2d} experiments  wall median {np.median(walls_a):.2f} s"
               f"  p90 {np.percentile(walls_a, 90):.2f} s  (simulated {np.mean(sims):.1f} s each,"
               f" {np.sum(walls_a) / steps * 1e3:.2f} ms wall per 1/240 s step), "
               f"{successes} succeeded", flush=True)
+    return medians
+
+
+def compare_models(pairs: int) -> None:
+    """Before/after in one run: the full PR2 model (every joint held by a motor) against
+    the model with the joints an experiment does not move fixed (``sim.robot.LOCKED``)."""
+    import sim.robot
+
+    results = {}
+    for locked in (False, True):
+        sim.robot.LOCKED = locked
+        results[locked] = per_affordance(pairs, "locked " if locked else "full   ")
+    for affordance, full in results[False].items():
+        print(f"{affordance:>6}: full model {full:.2f} s, locked {results[True][affordance]:.2f} s"
+              f" per experiment ({full / results[True][affordance]:.1f}x)")
 
 
 def learning_run() -> None:
@@ -103,7 +123,12 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("--pairs", type=int, default=12, help="ordered pairs for stack/insert")
     parser.add_argument("--calibrate", nargs="*", default=[], metavar="ENV")
+    parser.add_argument("--compare-models", action="store_true",
+                        help="also time the full PR2 model against the locked one")
     args = parser.parse_args()
-    per_affordance(args.pairs)
+    if args.compare_models:
+        compare_models(args.pairs)
+    else:
+        per_affordance(args.pairs)
     learning_run()
     calibration(args.calibrate)

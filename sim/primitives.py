@@ -9,9 +9,10 @@ decides success from it alone:
 - place: carry to the target, lower, release; succeeds iff perceived as a place, upright,
   and settled within ``PLACE_TOLERANCE`` of the target after 1 s;
 - stack: place the tool on top of the affected object; succeeds iff perceived as a stack
-  on it 2 s after the release;
+  on it 2 s after the release, touching it and not the table;
 - insert: release the tool above the affected object's opening; succeeds iff perceived
-  as an insert into it.
+  as an insert into it, touching it and not the table (a tool that fell beside a ball
+  can sit inside the ball's bounding box).
 
 Grasps come from the approach's geometry: the gripper points down and closes across the
 object's narrower horizontal side, the tool frame 2.5 cm below the top (at least 3.5 cm
@@ -147,7 +148,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
         sim_seconds = scene.t
     segments = segment(stream, PERCEPTION)
     success, reason = _judge(affordance, tool.name, affected.name if affected else None,
-                             segments, final)
+                             segments, final, contacts)
     effects = {
         "grasped": grasped,
         "displacement_m": {n: round(float(np.linalg.norm(final[n][0] - start_positions[n])), 4)
@@ -164,7 +165,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
 
 
 def _judge(affordance: str, tool: str, affected: str | None, segments: list[Segment],
-           final) -> tuple[bool, str]:
+           final, contacts: list[list[str]]) -> tuple[bool, str]:
     mine = [s for s in segments if s.tool == tool]
     if not mine:
         return False, "the tool never moved with the gripper"
@@ -178,4 +179,14 @@ def _judge(affordance: str, tool: str, affected: str | None, segments: list[Segm
         miss = float(np.linalg.norm(final[tool][0][:2] - np.array(TARGET_XY)))
         if miss > PLACE_TOLERANCE:
             return False, f"settled {miss:.3f} m from the target"
+    if affected is not None:
+        # Perception reads bounding boxes: a tool that fell beside a ball can sit inside the
+        # ball's box, under its bulge. Resting on or in the affected object means touching
+        # it and nothing below it.
+        touching = {b for pair in contacts if tool in pair for b in pair if b != tool}
+        if affected not in touching:
+            return False, f"perceived {affordance} but not touching {affected}"
+        below = sorted(touching & {"table", "floor"})
+        if below:
+            return False, f"perceived {affordance} but touching the {below[0]}"
     return True, f"perceived {affordance}"

@@ -62,3 +62,14 @@ def test_snapshots_are_png_pictures(spec):
         assert picture is not None and picture.startswith(b"\x89PNG\r\n\x1a\n")
         assert int.from_bytes(picture[16:20], "big") == 320  # IHDR width
     assert result.before_png != result.after_png
+
+
+def test_a_tool_beside_a_ball_is_not_inserted_into_it(spec):
+    """Released over the beach ball, the cube falls and sits under its bulge, inside the
+    ball's bounding box: perception alone calls that an insert; touching the table, it is
+    not one."""
+    result = attempt("insert", spec("Red Cube"), spec("Beach Ball"), seed=1, noise=0.01)
+    assert [(s.action, s.affected) for s in result.segments if s.tool == "Red Cube"][-1] == (
+        "insert", "Beach Ball")
+    assert not result.success and "touching the table" in result.reason
+    assert ["Red Cube", "table"] in result.effects["contacts"]
