@@ -15,8 +15,8 @@ decides success from it alone:
   can sit inside the ball's bounding box).
 
 Grasps come from the approach's geometry: the gripper points down and closes across the
-object's narrower horizontal side, the tool frame 2.5 cm below the top (at least 3.5 cm
-above the table). The descent stops if anything but the pads touches the object.
+object's narrower horizontal side, the tool frame 2.5 cm below the top (at least 1.5 cm
+above the table: the fingertips reach 6 mm below it). The descent stops if anything but the pads touches the object.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, fl
     position, _ = scene.pose(name)
     orientation = _orientation(spec)
     top = scene.top(name)
-    z = max(top - 0.025, TABLE_TOP + 0.035)
+    z = max(top - 0.025, TABLE_TOP + 0.015)
     robot.move([position[0], position[1], top + 0.12], orientation, 0.8, joint_space=True)
     robot.move([position[0], position[1], z], orientation, 0.5, guard=scene.bodies[name])
     grasped = robot.close(scene.bodies[name])

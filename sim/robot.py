@@ -58,6 +58,8 @@ DOWN = pb.getQuaternionFromEuler([0, math.pi / 2, 0])
 #: Finger motor torque (N·m) that squeezes with about limits.SQUEEZE_N per pad (measured:
 #: 2 N·m gives 21 N with each finger driven, half that with the fingers geared to one motor).
 SQUEEZE_TORQUE = 8.0
+#: A pad contact whose normal (on the object) points up more than this lands on its top.
+LANDED = 0.8
 #: Within this many radians of a limit, IK moves the joint back in the null space.
 LIMIT_MARGIN = 0.3
 
@@ -223,7 +225,9 @@ class PR2:
         return True
 
     def _bumped(self, body: int) -> bool:
-        return any(c[3] not in self.pads
+        """The gripper touches ``body`` with anything but the pads' inner faces: another
+        link, or a fingertip landing on it from above (an object wider than the opening)."""
+        return any(c[3] not in self.pads or c[7][2] > LANDED
                    for c in pb.getContactPoints(self.id, body, physicsClientId=self.client))
 
     # --- gripper ------------------------------------------------------------------------

@@ -13,6 +13,8 @@ CASES = [
     ("carry", "Red Cube", None, True),          # small and light
     ("carry", "Metal Block", None, False),      # 1.95 kg: above the arm's payload, it slips
     ("carry", "Beach Ball", None, False),       # 0.3 m: does not fit the 0.09 m gripper
+    ("carry", "Honey Wheat", None, False),      # 0.12 m across: the fingertips land on top
+    ("carry", "Spoon", None, True),             # 2 cm high: the fingertips reach below 1 cm
     ("place", "Red Cube", None, True),
     ("place", "Beach Ball", None, False),
     ("stack", "Red Cube", "Blue Cube", True),   # a cube on a cube
