@@ -66,3 +66,15 @@ def counts(client: TestClient) -> dict[str, int]:
     totals["categories"] = len(schema)
     totals["values"] = sum(len(c["values"]) for c in schema)
     return totals
+
+
+def copy_of(client, name: str) -> tuple[str, list[dict[str, Any]]]:
+    """A new environment holding copies (same names and properties) of the objects of
+    environment ``name``, and no ground truth; works with TestClient and httpx.Client."""
+    made = created(client.post("/environments", json={"name": unique(f"{name}-copy")}))
+    source = client.get("/objects", params={"environment": name, "limit": 100}).json()["items"]
+    copies = [created(client.post("/objects", json={
+        "name": o["name"], "environment_id": made["id"], "properties": o["properties"],
+        **({"attributes": o["attributes"]} if o.get("attributes") else {})}))
+        for o in source]
+    return made["name"], copies

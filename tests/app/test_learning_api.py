@@ -11,7 +11,7 @@ from graph.models import Action, Affordance
 from learning.pools import Demonstration, Outcome
 from learning.replay import replay
 from tests import rules
-from tests.factories import assert_problem, counts
+from tests.factories import assert_problem, copy_of, counts
 
 AFFORDANCES = {"carry": ("tool",), "place": ("tool",), "stack": ("tool", "affected"),
                "insert": ("tool", "affected")}
@@ -230,32 +230,37 @@ def test_select_needs_hypotheses_and_a_known_environment(client):
 
 def test_ground_truth_and_evaluations(client):
     client.post("/hypotheses/generate", json={"affordances": ["carry"]})
-    objects = client.get("/objects", params={"environment": "breakfast", "limit": 100}).json()["items"]
+    # A copy of breakfast's objects: an environment with no ground truth of its own.
+    env, objects = copy_of(client, "breakfast")
     labels = [{"affordance": "carry", "tool": o["name"], "label": rules.carry(o["properties"])}
               for o in objects]
-    assert client.put("/ground-truth", json={"environment": "breakfast",
+    assert_problem(client.post("/evaluations", json={"environment": env}), 422, "labels")
+    assert client.put("/ground-truth", json={"environment": env,
                                              "labels": labels}).json() == {"written": len(labels)}
     # Writing again replaces rather than duplicates.
-    assert client.put("/ground-truth", json={"environment": "breakfast",
+    assert client.put("/ground-truth", json={"environment": env,
                                              "labels": labels}).status_code == 200
-    stored = client.get("/ground-truth", params={"environment": "breakfast"}).json()
-    assert len(stored) == len(labels)
-    [result] = client.post("/evaluations", json={"environment": "breakfast"}).json()["results"]
-    assert result["cases"] == len(labels) and result["environment"] == "breakfast"
+    stored = client.get("/ground-truth", params={"environment": env}).json()
+    assert [(x["tool"], x["label"]) for x in stored] == [(x["tool"], x["label"]) for x in labels]
+    [result] = client.post("/evaluations", json={"environment": env}).json()["results"]
+    assert result["cases"] == len(labels) and result["environment"] == env
     assert result["correct"] == result["true_positive"] + result["true_negative"]
-    given = client.post("/evaluations", json={"environment": "breakfast",
+    given = client.post("/evaluations", json={"environment": env,
                                               "labels": labels[:3]}).json()["results"]
     assert given[0]["cases"] == 3
     before = counts(client)
-    assert_problem(client.put("/ground-truth", json={"environment": "breakfast", "labels": [
+    assert_problem(client.put("/ground-truth", json={"environment": env, "labels": [
         labels[0], {**labels[1], "affected": "Tray"}]}), 422, "labels.1.affected")
-    assert_problem(client.put("/ground-truth", json={"environment": "breakfast", "labels": [
+    assert_problem(client.put("/ground-truth", json={"environment": env, "labels": [
         {**labels[0], "tool": "Unicorn"}]}), 404, "labels.0.tool")
-    assert_problem(client.post("/evaluations", json={"environment": "bathroom"}), 422, "labels")
     assert counts(client) == before
-    # The toy environment's labels come from the committed calibration (data/ground_truth/).
-    [toy] = client.post("/evaluations", json={"environment": "toy"}).json()["results"]
-    assert toy["cases"] == 9
+    assert len(client.get("/ground-truth", params={"environment": env}).json()) == len(labels)
+    # Every bundled environment's labels come from its committed calibration
+    # (data/ground_truth/): one carry case per object.
+    for bundled in ("toy", "breakfast", "bathroom", "chemistry"):
+        [result] = client.post("/evaluations", json={"environment": bundled}).json()["results"]
+        assert result["cases"] == len(client.get("/objects", params={
+            "environment": bundled, "limit": 100}).json()["items"]), bundled
 
 
 def test_runs_are_validated_and_recorded(client, app):

@@ -20,6 +20,7 @@ from graph.models import Action, Affordance, Belief, Experiment, Run
 from tests import rules
 from tests.app.servers import child_url, servers
 from tests.app.test_learning_api import _replayed_posterior
+from tests.factories import copy_of
 
 
 def toy_labels(http) -> list[dict]:
@@ -141,7 +142,8 @@ def test_a_run_without_ground_truth_fails_with_the_reason(database):
     with servers(child_url(database), count=1) as [base]:
         with httpx.Client(base_url=base, timeout=30) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
-            run = http.post("/runs", json={"environment": "breakfast"}).json()
+            env, _ = copy_of(http, "breakfast")
+            run = http.post("/runs", json={"environment": env}).json()
             final = _wait(http, run["id"], {"done", "failed"})
             assert final["status"] == "failed"
             assert "MissingGroundTruth" in final["error"] and "no ground truth" in final["error"]

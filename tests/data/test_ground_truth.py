@@ -22,8 +22,8 @@ def _load(path: Path):
     return truth, bodies_of(objects["objects"])
 
 
-def test_the_toy_environment_is_calibrated():
-    assert DATA / "ground_truth" / "toy.json" in FILES
+def test_every_bundled_environment_is_calibrated():
+    assert [p.stem for p in FILES] == sorted(p.stem for p in (DATA / "environments").glob("*.json"))
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
@@ -37,7 +37,13 @@ def test_every_case_is_measured_once_and_labelled_by_its_rate(path):
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 def test_a_sample_of_cases_is_reproduced_by_the_simulator(path):
     truth, bodies = _load(path)
-    sample = random.Random(0).sample(truth["labels"], 3)
+    # One case that affords, one that does not and one with mixed trials, where they exist.
+    rng = random.Random(0)
+    groups = ([x for x in truth["labels"] if x["rate"] == 1.0],
+              [x for x in truth["labels"] if x["rate"] == 0.0],
+              [x for x in truth["labels"] if 0.0 < x["rate"] < 1.0])
+    sample = [rng.choice(group) for group in groups if group]
+    assert len(sample) >= 2
     for label in sample:
         case = (label["affordance"], label["tool"], label["affected"])
         again = run_case(bodies, case, truth["trials"], truth["pose_noise_m"], truth["seed"])
