@@ -164,7 +164,9 @@ def test_a_recalibrated_file_replaces_calibrated_labels_and_keeps_a_users(client
         label["label"], label["rate"] = not label["label"], 1.0 - label["rate"]
     path.write_text(json.dumps(truth))
     report = load_bundled_data(session=session, data_dir=data)
-    assert report["ground truth"] == Counter(created=0, updated=1, kept=len(truth["labels"]) - 1)
+    every = sum(len(json.loads(p.read_text())["labels"])
+                for p in (data / "ground_truth").glob("*.json"))
+    assert report["ground truth"] == Counter(created=0, updated=1, kept=every - 1)
     stored = {(x["affordance"], x["tool"], x["affected"]): x
               for x in client.get("/ground-truth", params={"environment": "toy"}).json()}
 
