@@ -9,7 +9,7 @@ The mapping (each rule is tested in ``tests/sim/test_bodies.py``):
 | shape | collision geometry: cube/cuboid/wedge/disc-like boxes and cylinders, spheres, poles (a cylinder along the longest side), cones and pyramids (convex hulls), ellipsoids (a convex hull of an ellipsoid), torus and irregular (convex hulls of their outline) |
 | concavity | ``none``: solid. Otherwise a hollow container built from compound shapes (a floor and walls, round or rectangular after the footprint) whose opening is ``low`` 20 %, ``medium`` 50 %, ``high`` 85 % of the height deep: a tray or plate, a bowl, a cup or box |
 | surface | lateral friction: smooth 0.4, medium 0.7, rough 1.0 |
-| rigidity | contact stiffness and damping: soft objects give under contact, hard ones do not |
+| rigidity | contact stiffness and damping: ``soft`` 4,000 N/m (it gives about 1 cm under the gripper's 40 N squeeze), ``medium`` 20,000 N/m (about 2 mm), ``hard`` Bullet's rigid contact |
 | color | the visual colour only (``transparent`` is drawn at 30 % opacity) |
 
 Material is not read: mass and friction already carry what it would change. Missing
@@ -34,7 +34,7 @@ FRICTION = {"smooth": 0.4, "medium": 0.7, "rough": 1.0}
 #: Depth of the opening as a share of the height, by concavity.
 DEPTH = {"none": 0.0, "low": 0.2, "medium": 0.5, "high": 0.85}
 #: (contact stiffness N/m, damping) by rigidity; None keeps Bullet's rigid contact.
-CONTACT = {"soft": (400.0, 40.0), "medium": (4000.0, 150.0), "hard": None}
+CONTACT = {"soft": (4000.0, 60.0), "medium": (20000.0, 150.0), "hard": None}
 COLOURS = {"red": (0.85, 0.1, 0.1), "orange": (1.0, 0.55, 0.0), "yellow": (0.95, 0.85, 0.1),
            "green": (0.1, 0.65, 0.2), "blue": (0.1, 0.3, 0.9), "purple": (0.5, 0.2, 0.7),
            "pink": (1.0, 0.5, 0.7), "brown": (0.5, 0.3, 0.1), "black": (0.05, 0.05, 0.05),

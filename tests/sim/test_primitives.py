@@ -15,6 +15,7 @@ CASES = [
     ("carry", "Beach Ball", None, False),       # 0.3 m: does not fit the 0.09 m gripper
     ("carry", "Honey Wheat", None, False),      # 0.12 m across: the fingertips land on top
     ("carry", "Spoon", None, True),             # 2 cm high: the fingertips reach below 1 cm
+    ("carry", "Sponge", None, True),            # soft: gives under the squeeze, not through
     ("place", "Red Cube", None, True),
     ("place", "Beach Ball", None, False),
     ("stack", "Red Cube", "Blue Cube", True),   # a cube on a cube
@@ -68,10 +69,10 @@ def test_snapshots_are_png_pictures(spec):
 
 def test_a_tool_beside_a_ball_is_not_inserted_into_it(spec):
     """Released over the beach ball, the cube falls and sits under its bulge, inside the
-    ball's bounding box: perception alone calls that an insert; touching the table, it is
-    not one."""
+    ball's bounding box: perception alone calls that an insert; on the table and not in
+    the ball, it is not one."""
     result = attempt("insert", spec("Red Cube"), spec("Beach Ball"), seed=1, noise=0.01)
     assert [(s.action, s.affected) for s in result.segments if s.tool == "Red Cube"][-1] == (
         "insert", "Beach Ball")
-    assert not result.success and "touching the table" in result.reason
+    assert not result.success and result.reason.startswith("perceived insert but")
     assert ["Red Cube", "table"] in result.effects["contacts"]
