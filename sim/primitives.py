@@ -16,7 +16,8 @@ decides success from it alone:
 
 Grasps come from the approach's geometry: the gripper points down and closes across the
 object's narrower horizontal side, the tool frame 2.5 cm below the top (at least 1.5 cm
-above the table: the fingertips reach 6 mm below it). The descent stops if anything but the pads touches the object.
+above the table: the fingertips reach 6 mm below it). The descent stops if anything but
+the pads' inner faces touches the object.
 """
 
 from __future__ import annotations
@@ -82,8 +83,7 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, fl
     robot.move([position[0], position[1], z], orientation, 0.5, guard=scene.bodies[name])
     grasped = robot.close(scene.bodies[name])
     held_z = robot.tool_pose()[0][2]
-    bottom = float(pb.getAABB(scene.bodies[name], physicsClientId=scene.client)[0][2])
-    offset = held_z - bottom
+    offset = held_z - scene.bottom(name)
     robot.move([position[0], position[1], max(held_z + LIFT, clearance + offset)], orientation,
                0.5)
     return grasped, offset, orientation
@@ -98,8 +98,7 @@ def _lower_and_release(scene: Scene, name: str, xy, surface: float, offset: floa
     now, _ = robot.tool_pose()
     robot.move([xy[0], xy[1], now[2]], orientation, 0.8, joint_space=True)
     if robot.grip_force() > 1.0:
-        bottom = float(pb.getAABB(scene.bodies[name], physicsClientId=scene.client)[0][2])
-        offset = robot.tool_pose()[0][2] - bottom
+        offset = robot.tool_pose()[0][2] - scene.bottom(name)
     robot.move([xy[0], xy[1], surface + drop + offset], orientation, 0.4)
     robot.release()
     for _ in range(36):
@@ -134,13 +133,14 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
             scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)
             scene.settle(1.0)
         elif affordance == "place":
-            _lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, offset, orientation, 0.01, 1.0)
+            _lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, offset, orientation,
+                               0.01, 1.0)
         else:
             assert affected is not None
             target = scene.pose(affected.name)[0]
             drop = 0.01 if affordance == "stack" else 0.02
-            _lower_and_release(scene, tool.name, target[:2], scene.top(affected.name), offset, orientation,
-                               drop, 2.0)
+            _lower_and_release(scene, tool.name, target[:2], scene.top(affected.name), offset,
+                               orientation, drop, 2.0)
         stream = scene.stream()
         after = scene.snapshot() if snapshots else None
         final = {n: scene.pose(n) for n in scene.bodies}

@@ -183,6 +183,10 @@ class PR2:
         high = np.clip(q - (self.upper - LIMIT_MARGIN), 0.0, None)
         return 0.5 * (low - high)
 
+    def _arm_positions(self) -> np.ndarray:
+        return np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
+                         for i in self.arm])
+
     def _command(self, q: np.ndarray) -> None:
         pb.setJointMotorControlArray(self.id, self.arm, pb.POSITION_CONTROL,
                                      targetPositions=q.tolist(), forces=[200.0] * 7,
@@ -196,8 +200,7 @@ class PR2:
         steps = max(1, int(seconds * 10))
         if joint_space:
             goal, _ = self.ik(position, orientation, iterations=300)
-            start = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
-                              for i in self.arm])
+            start = self._arm_positions()
             path = [start + (goal - start) * k / steps for k in range(1, steps + 1)]
             self.q = goal
         else:
@@ -207,16 +210,14 @@ class PR2:
                 self.q, _ = self.ik(begin + (np.asarray(position) - begin) * k / steps,
                                     orientation)
                 path.append(self.q)
-        previous = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
-                             for i in self.arm])
+        previous = self._arm_positions()
         for q in path:
             for k in range(24):
                 if k % 4 == 0:   # targets interpolated between waypoints: a smooth motion
                     self._command(previous + (q - previous) * (k + 4) / 24)
                 self._step()
                 if guard is not None and self._bumped(guard):
-                    self.q = np.array([pb.getJointState(self.id, i, physicsClientId=self.client)[0]
-                                       for i in self.arm])
+                    self.q = self._arm_positions()
                     self._command(self.q)
                     return False
             previous = q

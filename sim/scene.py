@@ -96,6 +96,9 @@ class Scene:
     def top(self, name: str) -> float:
         return float(pb.getAABB(self.bodies[name], physicsClientId=self.client)[1][2])
 
+    def bottom(self, name: str) -> float:
+        return float(pb.getAABB(self.bodies[name], physicsClientId=self.client)[0][2])
+
     # --- time and recording --------------------------------------------------------------
 
     def step(self) -> None:

@@ -20,7 +20,7 @@ from sqlalchemy.orm import Session
 from app.schemas.agents import ActorKind
 from app.schemas.evaluation import LabelIn
 from app.schemas.objects import ObjectAttributes
-from app.services.evaluation import resolve_labels
+from app.services.evaluation import resolve_labels, stored_label
 from graph.errors import GraphError, InvalidReference
 from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
 from graph.repositories import actions as action_repo
@@ -231,9 +231,7 @@ class _GroundTruth(_File):
 def _load_ground_truth(session: Session, doc: _GroundTruth, report: LoadReport) -> None:
     environment = get_node_by_name(session, Environment, doc.environment, field="environment")
     for affordance, tool, affected, item in resolve_labels(session, environment, doc.labels):
-        row = session.scalars(select(GroundTruth).filter_by(
-            affordance_id=affordance.id, tool_id=tool.id,
-            affected_id=affected.id if affected else None)).first()
+        row = stored_label(session, affordance, tool, affected)
         if row is not None:
             # A recalibrated file replaces what an earlier file loaded; labels written by
             # users (another source) are theirs and kept.

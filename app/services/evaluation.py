@@ -16,7 +16,8 @@ from graph.learning_store import object_codes
 from graph.models import Affordance, Environment, GroundTruth, Object
 from graph.repositories.common import get_node_by_name
 
-__all__ = ["resolve_labels", "store_labels", "list_labels", "evaluate", "labels_by_id"]
+__all__ = ["resolve_labels", "stored_label", "store_labels", "list_labels", "evaluate",
+           "labels_by_id"]
 
 
 def _objects(session: Session, environment: Environment) -> dict[str, Object]:
@@ -51,6 +52,15 @@ def resolve_labels(session: Session, environment: Environment, labels: Sequence[
     return out
 
 
+def stored_label(session: Session, affordance: Affordance, tool: Object,
+                 affected: Object | None) -> GroundTruth | None:
+    """The stored label of one case, if any."""
+    return session.scalars(select(GroundTruth).where(
+        GroundTruth.affordance_id == affordance.id, GroundTruth.tool_id == tool.id,
+        GroundTruth.affected_id.is_(None) if affected is None
+        else GroundTruth.affected_id == affected.id)).first()
+
+
 def store_labels(*, session: Session, data: GroundTruthIn) -> int:
     """Insert or replace labels, all or none; returns how many were written."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
@@ -60,10 +70,7 @@ def store_labels(*, session: Session, data: GroundTruthIn) -> int:
         session.rollback()
         raise
     for affordance, tool, affected, item in resolved:
-        row = session.scalars(select(GroundTruth).where(
-            GroundTruth.affordance_id == affordance.id, GroundTruth.tool_id == tool.id,
-            GroundTruth.affected_id.is_(None) if affected is None
-            else GroundTruth.affected_id == affected.id)).first()
+        row = stored_label(session, affordance, tool, affected)
         if row is None:
             row = GroundTruth(affordance_id=affordance.id, tool_id=tool.id,
                               affected_id=affected.id if affected else None)
