@@ -1,9 +1,11 @@
-"""Request tagging as plain ASGI middleware (no per-request task or body copy).
+"""Request tagging and the body limit as plain ASGI middleware (no per-request task or body copy).
 
 Every request gets an id (the client's ``X-Request-ID`` if it is short and printable, else
 a fresh one), kept in ``request.state.request_id`` for problem bodies and logs and echoed
 in the response header. Bodies whose declared length is above the limit are refused with
-413 before anything reads them.
+413 before anything reads them; bodies without a length (``Transfer-Encoding: chunked``)
+are counted while they are read and refused with 413 as soon as they pass the limit, so
+no more than the limit is ever held.
 """
 
 from __future__ import annotations
@@ -21,11 +23,20 @@ __all__ = ["RequestIdMiddleware"]
 _HEADER = REQUEST_ID_HEADER.lower().encode()
 
 
+class _BodyTooLarge(Exception):
+    """Raised to the app by ``receive`` once the body passes the limit; the middleware answers."""
+
+
 def _header(scope: Scope, name: bytes) -> bytes | None:
     for key, value in scope["headers"]:
         if key == name:
             return value
     return None
+
+
+def _too_large(scope: Scope):
+    return problem(413, "Request too large", f"Bodies are limited to {MAX_BODY_BYTES} bytes.",
+                   slug="too-large", field="body", request=Request(scope))
 
 
 class RequestIdMiddleware:
@@ -50,14 +61,40 @@ class RequestIdMiddleware:
 
         length = (_header(scope, b"content-length") or b"0").decode("latin-1")
         if not length.isdigit() or int(length) > MAX_BODY_BYTES:
-            too_large = length.isdigit()
-            response = problem(
-                413 if too_large else 400,
-                "Request too large" if too_large else "Bad request",
-                f"Bodies are limited to {MAX_BODY_BYTES} bytes." if too_large
-                else "Content-Length is not a number.",
-                slug="too-large" if too_large else "bad-request",
-                field="body", request=Request(scope))
+            if length.isdigit():
+                response = _too_large(scope)
+            else:
+                response = problem(400, "Bad request", "Content-Length is not a number.",
+                                   slug="bad-request", field="body", request=Request(scope))
             await response(scope, receive, tagged)
             return
-        await self.app(scope, receive, tagged)
+
+        received, refused, started = 0, False, False
+
+        async def limited() -> Message:
+            # A declared length was checked above; a chunked body is counted as it arrives.
+            nonlocal received, refused
+            if refused:
+                raise _BodyTooLarge
+            message = await receive()
+            if message["type"] == "http.request":
+                received += len(message.get("body", b""))
+                if received > MAX_BODY_BYTES:
+                    refused = True
+                    raise _BodyTooLarge
+            return message
+
+        async def answer(message: Message) -> None:
+            nonlocal started
+            if refused and not started:
+                return  # the app's reaction to the refused body; the 413 below replaces it
+            started = started or message["type"] == "http.response.start"
+            await tagged(message)
+
+        try:
+            await self.app(scope, limited, answer)
+        except Exception:
+            if not refused:
+                raise
+        if refused and not started:
+            await _too_large(scope)(scope, receive, tagged)

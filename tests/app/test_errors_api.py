@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import json
+
+import anyio
+import httpx2 as httpx
 import pytest
 
 from app.errors import MAX_BODY_BYTES
-from tests.factories import assert_problem, counts
+from tests.app.servers import child_url, servers
+from tests.factories import RED_CUBE, assert_problem, counts, created
 
 JSON = {"content-type": "application/json"}
 
@@ -56,6 +61,64 @@ def test_oversized_body_is_413(client):
     response = client.post("/environments", content=b"x" * (MAX_BODY_BYTES + 1), headers=JSON)
     assert_problem(response, 413, "body")
     assert counts(client) == before
+
+
+MIB = 1 << 20
+
+
+def _chunks(count: int):
+    for _ in range(count):
+        yield b"x" * MIB
+
+
+def test_chunked_body_over_the_limit_is_413_and_read_no_further(app):
+    """A body without Content-Length is counted as it arrives: past the limit the app answers
+    413 and stops pulling chunks (driven at the ASGI boundary, one 1 MiB message at a time)."""
+    pulled, sent = 0, []
+
+    async def receive():
+        nonlocal pulled
+        pulled += 1
+        return {"type": "http.request", "body": b"x" * MIB, "more_body": pulled < 40}
+
+    async def send(message):
+        sent.append(message)
+
+    scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1",
+             "method": "POST", "scheme": "http", "path": "/objects", "raw_path": b"/objects",
+             "root_path": "", "query_string": b"", "server": ("test", 80),
+             "client": ("test", 1), "headers": [(b"host", b"test"),
+                                               (b"content-type", b"application/json"),
+                                               (b"transfer-encoding", b"chunked")]}
+    anyio.run(app, scope, receive, send)
+    start = next(m for m in sent if m["type"] == "http.response.start")
+    assert start["status"] == 413
+    assert (b"content-type", b"application/problem+json") in start["headers"]
+    body = json.loads(b"".join(m.get("body", b"") for m in sent if m["type"] == "http.response.body"))
+    assert body["field"] == "body" and body["status"] == 413
+    assert pulled == MAX_BODY_BYTES // MIB + 1
+    assert sum(m["type"] == "http.response.start" for m in sent) == 1
+
+
+def test_chunked_body_within_the_limit_is_read(client):
+    toy = client.get("/environments", params={"name": "toy"}).json()["items"][0]["id"]
+    payload = json.dumps({"name": "chunked", "environment_id": toy,
+                          "properties": RED_CUBE}).encode()
+    response = client.post("/objects", content=iter([payload[:10], payload[10:]]),
+                           headers=JSON)
+    assert "content-length" not in response.request.headers
+    assert created(response)["name"] == "chunked"
+
+
+def test_chunked_body_over_the_limit_is_413_on_a_real_server(database):
+    """40 MiB streamed in 1 MiB chunks to ``akg serve``: refused, and the server serves on."""
+    with servers(child_url(database), count=1) as [base]:
+        response = httpx.post(f"{base}/objects", content=_chunks(40), headers=JSON, timeout=60)
+        assert "content-length" not in response.request.headers
+        assert_problem(response, 413, "body")
+        assert httpx.get(f"{base}/health", timeout=5).status_code == 200
+        assert httpx.get(f"{base}/objects", params={"limit": 1},
+                         timeout=5).json()["total"] > 0
 
 
 def test_every_response_carries_a_request_id(client):
