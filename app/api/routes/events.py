@@ -9,6 +9,8 @@ from typing import Annotated, Literal
 
 import anyio
 from fastapi import APIRouter, Header, Query, Request
+from pydantic import AfterValidator
+from pydantic_core import PydanticCustomError
 from sse_starlette.sse import EventSourceResponse, ServerSentEvent
 
 from app.schemas.common import MAX_ID
@@ -18,6 +20,15 @@ router = APIRouter(tags=["events"])
 Kind = Literal["experiment.proposed", "experiment.claimed", "experiment.outcome", "pool.changed",
                "run.progress", "run.finished"]
 POLL_SECONDS = 0.5
+
+
+def _event_id(value: str | None) -> str | None:
+    # Checked before the stream starts: a larger id overflows the backends' integer columns
+    # and would abort a stream already answered 200.
+    if value is not None and int(value) > MAX_ID:
+        raise PydanticCustomError("less_than_equal", "Input should be less than or equal to "
+                                  "{le}", {"le": MAX_ID})
+    return value
 
 
 @router.get(
@@ -35,7 +46,10 @@ async def events(
     wait: Annotated[float | None, Query(gt=0, le=3600,
                                         description="Close after this many idle seconds.")] = None,
     last_event_id: Annotated[str | None, Header(alias="Last-Event-ID", max_length=20,
-                                                pattern=r"^[0-9]+$")] = None,
+                                                pattern=r"^[0-9]+$",
+                                                description="Resume after this event id "
+                                                f"(at most {MAX_ID})."),
+                             AfterValidator(_event_id)] = None,
 ) -> EventSourceResponse:
     """Events are rows written with the changes they report, so every server process
     streams the same sequence; reconnect with ``Last-Event-ID`` to miss nothing."""
