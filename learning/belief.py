@@ -1,15 +1,25 @@
 """Exact posteriors over hypothesis pools.
 
-:class:`RoleBelief` holds one dense weight per model of a single-role pool (carry,
-place). :class:`PairBelief` holds the joint posterior of a two-role affordance (stack,
-insert) over (tool model, affected model, relational model) triples: a failure is
-explained by any of the three. The prior is uniform and each outcome multiplies a
-triple's weight by 1 - ε or ε, so a triple's weight depends only on the three models'
-prediction signatures on the experiments so far; models are grouped by signature per
-role and the joint weight is a dense tensor over group triples. Both are exact.
+:class:`RoleBelief` holds the posterior of a single-role pool (carry, place).
+:class:`PairBelief` holds the joint posterior of a two-role affordance (stack, insert)
+over (tool model, affected model, relational model) triples: a failure is explained by
+any of the three.
 
-Weights are kept relative to the largest (which is 1); a hypothesis whose weight falls
-below ``floor`` (default 1e-12) is pruned for good.
+The prior is uniform and each outcome multiplies a hypothesis's weight by 1 - ε when it
+predicted the outcome and by ε when it did not, so after n outcomes a hypothesis that
+mispredicted d of them has weight (1 - ε)^(n - d) ε^d ∝ r^d with r = ε / (1 - ε). The
+posterior is therefore stored exactly as one integer per hypothesis, its **mistake
+count**: nothing can underflow, nothing is ever dropped, and a replay of the same
+evidence gives the same integers. Floating-point weights relative to the best
+hypothesis (r^(d - d_min), which is 1 for the best) are derived from the counts when
+needed. A pair's models are grouped by their prediction signature per role and the
+mistake counts form a dense tensor over group triples.
+
+``floor`` (default 1e-12) only decides which models a listing shows as alive (pool
+``size``): a model whose weight is below ``floor`` times the heaviest is hidden there,
+but still counts in every vote and can come back. With ε = 0 (the paper's hard pruning)
+a mistaken hypothesis has weight exactly 0 for good, so its groups are dropped; that is
+exact.
 """
 
 from __future__ import annotations
@@ -24,10 +34,13 @@ from learning.errors import EmptyPool, InvalidParameter
 from learning.information import check_epsilon, entropy_bits
 from learning.space import OptionSpace
 
-__all__ = ["RoleBelief", "PairBelief", "RoleGroups", "PRUNE_FLOOR", "likelihoods"]
+__all__ = ["RoleBelief", "PairBelief", "RoleGroups", "PRUNE_FLOOR", "likelihoods",
+           "relative_weights", "visible"]
 
-#: Posterior floor, relative to the heaviest hypothesis, below which one is pruned.
+#: Listing floor, relative to the heaviest hypothesis: models below it are shown as
+#: ruled out (pool sizes) but are never dropped from the posterior.
 PRUNE_FLOOR = 1e-12
+_COUNT = np.int32
 
 
 def _check_floor(floor: float) -> float:
@@ -41,23 +54,69 @@ def likelihoods(success: bool, epsilon: float) -> tuple[float, float]:
     return (epsilon, 1 - epsilon) if success else (1 - epsilon, epsilon)
 
 
+def relative_weights(mistakes: np.ndarray, epsilon: float) -> np.ndarray:
+    """Weights relative to the best hypothesis, r^(d - d_min) with r = ε / (1 - ε).
+
+    Examples
+    --------
+    >>> relative_weights(np.array([2, 0, 1]), 0.2).round(6).tolist()
+    [0.0625, 1.0, 0.25]
+    """
+    mistakes = np.asarray(mistakes)
+    if mistakes.size == 0:
+        return np.zeros(mistakes.shape)
+    excess = mistakes - mistakes.min()
+    top = int(excess.max())
+    if epsilon == 0:
+        return (excess == 0).astype(np.float64)
+    ratio = epsilon / (1 - epsilon)
+    # r^k for every k that occurs: one gather instead of a power per hypothesis. From
+    # ``last`` on, r^k is below the smallest float64 (0), and so is every larger k.
+    last = int(np.ceil(1075 / -np.log2(ratio)))
+    table = ratio ** np.arange(min(top, last) + 1, dtype=np.float64)
+    if top > last:
+        table = np.append(table, 0.0)
+        excess = np.minimum(excess, last + 1)
+    return table[excess]
+
+
+def visible(weights: np.ndarray, floor: float) -> np.ndarray:
+    """Hypotheses a listing shows: weight at least ``floor`` times the heaviest."""
+    if weights.size == 0:
+        return np.zeros(weights.shape, dtype=bool)
+    top = weights.max()
+    return weights > 0 if floor == 0 else weights >= floor * top
+
+
 @dataclass
 class RoleBelief:
-    """Posterior over one role's pool, one weight per model."""
+    """Posterior over one role's pool: one mistake count per model."""
 
     space: OptionSpace
     epsilon: float = 0.05
     floor: float = PRUNE_FLOOR
-    weights: np.ndarray = field(default=None)  # type: ignore[assignment]
+    mistakes: np.ndarray = field(default=None)  # type: ignore[assignment]
+    _weights: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.epsilon = check_epsilon(self.epsilon)
         self.floor = _check_floor(self.floor)
-        if self.weights is None:
-            self.weights = np.ones(self.space.shape, dtype=np.float64)
+        if self.mistakes is None:
+            self.mistakes = np.zeros(self.space.shape, dtype=_COUNT)
+        else:
+            self.mistakes = np.asarray(self.mistakes, dtype=_COUNT).reshape(self.space.shape)
 
     def copy(self) -> "RoleBelief":
-        return RoleBelief(self.space, self.epsilon, self.floor, self.weights.copy())
+        return RoleBelief(self.space, self.epsilon, self.floor, self.mistakes.copy())
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Each model's weight relative to the heaviest (read-only, derived from the counts)."""
+        if self._weights is None:
+            weights = relative_weights(self.mistakes, self.epsilon)
+            weights.flags.writeable = False
+            self._weights = weights
+        return self._weights
 
     @property
     def total(self) -> float:
@@ -65,8 +124,8 @@ class RoleBelief:
 
     @property
     def size(self) -> int:
-        """Number of models not pruned."""
-        return int(np.count_nonzero(self.weights))
+        """Number of models a listing shows (weight at least ``floor`` of the heaviest)."""
+        return int(np.count_nonzero(visible(self.weights, self.floor)))
 
     def posterior(self) -> np.ndarray:
         return self.weights / self.total
@@ -76,18 +135,13 @@ class RoleBelief:
 
     def update(self, codes: np.ndarray, success: bool) -> None:
         """Bayes' rule for one outcome of the role's action on an object."""
-        reject, accept = likelihoods(success, self.epsilon)
-        weights = self.space.accepts(codes)
-        weights *= accept - reject
-        weights += reject
-        weights *= self.weights
-        top = weights.max()
-        if top <= 0:
+        wrong = self.space.accepts(codes) != float(bool(success))
+        mistakes = self.mistakes + wrong.astype(_COUNT)
+        if self.epsilon == 0 and not np.any(mistakes == 0):
             # Nothing is changed: the outcome contradicts every hypothesis (ε = 0).
             raise EmptyPool("the outcome contradicts every remaining hypothesis", field="outcome")
-        weights /= top
-        weights[weights < self.floor] = 0.0
-        self.weights = weights
+        self.mistakes = mistakes
+        self._weights = None
 
     def vote(self, objects: np.ndarray) -> np.ndarray:
         """Posterior probability that the hypotheses accept each object."""
@@ -107,7 +161,7 @@ class RoleGroups:
     """One role's models grouped by their prediction signature in a :class:`PairBelief`."""
 
     space: OptionSpace
-    labels: np.ndarray  # group of each model (flat), -1 when pruned
+    labels: np.ndarray  # group of each model (flat), -1 when ruled out for good (ε = 0)
     counts: np.ndarray  # models per group
 
     @classmethod
@@ -162,22 +216,27 @@ class RoleGroups:
 
 @dataclass
 class PairBelief:
-    """Joint posterior of a two-role affordance over (tool, affected, relational) models."""
+    """Joint posterior of a two-role affordance over (tool, affected, relational) models:
+    one mistake count per triple of prediction groups."""
 
     tool: RoleGroups
     affected: RoleGroups
     relation: RoleGroups
     epsilon: float = 0.05
     floor: float = PRUNE_FLOOR
-    joint: np.ndarray = field(default=None)  # type: ignore[assignment]
+    mistakes: np.ndarray = field(default=None)  # type: ignore[assignment]
+    _joint: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     ROLES = ("tool", "affected", "relation")
 
     def __post_init__(self) -> None:
         self.epsilon = check_epsilon(self.epsilon)
         self.floor = _check_floor(self.floor)
-        if self.joint is None:
-            self.joint = np.ones((1, 1, 1), dtype=np.float64)
+        shape = (self.tool.n_groups, self.affected.n_groups, self.relation.n_groups)
+        if self.mistakes is None:
+            self.mistakes = np.zeros(shape, dtype=_COUNT)
+        else:
+            self.mistakes = np.asarray(self.mistakes, dtype=_COUNT).reshape(shape)
 
     @classmethod
     def of(cls, tool: OptionSpace, affected: OptionSpace, relation: OptionSpace,
@@ -187,7 +246,16 @@ class PairBelief:
 
     def copy(self) -> "PairBelief":
         return PairBelief(self.tool, self.affected, self.relation, self.epsilon, self.floor,
-                          self.joint.copy())
+                          self.mistakes.copy())
+
+    @property
+    def joint(self) -> np.ndarray:
+        """Weight of each group triple relative to the heaviest (read-only, derived)."""
+        if self._joint is None:
+            joint = relative_weights(self.mistakes, self.epsilon)
+            joint.flags.writeable = False
+            self._joint = joint
+        return self._joint
 
     def roles(self) -> dict[str, RoleGroups]:
         return {"tool": self.tool, "affected": self.affected, "relation": self.relation}
@@ -206,10 +274,9 @@ class PairBelief:
         return float(self._marginal("tool") @ self.tool.counts)
 
     def size(self, role: str) -> int:
-        """Models of ``role`` whose marginal posterior is not pruned."""
+        """Models of ``role`` a listing shows: marginal at least ``floor`` of the heaviest."""
         groups = self.roles()[role]
-        marginal = self._marginal(role)
-        return int(groups.counts[marginal > 0].sum())
+        return int(groups.counts[visible(self._marginal(role), self.floor)].sum())
 
     def entropy(self, role: str) -> float:
         return entropy_bits(self._marginal(role), self.roles()[role].counts)
@@ -229,23 +296,25 @@ class PairBelief:
     def update(self, tool: np.ndarray, affected: np.ndarray, relation: np.ndarray,
                success: bool) -> None:
         """Bayes' rule for one outcome on a (tool, affected) pair with the given relations."""
-        reject, accept = likelihoods(success, self.epsilon)
         pt, bt, tool_groups = self.tool.split(tool)
         pa, ba, affected_groups = self.affected.split(affected)
         pr, br, relation_groups = self.relation.split(relation)
-        joint = self.joint[np.ix_(pt, pa, pr)]
-        predicted = np.einsum("g,a,k->gak", bt, ba, br).astype(bool)
-        joint *= np.where(predicted, accept, reject)
-        top = joint.max()
-        if top <= 0:
-            raise EmptyPool("the outcome contradicts every remaining hypothesis", field="outcome")
-        joint /= top
-        joint[joint < self.floor] = 0.0
-        alive = [joint.any(axis=(1, 2)), joint.any(axis=(0, 2)), joint.any(axis=(0, 1))]
-        self.joint = joint[np.ix_(*alive)]
-        self.tool = tool_groups.keep(alive[0])
-        self.affected = affected_groups.keep(alive[1])
-        self.relation = relation_groups.keep(alive[2])
+        predicted = (bt[:, None, None] & ba[None, :, None] & br[None, None, :]).astype(bool)
+        mistakes = self.mistakes[np.ix_(pt, pa, pr)] + (predicted != bool(success)).astype(_COUNT)
+        groups = [tool_groups, affected_groups, relation_groups]
+        if self.epsilon == 0:
+            alive = mistakes == 0
+            if not alive.any():
+                raise EmptyPool("the outcome contradicts every remaining hypothesis",
+                                field="outcome")
+            # A mistaken triple has weight exactly 0 for good when ε = 0: dropping the
+            # groups without a live triple changes no vote.
+            keep = [alive.any(axis=(1, 2)), alive.any(axis=(0, 2)), alive.any(axis=(0, 1))]
+            mistakes = mistakes[np.ix_(*keep)]
+            groups = [g.keep(k) for g, k in zip(groups, keep)]
+        self.tool, self.affected, self.relation = groups
+        self.mistakes = mistakes
+        self._joint = None
 
     def vote_pairs(self, tool_counts: np.ndarray, affected_counts: np.ndarray,
                    relation_counts: np.ndarray) -> np.ndarray:

@@ -3,10 +3,10 @@
 - ``info_gain`` (default): the candidates of largest information gain (paper 001).
 - ``random``: uniformly random candidates from a seeded generator.
 - ``linear``: the paper's baseline, testing candidate models one by one: the first
-  surviving hypothesis (in enumeration order; for two-role affordances the first
-  surviving joint triple) is tested by the candidate on which its prediction differs
-  most from the current vote; when no candidate tells it apart, the next affordance's
-  is tested.
+  surviving hypothesis (in enumeration order, weight at least the listing floor of the
+  heaviest; for two-role affordances the first such joint triple) is tested by the
+  candidate on which its prediction differs most from the current vote; when no
+  candidate tells it apart, the next affordance's is tested.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
+from learning.belief import visible
 from learning.errors import InvalidParameter
 from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
@@ -74,7 +75,7 @@ def _first_model_prediction(belief: AffordanceBelief, objects: np.ndarray) -> np
     n = len(objects)
     if not belief.two_role:
         weights = belief.single.weights.reshape(-1)  # type: ignore[union-attr]
-        alive = np.flatnonzero(weights)
+        alive = np.flatnonzero(visible(weights, belief.single.floor))  # type: ignore[union-attr]
         if len(alive) == 0:
             return None
         index = np.unravel_index(alive[0], belief.single.space.shape)  # type: ignore[union-attr]
@@ -83,7 +84,7 @@ def _first_model_prediction(belief: AffordanceBelief, objects: np.ndarray) -> np
                        axis=0) if index else np.ones(n)
     pair = belief.pair
     assert pair is not None
-    live = np.argwhere(pair.joint > 0)
+    live = np.argwhere(visible(pair.joint, pair.floor))
     if len(live) == 0:
         return None
     # The first surviving joint hypothesis: the lowest group triple, and in each group

@@ -58,16 +58,28 @@ def predicates(space: OptionSpace) -> list[Predicate]:
 
 def entropy(weights: Sequence[float]) -> float:
     total = sum(weights)
-    return -sum(w / total * math.log2(w / total) for w in weights if w > 0)
+    ps = [float(w / total) for w in weights]
+    return -sum(p * math.log2(p) for p in ps if p > 0)
 
 
-def bayes(weights: list[float], predictions: list[bool], success: bool, epsilon: float,
-          floor: float) -> list[float]:
-    out = [w * ((1 - epsilon) if p == success else epsilon) for w, p in zip(weights, predictions)]
+def bayes(weights: list[float], predictions: list[bool], success: bool,
+          epsilon: float) -> list[float]:
+    """Bayes' rule literally, in exact rational arithmetic (nothing underflows or is
+    dropped); weights are kept relative to the heaviest."""
+    from fractions import Fraction
+
+    eps = Fraction(epsilon).limit_denominator(10**12)
+    out = [Fraction(w) * ((1 - eps) if p == success else eps)
+           for w, p in zip(weights, predictions)]
     top = max(out)
     assert top > 0
-    out = [w / top for w in out]
-    return [0.0 if w < floor else w for w in out]
+    return [w / top for w in out]
+
+
+def visible(weights: list[float], floor: float) -> list[bool]:
+    """Which hypotheses a listing shows: weight at least ``floor`` of the heaviest."""
+    top = max(weights)
+    return [w > 0 if floor == 0 else w >= floor * top for w in weights]
 
 
 def gain(weights: list[float], predictions: list[bool], epsilon: float) -> float:
@@ -84,7 +96,7 @@ def gain(weights: list[float], predictions: list[bool], epsilon: float) -> float
 
 
 def vote(weights: list[float], predictions: list[bool]) -> float:
-    return sum(w for w, p in zip(weights, predictions) if p) / sum(weights)
+    return float(sum(w for w, p in zip(weights, predictions) if p) / sum(weights))
 
 
 def relate(universe: Universe, tool, affected) -> tuple[int, ...]:

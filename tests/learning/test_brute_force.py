@@ -65,13 +65,13 @@ def test_single_role_belief_equals_brute_force(case, data, epsilon):
         codes = data.draw(objects(universe))
         success = _true_outcome(truth, codes) if epsilon == 0 else data.draw(st.booleans())
         predictions = [ref.accepts(m, codes) for m in models]
-        weights = ref.bayes(weights, predictions, success, epsilon, PRUNE_FLOOR)
+        weights = ref.bayes(weights, predictions, success, epsilon)
         belief.update(codes, success)
 
     total = sum(weights)
-    np.testing.assert_allclose(belief.posterior().reshape(-1), np.array(weights) / total,
-                               atol=TOL, rtol=0)
-    assert belief.size == sum(w > 0 for w in weights)
+    np.testing.assert_allclose(belief.posterior().reshape(-1),
+                               np.array([float(w / total) for w in weights]), atol=TOL, rtol=0)
+    assert belief.size == sum(ref.visible(weights, PRUNE_FLOOR))
     assert abs(belief.entropy() - ref.entropy(weights)) < TOL
 
     everything = ref.grid(universe)
@@ -128,7 +128,7 @@ def test_joint_pair_posterior_equals_brute_force(case, data, epsilon):
         else:
             # Failures couple the roles; draw them more often than successes.
             success = data.draw(st.sampled_from([False, False, True]))
-        weights = ref.bayes(weights, predictions, success, epsilon, PRUNE_FLOOR)
+        weights = ref.bayes(weights, predictions, success, epsilon)
         belief.update(tool, aff, success)
 
     pair = belief.pair
@@ -137,16 +137,16 @@ def test_joint_pair_posterior_equals_brute_force(case, data, epsilon):
     for (t, a, r), w in zip(triples, weights):
         groups = (labels[0][t], labels[1][a], labels[2][r])
         mine = 0.0 if min(groups) < 0 else pair.joint[groups] / pair.total
-        assert abs(mine - w / total) < TOL
+        assert abs(mine - float(w / total)) < TOL
     # Marginals and entropies per role.
     for role, axis in (("tool", 0), ("affected", 1), ("relation", 2)):
         marginal = np.zeros(len(models[axis]))
         for triple, w in zip(triples, weights):
-            marginal[triple[axis]] += w / total
+            marginal[triple[axis]] += float(w / total)
         np.testing.assert_allclose(belief.model_weights(role).reshape(-1), marginal,
                                    atol=TOL, rtol=0)
         assert abs(pair.entropy(role) - entropy_bits(marginal)) < TOL
-        assert pair.size(role) == int(np.count_nonzero(marginal))
+        assert pair.size(role) == sum(ref.visible(list(marginal), PRUNE_FLOOR))
     assert abs(pair.joint_entropy() - ref.entropy(weights)) < TOL
     # Votes of pairs: the joint posterior probability of success.
     candidates = [data.draw(objects(universe)) for _ in range(3)]

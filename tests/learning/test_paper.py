@@ -26,7 +26,9 @@ ANY = 7
 
 
 def _carry(space: OptionSpace, weights=None, epsilon=0.0) -> AffordanceBelief:
-    single = RoleBelief(space, epsilon, weights=None if weights is None else np.array(weights, float))
+    # With ε = 0 a weight of 0 is a model that mispredicted an outcome.
+    mistakes = None if weights is None else (np.asarray(weights) == 0).astype(np.int32)
+    single = RoleBelief(space, epsilon, mistakes=mistakes)
     return AffordanceBelief("carry", ("tool",), U, {"tool": PoolCounts(0, 0, space.size)},
                             single=single)
 
