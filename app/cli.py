@@ -46,14 +46,24 @@ def migrate(
     """Upgrade the database schema (AKG_DATABASE_URL) to REVISION."""
     from app import migrate as migrations
 
+    from app.services.evidence import rebuild_stale
+    from graph.db import make_sessionmaker
+
     engine = _engine()
     try:
         migrations.upgrade(engine, revision)
         with engine.connect() as connection:
-            current, _ = migrations.migration_state(connection)
+            current, heads = migrations.migration_state(connection)
+        rebuilt = []
+        if current == heads:
+            # Posteriors stored by an earlier release are rebuilt from the evidence.
+            with make_sessionmaker(engine, immediate=True)() as session:
+                rebuilt = rebuild_stale(session=session)
     finally:
         engine.dispose()
     typer.echo(f"database at revision {', '.join(sorted(current)) or 'base'}")
+    if rebuilt:
+        typer.echo(f"rebuilt the posteriors of {', '.join(rebuilt)} from the recorded evidence")
 
 
 @cli.command("load-data")

@@ -55,7 +55,7 @@ def get_session(request: Request) -> Iterator[Session]:
 
 
 def get_write_session(request: Request) -> Iterator[Session]:
-    """A write session whatever the method (``GET /experiments/next`` claims)."""
+    """A write session whatever the method."""
     yield from _session(request.app.state.write_sessionmaker)
 
 

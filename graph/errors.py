@@ -14,6 +14,7 @@ __all__ = [
     "DuplicateNode",
     "InvalidReference",
     "NodeInUse",
+    "StaleBelief",
 ]
 
 
@@ -66,3 +67,10 @@ class NodeInUse(GraphError):
     """A change would break nodes that depend on this one (for example a delete)."""
 
     title = "Node in use"
+
+
+class StaleBelief(NodeInUse):
+    """A stored posterior predates the current storage format and must be rebuilt from
+    the recorded evidence (``akg migrate`` does it)."""
+
+    title = "Stale belief"

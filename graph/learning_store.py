@@ -1,8 +1,9 @@
 """Storing the learning core's beliefs in the graph, and reading graph nodes as its inputs.
 
-A belief is saved as its exact arrays (``numpy.savez``, no pickle) on the ``belief`` row,
-the option lists of each pool on ``pool`` rows, and one ``model`` row per model, written
-in bulk (COPY on PostgreSQL).
+A belief is saved as its exact arrays (``numpy.savez``, no pickle: the integer mistake
+counts of :mod:`learning.belief`) on the ``belief`` row, the option lists of each pool on
+``pool`` rows, and one ``model`` row per model, written in bulk (COPY on PostgreSQL).
+Regenerating updates these rows in place, so pools keep their ids and learning curves.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 from sqlalchemy import delete, insert, select
 from sqlalchemy.orm import Session
 
-from graph.errors import InvalidReference, NodeInUse
+from graph.errors import InvalidReference, NodeInUse, StaleBelief
 from graph.models import Belief, Model, Object, Pool, PoolHistory, PropertyCategory
 from graph.repositories.objects import properties_of
 from learning.belief import PairBelief, RoleBelief, RoleGroups
@@ -31,6 +32,8 @@ __all__ = [
     "object_codes",
     "save_belief",
     "load_belief",
+    "lock_belief",
+    "is_stale",
     "store_update",
     "append_history",
     "check_universe",
@@ -86,12 +89,17 @@ def _unpack(blob: bytes) -> dict[str, np.ndarray]:
         return {name: data[name] for name in data.files}
 
 
+#: Keys of the posterior's arrays in the stored blob; a blob without ``mistakes`` was
+#: written by an earlier release that kept pruned float weights (see StaleBelief).
+_MISTAKES = "mistakes"
+
+
 def _arrays(belief: AffordanceBelief) -> dict[str, np.ndarray]:
     if belief.single is not None:
-        return {"weights": belief.single.weights}
+        return {_MISTAKES: belief.single.mistakes}
     pair = belief.pair
     assert pair is not None
-    out = {"joint": pair.joint}
+    out = {_MISTAKES: pair.mistakes}
     for role, groups in pair.roles().items():
         out[f"{role}_labels"] = groups.labels
         out[f"{role}_counts"] = groups.counts
@@ -114,29 +122,55 @@ def _bulk_models(session: Session, pool_id: int, size: int) -> None:
                                            for i in range(start, stop)])
 
 
+def lock_belief(session: Session, affordance_id: int) -> Belief | None:
+    """The stored belief of an affordance, row-locked on PostgreSQL (``FOR UPDATE``: the
+    lock outcomes take), read as the lock holder sees it; ``None`` when there is none."""
+    session.execute(select(Belief.id).where(Belief.affordance_id == affordance_id)
+                    .with_for_update())
+    return session.scalars(select(Belief).where(Belief.affordance_id == affordance_id)
+                           .execution_options(populate_existing=True)).first()
+
+
 def save_belief(session: Session, *, affordance_id: int, belief: AffordanceBelief,
                 threshold: float, evidence: int) -> Belief:
-    """Replace the stored belief, pools and models of one affordance by ``belief``."""
-    existing = session.scalars(select(Belief).where(Belief.affordance_id == affordance_id)).first()
-    if existing is not None:
-        session.execute(delete(Belief).where(Belief.id == existing.id))
-        session.flush()
-    row = Belief(affordance_id=affordance_id, epsilon=belief.epsilon, threshold=threshold,
-                 floor=(belief.single or belief.pair).floor,  # type: ignore[union-attr]
-                 universe=universe_document(belief.universe), state=_pack(_arrays(belief)),
-                 evidence=evidence, version=0)
-    session.add(row)
+    """Store ``belief`` as the affordance's belief: in place when one exists (the caller
+    holds its lock), so its pools and their learning curves stay; a pool's model rows are
+    rewritten only when its models changed."""
+    row = session.scalars(select(Belief).where(Belief.affordance_id == affordance_id)).first()
+    fields = dict(epsilon=belief.epsilon, threshold=threshold,
+                  floor=(belief.single or belief.pair).floor,  # type: ignore[union-attr]
+                  universe=universe_document(belief.universe), state=_pack(_arrays(belief)),
+                  evidence=evidence)
+    if row is None:
+        row = Belief(affordance_id=affordance_id, version=0, **fields)
+        session.add(row)
+    else:
+        for name, value in fields.items():
+            setattr(row, name, value)
+        row.version += 1
     session.flush()
+    pools = {p.role: p for p in session.scalars(select(Pool).where(Pool.belief_id == row.id))}
     for summary in belief.summaries():
         space = belief.space(summary.role)
-        pool = Pool(affordance_id=affordance_id, belief_id=row.id, role=summary.role,
-                    options=_space_document(space), power_set=summary.counts.power_set,
-                    salient_super_set=summary.counts.salient_super_set,
-                    consistent=summary.counts.consistent, size=summary.size,
-                    entropy_bits=summary.entropy_bits)
-        session.add(pool)
+        options = _space_document(space)
+        pool = pools.get(summary.role)
+        if pool is None:
+            pool = Pool(affordance_id=affordance_id, belief_id=row.id, role=summary.role,
+                        options=options)
+            session.add(pool)
+            rewrite = True
+        else:
+            rewrite = pool.options != options
+            if rewrite:
+                session.execute(delete(Model).where(Model.pool_id == pool.id))
+            pool.options = options
+        pool.power_set = summary.counts.power_set
+        pool.salient_super_set = summary.counts.salient_super_set
+        pool.consistent = summary.counts.consistent
+        pool.size, pool.entropy_bits = summary.size, summary.entropy_bits
         session.flush()
-        _bulk_models(session, pool.id, space.size)
+        if rewrite:
+            _bulk_models(session, pool.id, space.size)
     return row
 
 
@@ -149,15 +183,25 @@ def load_belief(session: Session, row: Belief, *, name: str, roles: Sequence[str
     counts = {role: PoolCounts(p.power_set, p.salient_super_set, p.consistent)
               for role, p in pools.items()}
     arrays = _unpack(row.state)
-    if "weights" in arrays:
-        single = RoleBelief(spaces["tool"], row.epsilon, row.floor, arrays["weights"].copy())
+    if _MISTAKES not in arrays:
+        raise StaleBelief(
+            f"The stored posterior of {name!r} was written by an earlier release that pruned "
+            "models; run `akg migrate` (or POST /hypotheses/generate) to rebuild it from the "
+            "recorded evidence.", field="affordance", affordance=name)
+    if "tool_labels" not in arrays:
+        single = RoleBelief(spaces["tool"], row.epsilon, row.floor, arrays[_MISTAKES].copy())
         return AffordanceBelief(name, tuple(roles), universe, counts, single=single)
     groups = {role: RoleGroups(spaces[role], arrays[f"{role}_labels"].copy(),
                                arrays[f"{role}_counts"].copy())
               for role in ("tool", "affected", "relation")}
     pair = PairBelief(groups["tool"], groups["affected"], groups["relation"], row.epsilon,
-                      row.floor, arrays["joint"].copy())
+                      row.floor, arrays[_MISTAKES].copy())
     return AffordanceBelief(name, tuple(roles), universe, counts, pair=pair)
+
+
+def is_stale(row: Belief) -> bool:
+    """Whether the row holds a posterior in the older, pruned format."""
+    return _MISTAKES not in _unpack(row.state)
 
 
 def store_update(session: Session, row: Belief, belief: AffordanceBelief) -> None:

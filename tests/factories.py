@@ -78,3 +78,13 @@ def copy_of(client, name: str) -> tuple[str, list[dict[str, Any]]]:
         **({"attributes": o["attributes"]} if o.get("attributes") else {})}))
         for o in source]
     return made["name"], copies
+
+
+def migration_head() -> str:
+    """The newest migration's revision id (the one head of migrations/)."""
+    from alembic.script import ScriptDirectory
+
+    from app.migrate import alembic_config
+
+    [head] = ScriptDirectory.from_config(alembic_config()).get_heads()
+    return head

@@ -9,7 +9,7 @@ from pydantic import Field
 
 from app.schemas.common import Id, JSONObject, Name, ReadSchema, Schema
 
-__all__ = ["SelectIn", "ExperimentRead", "ClaimIn", "OutcomeIn", "OutcomeRead"]
+__all__ = ["SelectIn", "ExperimentRead", "ClaimIn", "ClaimNextIn", "OutcomeIn", "OutcomeRead"]
 
 Strategy = Literal["info_gain", "random", "linear"]
 
@@ -49,6 +49,10 @@ class ExperimentRead(ReadSchema):
 class ClaimIn(Schema):
     actor: Name
     ttl_seconds: float = Field(60.0, gt=0, le=86_400, allow_inf_nan=False)
+
+
+class ClaimNextIn(ClaimIn):
+    environment: Name | None = Field(None, description="Only experiments in this environment.")
 
 
 class OutcomeIn(Schema):

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from typing import Any
 
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.exceptions import EvidenceConflict
 from app.schemas.actions import ActionCreate, ActionRead, ActionUpdate
 from app.schemas.common import Page
-from graph.models import Action, Actor, Affordance, Environment, Object
+from app.services.evidence import evidence_changed
+from graph.models import Action, Actor, Affordance, Environment, Experiment, Object
 from graph.repositories import actions as repo
-from graph.repositories.common import get_node
+from graph.repositories.common import ensure_unreferenced, get_node
 
 __all__ = ["action_read", "list_actions", "create_action", "update_action", "delete_action"]
 
@@ -57,17 +60,45 @@ def list_actions(*, session: Session, limit: int, offset: int, **filters: Any) -
 
 
 def create_action(*, session: Session, data: ActionCreate) -> ActionRead:
+    """Record an action; hypotheses already generated for its affordance follow it."""
     action = repo.create_action(session, **_resolve(session, data.model_dump()))
+    evidence_changed(session=session, affordance_ids=[action.affordance_id])
     session.commit()
     return action_read(action)
 
 
 def update_action(*, session: Session, action: Action, data: ActionUpdate) -> ActionRead:
-    repo.update_action(session, action, **_resolve(session, data.changes()))
+    """Correct an action. A correction of evidence (its affordance, objects, source or
+    success) rebuilds the posterior of every affordance it touches in the same
+    transaction, so the stored posterior stays a replay of the evidence."""
+    changes = _resolve(session, data.changes())
+    before = {name: getattr(action, name) for name in repo.EVIDENCE_FIELDS}
+    experiment = session.scalars(select(Experiment.id).where(
+        Experiment.action_id == action.id)).first()
+    if experiment is not None:
+        for name in ("affordance", "tool", "affected", "source"):
+            if name in changes and changes[name] != before[name]:
+                field = name if name == "source" else f"{name}_id"
+                raise EvidenceConflict(
+                    f"Action {action.id} is the outcome of experiment {experiment}, which "
+                    f"tested these objects for this affordance: its {field} cannot change. "
+                    "Correct its success, or record another action.", field=field,
+                    experiment_id=experiment)
+    repo.update_action(session, action, **changes)
+    if any(getattr(action, name) != before[name] for name in repo.EVIDENCE_FIELDS):
+        evidence_changed(session=session,
+                         affordance_ids=[before["affordance"].id, action.affordance_id])
     session.commit()
     return action_read(action)
 
 
 def delete_action(*, session: Session, action: Action) -> None:
+    """Delete an action that no experiment resulted in; the posterior follows."""
+    ensure_unreferenced(session, action, {
+        "experiments": select(func.count()).select_from(Experiment)
+        .where(Experiment.action_id == action.id)})
+    affordance_id = action.affordance_id
     session.delete(action)
+    session.flush()
+    evidence_changed(session=session, affordance_ids=[affordance_id])
     session.commit()

@@ -9,7 +9,8 @@ from dataclasses import dataclass
 from sqlalchemy import Connection, select
 from sqlalchemy.orm import Session, defer
 
-from graph.errors import NodeInUse, NodeNotFound
+from app.exceptions import NoHypotheses
+from graph.errors import NodeNotFound
 from graph.learning_store import check_universe, load_belief
 from graph.models import Affordance, Belief, PropertyCategory, PropertyValue
 from learning.pools import AffordanceBelief
@@ -86,8 +87,8 @@ def load(session: Session, affordance: Affordance, *, for_update: bool = False,
     row = session.scalars(select(Belief).where(Belief.affordance_id == affordance.id)
                           .execution_options(populate_existing=True)).first()
     if row is None:
-        raise NodeInUse(f"No hypotheses for {affordance.name!r} yet; POST /hypotheses/generate.",
-                        field="affordance")
+        raise NoHypotheses(f"No hypotheses for {affordance.name!r} yet; "
+                           "POST /hypotheses/generate.", field="affordance")
     return _loaded(session, row, universe or current_universe(session))
 
 
@@ -99,7 +100,7 @@ _CACHE_SIZE = 64
 
 def _cached(session: Session, row: Belief, universe: Universe) -> Loaded:
     check_universe(row, universe)
-    key = (row.id, row.version, row.created_at)
+    key = (row.id, row.version)
     with _CACHE_LOCK:
         belief = _CACHE.get(key)
         if belief is not None:
@@ -130,9 +131,10 @@ def load_all(session: Session, names: list[str] | None = None, *,
                 exists = session.scalars(select(Affordance.id).where(Affordance.name == name)).first()
                 if exists is None:
                     raise NodeNotFound(f"No affordance named {name!r}.", field=f"affordances.{i}")
-                raise NodeInUse(f"No hypotheses for {name!r} yet; POST /hypotheses/generate.",
-                                field=f"affordances.{i}")
+                raise NoHypotheses(f"No hypotheses for {name!r} yet; POST /hypotheses/generate.",
+                                   field=f"affordances.{i}")
         by_name = {n: by_name[n] for n in names}
     if not by_name:
-        raise NodeInUse("No hypotheses yet; POST /hypotheses/generate first.", field="affordances")
+        raise NoHypotheses("No hypotheses yet; POST /hypotheses/generate first.",
+                           field="affordances")
     return {name: _cached(session, row, universe) for name, row in by_name.items()}

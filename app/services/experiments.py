@@ -18,9 +18,12 @@ from sqlalchemy import and_, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from app.schemas.experiments import ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
+from app.exceptions import IdempotencyConflict
+from app.schemas.common import Schema
+from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
 from app.services.beliefs import current_universe, load, load_all
 from graph.errors import InvalidReference, NodeInUse, NodeNotFound
+from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update
 from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object, Snapshot
 from graph.repositories import actions as action_repo
@@ -30,12 +33,7 @@ from graph.types import utcnow
 from learning.selection import ideal_experiment
 from learning.strategies import make_strategy
 
-__all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome",
-           "IdempotencyConflict"]
-
-
-class IdempotencyConflict(InvalidReference):
-    """The Idempotency-Key was used before with a different request."""
+__all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome"]
 
 
 def experiment_read(e: Experiment) -> ExperimentRead:
@@ -111,13 +109,16 @@ def _locked(session: Session, where, order=(Experiment.id,)) -> Experiment | Non
     return None if found is None else session.get(Experiment, found)
 
 
-def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float) -> ExperimentRead:
+def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float, *,
+          commit: bool = True) -> ExperimentRead:
     experiment.status = "claimed"
     experiment.claimed_by = actor
     experiment.lease_expires_at = utcnow() + timedelta(seconds=ttl)
     emit(session, "experiment.claimed", experiment=experiment.id, actor=actor.name,
          lease_expires_at=experiment.lease_expires_at.isoformat())
-    session.commit()
+    session.flush()
+    if commit:
+        session.commit()
     return experiment_read(experiment)
 
 
@@ -134,24 +135,34 @@ def claim(*, session: Session, experiment_id: int, actor: str, ttl: float) -> Ex
     return _take(session, experiment, who, ttl)
 
 
-def claim_next(*, session: Session, actor: str, ttl: float,
-               environment: str | None = None) -> ExperimentRead | None:
-    """Claim the open experiment of largest gain, or ``None`` when there is none."""
-    who = get_node_by_name(session, Actor, actor, field="actor")
-    now = utcnow()
-    where = [_open(now), Experiment.mode == "available"]
-    if environment is not None:
-        env = get_node_by_name(session, Environment, environment, field="environment")
+def claim_next(*, session: Session, data: ClaimNextIn, key: str | None = None
+               ) -> tuple[int, str | None]:
+    """Claim the open experiment of largest gain: (200, JSON body), or (204, None) when
+    there is none. With ``key``, a retried request (say, after a lost response) gets the
+    same claim, byte for byte, instead of stranding it until its lease runs out."""
+    digest = _hash("claim-next", data)
+    if key is not None:
+        first = _begin_idempotent(session, key, "claim-next", digest)
+        if first is not None:
+            return first
+    who = get_node_by_name(session, Actor, data.actor, field="actor")
+    where = [_open(utcnow()), Experiment.mode == "available"]
+    if data.environment is not None:
+        env = get_node_by_name(session, Environment, data.environment, field="environment")
         where.append(Experiment.environment_id == env.id)
     experiment = _locked(session, where, (Experiment.gain.desc(), Experiment.id))
     if experiment is None:
-        return None
-    return _take(session, experiment, who, ttl)
+        session.rollback()  # nothing was claimed: a retry with this key may claim
+        return 204, None
+    body = _take(session, experiment, who, data.ttl_seconds, commit=False).model_dump_json()
+    if key is not None:
+        _finish_idempotent(session, key, 200, body)
+    session.commit()
+    return 200, body
 
 
-def _hash(experiment_id: int, data: OutcomeIn) -> str:
-    body = json.dumps({"experiment": experiment_id, **data.model_dump(mode="json")},
-                      sort_keys=True)
+def _hash(scope: str | int, data: Schema) -> str:
+    body = json.dumps({"experiment": scope, **data.model_dump(mode="json")}, sort_keys=True)
     return hashlib.sha256(body.encode()).hexdigest()
 
 
@@ -165,6 +176,32 @@ def _replayed(session: Session, key: str, digest: str) -> tuple[int, str] | None
     return stored.status_code, stored.response
 
 
+def _begin_idempotent(session: Session, key: str, scope: str,
+                      digest: str) -> tuple[int, str] | None:
+    """The first response to ``key`` if it has one; else reserve the key in this
+    transaction (a concurrent request with the same key waits for it, then replays it)."""
+    first = _replayed(session, key, digest)
+    if first is not None:
+        return first
+    session.add(IdempotencyKey(key=key, scope=scope, request_hash=digest, status_code=0,
+                               response=""))
+    try:
+        session.flush()
+    except IntegrityError:
+        # A concurrent request with this key committed first: answer what it answered.
+        session.rollback()
+        first = _replayed(session, key, digest)
+        if first is None:
+            raise
+        return first
+    return None
+
+
+def _finish_idempotent(session: Session, key: str, status_code: int, body: str) -> None:
+    stored = session.get(IdempotencyKey, key)
+    stored.status_code, stored.response = status_code, body
+
+
 def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
                    key: str | None, snapshots: Mapping[str, bytes] | None = None
                    ) -> tuple[int, str]:
@@ -176,19 +213,8 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
     """
     digest = _hash(experiment_id, data)
     if key is not None:
-        first = _replayed(session, key, digest)
+        first = _begin_idempotent(session, key, f"outcome:{experiment_id}", digest)
         if first is not None:
-            return first
-        session.add(IdempotencyKey(key=key, scope=f"outcome:{experiment_id}", request_hash=digest,
-                                   status_code=0, response=""))
-        try:
-            session.flush()
-        except IntegrityError:
-            # A concurrent request with this key committed first: answer what it answered.
-            session.rollback()
-            first = _replayed(session, key, digest)
-            if first is None:
-                raise
             return first
     who = get_node_by_name(session, Actor, data.actor, field="actor")
     get_node(session, Experiment, experiment_id, field="experiment_id")
@@ -210,9 +236,8 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
         session, affordance=experiment.affordance, actor=who, tool=tool, affected=affected,
         environment=tool.environment, source="experiment", success=data.success,
         effects=data.effects)
-    universe = loaded.belief.universe
-    codes = object_codes(universe, [tool] + ([affected] if affected else []))
-    loaded.belief.update(codes[0], codes[1] if affected else None, data.success)
+    tool_codes, affected_codes = observed_codes(loaded.belief.universe, action)
+    loaded.belief.update(tool_codes, affected_codes, data.success)
     store_update(session, loaded.row, loaded.belief)
     experiment.status = "done"
     experiment.action_id = action.id
@@ -229,8 +254,7 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
     body = OutcomeRead(experiment=experiment_read(experiment), action_id=action.id,
                        pools=pools).model_dump_json()
     if key is not None:
-        stored = session.get(IdempotencyKey, key)
-        stored.status_code, stored.response = 200, body
+        _finish_idempotent(session, key, 200, body)
     session.commit()
     return 200, body
 

@@ -18,15 +18,15 @@ from app.schemas.learning import (
     PoolRead,
 )
 from app.services.actions import action_read
+from app.exceptions import NoDemonstrations
 from app.services.beliefs import current_universe, load
-from graph.errors import GraphError, InvalidReference, NodeNotFound
-from graph.learning_store import append_history, object_codes, save_belief
-from graph.models import Action, Actor, Affordance, Belief, Environment, Model, Object, Pool, PoolHistory
+from app.services.evidence import evidence_changed, rebuild
+from graph.errors import GraphError, NodeNotFound
+from graph.evidence import evidence_of
+from graph.models import Actor, Affordance, Belief, Environment, Model, Object, Pool, PoolHistory
 from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node_by_name
-from graph.repositories.events import emit
-from learning.pools import Demonstration, Outcome, generate_beliefs
-from learning.replay import replay
+from learning.pools import generate_beliefs
 
 __all__ = ["record_demonstrations", "generate", "list_pools", "list_models", "pool_history",
            "pool_read"]
@@ -60,24 +60,10 @@ def record_demonstrations(*, session: Session, items: Sequence[DemonstrationIn])
         except GraphError as error:
             session.rollback()
             raise (error.at(at) if at else error) from None
+    # New demonstrations are new evidence: hypotheses already generated follow them.
+    evidence_changed(session=session, affordance_ids=[a.affordance_id for a in created])
     session.commit()
     return [action_read(a) for a in created]
-
-
-def _evidence(session: Session, affordance: Affordance, universe):
-    """Demonstrations (successful ones) and outcomes (experiments, failed demonstrations)."""
-    actions = session.scalars(select(Action).where(Action.affordance_id == affordance.id)
-                              .order_by(Action.id)).all()
-    demos, outcomes = [], []
-    for action in actions:
-        objects = [action.tool] + ([action.affected] if action.affected is not None else [])
-        codes = object_codes(universe, objects, field=f"actions.{action.id}")
-        affected = codes[1] if len(codes) > 1 else None
-        if action.source == "demonstration" and action.success:
-            demos.append(Demonstration(affordance.name, codes[0], affected))
-        else:
-            outcomes.append(Outcome(affordance.name, codes[0], affected, action.success))
-    return demos, outcomes
 
 
 def pool_read(pool: Pool, belief: Belief) -> PoolRead:
@@ -90,8 +76,8 @@ def pool_read(pool: Pool, belief: Belief) -> PoolRead:
 
 def generate(*, session: Session, data: GenerateIn) -> GenerateRead:
     """(Re)generate pools from every demonstration, then replay every recorded outcome:
-    regenerating never drops evidence."""
-    universe = current_universe(session)
+    regenerating never drops evidence, and it serialises with outcomes (it takes the
+    locks they take), so none is lost while it runs."""
     if data.affordances is None:
         affordances = session.scalars(select(Affordance).order_by(Affordance.name)).all()
     else:
@@ -99,26 +85,19 @@ def generate(*, session: Session, data: GenerateIn) -> GenerateRead:
                        for i, name in enumerate(data.affordances)]
     pools, replayed, skipped = [], {}, []
     for i, affordance in enumerate(affordances):
-        demos, outcomes = _evidence(session, affordance, universe)
-        if not demos:
+        try:
+            row = rebuild(session=session, affordance=affordance, event="generated",
+                          threshold=data.threshold, epsilon=data.epsilon,
+                          field=f"affordances.{i}")
+        except NoDemonstrations:
             if data.affordances is not None:
-                raise InvalidReference(f"No demonstrations of {affordance.name!r} yet.",
-                                       field=f"affordances.{i}")
+                raise
             skipped.append(affordance.name)
             continue
-        beliefs = replay(universe, {affordance.name: tuple(affordance.roles)}, demos, outcomes,
-                         threshold=data.threshold, epsilon=data.epsilon)
-        row = save_belief(session, affordance_id=affordance.id, belief=beliefs[affordance.name],
-                          threshold=data.threshold, evidence=len(outcomes))
-        append_history(session, row, event="generated")
-        replayed[affordance.name] = len(outcomes)
-        session.flush()
-        generated = [pool_read(p, row) for p in session.scalars(
+        assert row is not None
+        replayed[affordance.name] = row.evidence
+        pools += [pool_read(p, row) for p in session.scalars(
             select(Pool).where(Pool.belief_id == row.id).order_by(Pool.id))]
-        emit(session, "pool.changed", affordance=affordance.name, event="generated",
-             pools=[{"pool": f"{p.affordance}/{p.role}", "size": p.size,
-                     "entropy_bits": p.entropy_bits} for p in generated])
-        pools += generated
     session.commit()
     return GenerateRead(pools=pools, replayed_outcomes=replayed, skipped=skipped)
 
@@ -143,7 +122,7 @@ def _weight_history(session: Session, aff: Affordance, row: Belief, role: str,
     """Each page model's posterior after generation and after every outcome, by replaying
     the recorded evidence (the posterior is not stored per step)."""
     universe = current_universe(session)
-    demos, outcomes = _evidence(session, aff, universe)
+    demos, outcomes = evidence_of(session, aff, universe)
     beliefs = generate_beliefs(universe, {aff.name: tuple(aff.roles)}, demos,
                                threshold=row.threshold, epsilon=row.epsilon, floor=row.floor)
     belief = beliefs[aff.name]

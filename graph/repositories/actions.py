@@ -11,8 +11,20 @@ from sqlalchemy.orm import Session
 from graph.errors import DuplicateNode, InvalidReference
 from graph.models import ACTION_SOURCES, Action, Actor, Affordance, Environment, Object
 from graph.repositories.common import Page, page
+from graph.repositories.objects import properties_of
 
-__all__ = ["list_actions", "create_action", "update_action", "check_action"]
+__all__ = ["list_actions", "create_action", "update_action", "check_action", "observed_values",
+           "EVIDENCE_FIELDS"]
+
+#: The fields of an action that are evidence for the learner: changing one changes what
+#: replaying the evidence gives.
+EVIDENCE_FIELDS = ("affordance", "tool", "affected", "source", "success")
+
+
+def observed_values(tool: Object, affected: Object | None) -> dict[str, Any]:
+    """The snapshot of the objects' property values an action is observed with."""
+    return {"tool": properties_of(tool),
+            "affected": None if affected is None else properties_of(affected)}
 
 
 def check_action(
@@ -132,7 +144,7 @@ def create_action(
         affordance=affordance, actor=actor, tool=tool, affected=affected,
         environment=environment, source=source, success=success,
         started_at=started_at, ended_at=ended_at, effects=effects or {},
-        external_id=external_id,
+        external_id=external_id, observed=observed_values(tool, affected),
     )
     session.add(action)
     session.flush()
@@ -151,5 +163,8 @@ def update_action(session: Session, action: Action, **changes: Any) -> Action:
         _ensure_external_id_free(session, changes["external_id"], action.id)
     for name, value in changes.items():
         setattr(action, name, value)
+    if "tool" in changes or "affected" in changes:
+        # A correction of which objects were used: they were observed as they are now.
+        action.observed = observed_values(action.tool, action.affected)
     session.flush()
     return action

@@ -7,6 +7,8 @@ import pytest
 
 from tests.app.servers import akg, child_url, servers
 from tests.backends import BACKENDS, fresh_database
+from tests.factories import migration_head
+
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_migrate_then_load_data_twice(backend, tmp_path):
@@ -14,7 +16,7 @@ def test_migrate_then_load_data_twice(backend, tmp_path):
         url = child_url(engine)
         migrated = akg("migrate", url=url)
         assert migrated.returncode == 0, migrated.stderr
-        assert "revision 0004" in migrated.stdout
+        assert f"revision {migration_head()}" in migrated.stdout
         first = akg("load-data", url=url)
         assert first.returncode == 0, first.stderr
         assert "objects" in first.stdout and "created  47" in first.stdout

@@ -58,7 +58,8 @@ def test_eight_robots_post_a_hundred_outcomes(shared):
                         return
                 http.post("/experiments/select", json={"environment": "toy", "k": 2,
                                                         "strategy": "random", "seed": i})
-                claimed = http.get("/experiments/next", params={"actor": name})
+                claimed = http.post("/experiments/next", json={"actor": name},
+                                    headers={"Idempotency-Key": str(uuid.uuid4())})
                 if claimed.status_code == 204:
                     continue
                 if claimed.status_code != 200:

@@ -10,14 +10,14 @@ from app.main import create_app
 from app.migrate import downgrade, upgrade
 from graph.db import make_engine
 from tests.backends import BACKENDS, fresh_database
-from tests.factories import assert_problem
+from tests.factories import assert_problem, migration_head
 
 
 def test_health_and_ready(client, backend):
     assert client.get("/health").json() == {"status": "ok"}
     ready = client.get("/ready")
     assert ready.status_code == 200
-    assert ready.json() == {"status": "ready", "database": backend, "revision": ["0004"]}
+    assert ready.json() == {"status": "ready", "database": backend, "revision": [migration_head()]}
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -25,7 +25,7 @@ def test_not_ready_until_migrated(backend, tmp_path):
     with fresh_database(backend, tmp_path) as (engine, _):
         with TestClient(create_app(Settings(), engine=engine)) as client:
             body = assert_problem(client.get("/ready"), 503)
-            assert body["current"] == [] and body["head"] == ["0004"]
+            assert body["current"] == [] and body["head"] == [migration_head()]
             assert "akg migrate" in body["detail"]
             upgrade(engine)
             assert client.get("/ready").status_code == 200

@@ -103,23 +103,22 @@ def test_idempotent_outcome(client):
 
 
 def _replayed_posterior(session, name):
-    """The learning core's replay of the evidence stored in the graph."""
+    """The learning core's replay of the evidence stored in the graph: every action with
+    the property values it was observed with (``Action.observed``), in id order."""
     from sqlalchemy import select
-
-    from graph.learning_store import object_codes
 
     universe = current_universe(session)
     affordance = session.scalars(select(Affordance).where(Affordance.name == name)).one()
     demos, outcomes = [], []
     for action in session.scalars(select(Action).where(Action.affordance_id == affordance.id)
                                   .order_by(Action.id)):
-        objs = [action.tool] + ([action.affected] if action.affected else [])
-        codes = object_codes(universe, objs)
-        affected = codes[1] if len(codes) > 1 else None
-        if action.source == "demonstration":
-            demos.append(Demonstration(name, codes[0], affected))
+        tool = universe.encode(action.observed["tool"])
+        affected = (universe.encode(action.observed["affected"]) if action.affected_id
+                    else None)
+        if action.source == "demonstration" and action.success:
+            demos.append(Demonstration(name, tool, affected))
         else:
-            outcomes.append(Outcome(name, codes[0], affected, action.success))
+            outcomes.append(Outcome(name, tool, affected, action.success))
     beliefs = replay(universe, {name: AFFORDANCES[name]}, demos, outcomes, epsilon=0.05)
     return beliefs[name], affordance
 
@@ -134,7 +133,7 @@ def test_end_to_end_learning_then_transfer(client, session):
         [experiment] = client.post("/experiments/select", json={"environment": "toy"}).json()
         if experiment["gain"] < 0.01:
             break
-        claimed = client.get("/experiments/next", params={"actor": "pr2"})
+        claimed = client.post("/experiments/next", json={"actor": "pr2"})
         assert claimed.status_code == 200
         assert _run_outcome(client, claimed.json(), toy).status_code == 200
         done += 1
@@ -387,3 +386,24 @@ def test_predictions_request_body_is_documented(client):
     assert {"PredictIn", "AdHocObject"} <= set(schemas)
     assert schemas["PredictIn"]["properties"]["objects"]["anyOf"][0]["items"] == {
         "$ref": "#/components/schemas/AdHocObject"}
+
+
+def test_claiming_the_next_experiment_is_a_post_that_a_retry_repeats(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    client.post("/experiments/select", json={"environment": "toy", "k": 2})
+    key = {"Idempotency-Key": "claim-once"}
+    first = client.post("/experiments/next", json={"actor": "pr2"}, headers=key)
+    assert first.status_code == 200, first.text
+    # The response was lost; the retry gets the same claim, and the other experiment
+    # stays open.
+    retry = client.post("/experiments/next", json={"actor": "pr2"}, headers=key)
+    assert retry.status_code == 200 and retry.content == first.content
+    other = client.post("/experiments/next", json={"actor": "pr2"})
+    assert other.status_code == 200 and other.json()["id"] != first.json()["id"]
+    assert client.post("/experiments/next", json={"actor": "pr2"}).status_code == 204
+    assert_problem(client.post("/experiments/next", json={"actor": "human-teleop"},
+                               headers=key), 422, "Idempotency-Key")
+    assert_problem(client.post("/experiments/next", json={"actor": "nobody"}), 404, "actor")
+    # A GET must not write: it says where claiming went.
+    body = assert_problem(client.get("/experiments/next", params={"actor": "pr2"}), 405)
+    assert "POST /experiments/next" in body["detail"]

@@ -4,11 +4,19 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Header, Query, Response, status
+from fastapi import APIRouter, Header, Response, status
 
-from app.deps import PathId, SessionDep, WriteSessionDep
-from app.schemas.common import Name
-from app.schemas.experiments import ClaimIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from app.deps import PathId, SessionDep
+from app.schemas.experiments import (
+    ClaimIn,
+    ClaimNextIn,
+    ExperimentRead,
+    OutcomeIn,
+    OutcomeRead,
+    SelectIn,
+)
 from app.services import experiments as service
 from graph.models import Experiment
 from graph.repositories.common import get_node
@@ -24,16 +32,26 @@ def select(data: SelectIn, session: SessionDep) -> list[ExperimentRead]:
     return service.select_experiments(session=session, data=data)
 
 
-@router.get("/next", summary="Claim the open experiment of largest gain (204 when none)",
-            responses={204: {"description": "No open experiment"}})
-def claim_next(session: WriteSessionDep, actor: Annotated[Name, Query()],
-               ttl_seconds: Annotated[float, Query(gt=0, le=86_400)] = 60.0,
-               environment: Annotated[Name | None, Query()] = None) -> ExperimentRead:
-    claimed = service.claim_next(session=session, actor=actor, ttl=ttl_seconds,
-                                 environment=environment)
-    if claimed is None:
-        return Response(status_code=status.HTTP_204_NO_CONTENT)  # type: ignore[return-value]
-    return claimed
+@router.post("/next", summary="Claim the open experiment of largest gain (204 when none)",
+             response_model=ExperimentRead,
+             responses={204: {"description": "No open experiment"}})
+def claim_next(data: ClaimNextIn, session: SessionDep,
+               idempotency_key: IdempotencyKey = None) -> Response:
+    """With an ``Idempotency-Key``, a retried request gets the same claim."""
+    code, body = service.claim_next(session=session, data=data, key=idempotency_key)
+    if body is None:
+        return Response(status_code=status.HTTP_204_NO_CONTENT)
+    return Response(body, status_code=code, media_type="application/json")
+
+
+@router.get("/next", include_in_schema=False)
+def claim_next_by_get() -> None:
+    # An earlier release claimed on GET; a GET must not write, so say where claiming went.
+    raise StarletteHTTPException(
+        status.HTTP_405_METHOD_NOT_ALLOWED,
+        "Claiming the next experiment is POST /experiments/next with a JSON body "
+        '{"actor": ..., "ttl_seconds": ...} and an optional Idempotency-Key header.',
+        headers={"Allow": "POST"})
 
 
 @router.get("/{experiment_id}")

@@ -1,0 +1,65 @@
+"""The service's own exception tree, rooted at :class:`AppError`: states of the workflow
+that are neither graph errors (a missing node, a duplicate name) nor learning errors
+(an empty pool), such as "no hypotheses yet" or a reused idempotency key.
+
+Each class carries its HTTP status and problem type; :mod:`app.errors` maps the root once.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "AppError",
+    "NoHypotheses",
+    "NoDemonstrations",
+    "IdempotencyConflict",
+    "EvidenceConflict",
+    "InvalidSetting",
+]
+
+
+class AppError(Exception):
+    """Root of the service's own errors; ``field`` names the offending input."""
+
+    status = 400
+    slug = "bad-request"
+    title = "Bad request"
+
+    def __init__(self, detail: str, *, field: str | None = None, **extra: Any) -> None:
+        super().__init__(detail)
+        self.detail = detail
+        self.field = field
+        self.extra = extra
+        self.headers: dict[str, str] | None = None
+
+
+class NoHypotheses(AppError):
+    """An operation needs hypothesis pools that have not been generated yet."""
+
+    status, slug, title = 409, "no-hypotheses", "No hypotheses yet"
+
+
+class NoDemonstrations(AppError):
+    """Hypotheses cannot be generated (or kept) for an affordance without demonstrations."""
+
+    status, slug, title = 409, "no-demonstrations", "No demonstrations"
+
+
+class IdempotencyConflict(AppError):
+    """The Idempotency-Key was used before with a different request."""
+
+    status, slug, title = 422, "idempotency-conflict", "Idempotency-Key reused"
+
+
+class EvidenceConflict(AppError):
+    """A change to recorded evidence that cannot be applied as asked (the message says how
+    to make the correction instead)."""
+
+    status, slug, title = 409, "evidence-conflict", "Evidence conflict"
+
+
+class InvalidSetting(AppError):
+    """A run or request setting outside what its executor or strategy accepts."""
+
+    status, slug, title = 422, "invalid-setting", "Invalid setting"

@@ -1,0 +1,87 @@
+"""Keeping the stored posterior equal to a replay of the recorded evidence.
+
+Every write that changes an affordance's evidence — generating its pools, correcting or
+deleting an action, recording a demonstration or an action directly — ends here, in the
+writer's transaction: the pools are generated again from the demonstrations and every
+outcome is replayed in order, under the locks outcomes take, so no outcome is lost and
+no write lets the posterior drift from the evidence. The learning curve is kept: the
+rebuild is one more point on it, marked with its reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.exceptions import NoDemonstrations
+from app.services.beliefs import current_universe
+from graph.evidence import evidence_of, lock_affordance
+from graph.learning_store import append_history, is_stale, lock_belief, save_belief
+from graph.models import Affordance, Belief, Pool
+from graph.repositories.events import emit
+from learning.belief import PRUNE_FLOOR
+from learning.replay import replay
+
+__all__ = ["rebuild", "evidence_changed", "rebuild_stale", "REBUILD_EVENTS"]
+
+#: Why a belief was rebuilt, as its learning curve marks it.
+REBUILD_EVENTS = ("generated", "corrected", "rebuilt")
+
+
+def rebuild(*, session: Session, affordance: Affordance, event: str,
+            threshold: float | None = None, epsilon: float | None = None,
+            field: str = "affordance") -> Belief | None:
+    """Generate ``affordance``'s pools from its demonstrations and replay its outcomes.
+
+    Without ``threshold``/``epsilon`` the stored belief's are kept, and an affordance with
+    no belief yet is left alone (``None``). Flushes; the caller commits.
+    """
+    assert event in REBUILD_EVENTS, event
+    lock_affordance(session, affordance.id)
+    existing = lock_belief(session, affordance.id)
+    if existing is None and threshold is None:
+        return None
+    threshold = existing.threshold if threshold is None else threshold
+    epsilon = existing.epsilon if epsilon is None else epsilon
+    floor = existing.floor if existing is not None else PRUNE_FLOOR
+    universe = current_universe(session)
+    demos, outcomes = evidence_of(session, affordance, universe)
+    if not demos:
+        raise NoDemonstrations(
+            f"No demonstrations of {affordance.name!r}"
+            + (" would be left: its hypotheses need at least one; record another first."
+               if existing is not None else " yet."), field=field)
+    beliefs = replay(universe, {affordance.name: tuple(affordance.roles)}, demos, outcomes,
+                     threshold=threshold, epsilon=epsilon, floor=floor)
+    row = save_belief(session, affordance_id=affordance.id, belief=beliefs[affordance.name],
+                      threshold=threshold, evidence=len(outcomes))
+    append_history(session, row, event=event)
+    session.flush()
+    pools = session.scalars(select(Pool).where(Pool.belief_id == row.id).order_by(Pool.id)).all()
+    emit(session, "pool.changed", affordance=affordance.name, event=event,
+         pools=[{"pool": f"{affordance.name}/{p.role}", "size": p.size,
+                 "entropy_bits": p.entropy_bits} for p in pools])
+    return row
+
+
+def evidence_changed(*, session: Session, affordance_ids: Iterable[int]) -> None:
+    """Rebuild the stored beliefs of these affordances after their evidence changed (those
+    without hypotheses yet have nothing to rebuild)."""
+    for affordance_id in sorted(set(affordance_ids)):
+        affordance = session.get(Affordance, affordance_id)
+        if affordance is not None:
+            rebuild(session=session, affordance=affordance, event="corrected")
+
+
+def rebuild_stale(*, session: Session) -> list[str]:
+    """Rebuild, from the evidence, every belief stored in an older format (an earlier
+    release kept pruned float weights); commits. Returns the affordances rebuilt."""
+    rebuilt = []
+    for row in session.scalars(select(Belief).order_by(Belief.id)).all():
+        if is_stale(row):
+            rebuild(session=session, affordance=row.affordance, event="rebuilt")
+            rebuilt.append(row.affordance.name)
+    session.commit()
+    return rebuilt
