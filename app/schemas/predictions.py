@@ -7,7 +7,17 @@ from pydantic import Field, model_validator
 from app.schemas.common import Name, ReadSchema, Schema
 
 __all__ = ["AdHocObject", "PredictIn", "ObjectPrediction", "PairPrediction",
-           "AffordancePrediction", "PredictRead"]
+           "AffordancePrediction", "PredictRead", "MAX_OBJECTS", "MAX_TOP_PAIRS",
+           "MAX_RANKED_PAIRS"]
+
+#: Ad-hoc objects one request may give.
+MAX_OBJECTS = 1000
+#: Pairs one request may list per two-role affordance.
+MAX_TOP_PAIRS = 1000
+#: Ordered pairs a request may make the service vote on and rank for a two-role affordance
+#: (every pair of the candidates, whatever ``top_pairs`` lists: 500 objects): ~2 s of CPU
+#: per million pairs goes to the votes.
+MAX_RANKED_PAIRS = 250_000
 
 
 class AdHocObject(Schema):
@@ -19,10 +29,14 @@ class AdHocObject(Schema):
 
 class PredictIn(Schema):
     environment: Name | None = Field(None, description="Predict for this environment's objects.")
-    objects: list[AdHocObject] | None = Field(None, min_length=1, max_length=1000)
+    objects: list[AdHocObject] | None = Field(
+        None, min_length=1, max_length=MAX_OBJECTS,
+        description=f"Ad-hoc objects (at most {MAX_OBJECTS}; with a two-role affordance, "
+                    f"at most {MAX_RANKED_PAIRS:,} ordered pairs of them).")
     affordances: list[Name] | None = Field(None, min_length=1)
     threshold: float = Field(0.33, gt=0, le=1, allow_inf_nan=False)
-    top_pairs: int = Field(20, ge=1, le=10_000, description="Pairs listed per two-role affordance.")
+    top_pairs: int = Field(20, ge=1, le=MAX_TOP_PAIRS,
+                           description="Pairs listed per two-role affordance.")
 
     @model_validator(mode="after")
     def _one_source(self) -> "PredictIn":

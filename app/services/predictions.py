@@ -7,21 +7,22 @@ import threading
 from collections import OrderedDict
 
 import numpy as np
-from pydantic_core import to_json
+from pydantic import ValidationError
+from pydantic_core import PydanticCustomError, to_json
 from sqlalchemy import Connection, bindparam, select
 from sqlalchemy.orm import Session
 
-from app.schemas.predictions import PredictIn
+from app.schemas.predictions import MAX_RANKED_PAIRS, PredictIn
 from app.services.beliefs import belief_versions, current_universe, load_all, schema_fingerprint
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.models import Environment, HasValue, Object
 from graph.repositories.common import get_node_by_name
 from learning.errors import LearningError
-from learning.explanations import explain_pair, explain_texts
+from learning.explanations import explain_many, explain_texts
 from learning.voting import label
 
-__all__ = ["predict", "body_digest", "cached_answer", "compute_answer"]
+__all__ = ["body_digest", "cached_answer", "compute_answer", "top_pairs", "pair_explanations"]
 
 
 def _candidates(session: Session, data: PredictIn, universe):
@@ -97,8 +98,19 @@ def compute_answer(*, session: Session, body: bytes, digest: bytes) -> bytes:
 def _answer(session: Session, data: PredictIn, fingerprint: tuple) -> dict:
     universe = current_universe(session, fingerprint)
     names, ids, codes = _candidates(session, data, universe)
-    return _predict(data, names, ids, codes,
-                    load_all(session, data.affordances, universe=universe))
+    loaded = load_all(session, data.affordances, universe=universe)
+    ranked = len(codes) * (len(codes) - 1)
+    if ranked > MAX_RANKED_PAIRS and any(entry.belief.two_role for entry in loaded.values()):
+        # Every ordered pair is voted on to rank them, whatever top_pairs asks for.
+        field = "objects" if data.objects is not None else "environment"
+        raise ValidationError.from_exception_data("PredictIn", [{
+            "type": PydanticCustomError(
+                "too_many_pairs", "{objects} objects make {pairs} ordered pairs to rank for a "
+                "two-role affordance, above the limit of {limit}; predict fewer objects or "
+                "only single-role affordances", {"objects": len(codes), "pairs": ranked,
+                                                 "limit": MAX_RANKED_PAIRS}),
+            "loc": (field,), "input": len(codes)}])
+    return _predict(data, names, ids, codes, loaded)
 
 
 def _predict(data: PredictIn, names, ids, codes, loaded) -> dict:
@@ -115,16 +127,61 @@ def _predict(data: PredictIn, names, ids, codes, loaded) -> dict:
         pairs = []
         if belief.two_role and len(codes) > 1:
             votes = belief.vote_pairs(codes, codes)
-            np.fill_diagonal(votes, -1.0)
-            order = np.argsort(-votes, axis=None, kind="stable")[: data.top_pairs]
-            for flat in order:
-                t, a = divmod(int(flat), len(codes))
-                if t == a:
-                    continue
-                why = explain_pair(belief, codes[t], codes[a], threshold=data.threshold)
-                pairs.append({"tool": names[t], "affected": names[a],
-                              "certainty": float(votes[t, a]), "affords": why.affords,
-                              "explanation": why.text})
+            tools, affected = np.divmod(top_pairs(votes, data.top_pairs), len(codes))
+            chosen = votes[tools, affected]
+            whys = pair_explanations(belief, codes[tools], codes[affected], chosen,
+                                     threshold=data.threshold)
+            pairs = [{"tool": names[t], "affected": names[a], "certainty": c, "affords": why[0],
+                      "explanation": why[1]}
+                     for t, a, c, why in zip(tools.tolist(), affected.tolist(), chosen.tolist(),
+                                             whys)]
         results.append({"affordance": name, "roles": list(belief.roles), "objects": objects,
                         "pairs": pairs})
     return {"threshold": data.threshold, "affordances": results}
+
+
+def top_pairs(votes: np.ndarray, k: int) -> np.ndarray:
+    """Flat indices into the square ``votes`` of its ``k`` largest off-diagonal entries,
+    largest first, ties by index: what a stable sort of every pair gives, for the cost of
+    a partition and a sort of ``k``."""
+    n = len(votes)
+    k = min(k, n * (n - 1))
+    if k <= 0:
+        return np.empty(0, dtype=np.int64)
+    key = -votes.reshape(-1)
+    key[:: n + 1] = np.inf  # an object is not paired with itself
+    kth = np.partition(key, k - 1)[k - 1]
+    # Every pair above the k-th vote, then the lowest-indexed pairs tied with it.
+    better = np.flatnonzero(key < kth)
+    chosen = np.concatenate([better, np.flatnonzero(key == kth)[: k - len(better)]])
+    return chosen[np.lexsort((chosen, key[chosen]))]
+
+
+def pair_explanations(belief, tools: np.ndarray, affected: np.ndarray, certainty: np.ndarray, *,
+                      threshold: float, top: int = 3) -> list[tuple[bool, str]]:
+    """(affords, text) of :func:`learning.explanations.explain_pair` for each pair whose
+    joint ``certainty`` the caller has. A pool's rejections depend only on the codes it
+    sees, so they are computed once per distinct tool, affected object and relation (one
+    vectorised :func:`explain_many` per pool) and merged per pair; explain_pair per pair
+    cost ~2 ms, which for thousands of listed pairs was most of a prediction."""
+    relations = belief.universe.relate(tools, affected)
+    per_role = []
+    for role, role_codes in (("tool", tools), ("affected", affected), ("relation", relations)):
+        distinct, inverse = np.unique(role_codes, axis=0, return_inverse=True)
+        reasons = [[(role, r) for r in e.rejected_by]
+                   for e in explain_many(belief, distinct, role=role, threshold=threshold)]
+        per_role.append((reasons, inverse.reshape(-1).tolist()))
+    (tool_reasons, ti), (affected_reasons, ai), (relation_reasons, ri) = per_role
+    out = []
+    for i, vote in enumerate(certainty.tolist()):
+        if vote >= threshold:
+            out.append((True, f"can {belief.name} ({vote:.0%})"))
+            continue
+        rejected = sorted(tool_reasons[ti[i]] + affected_reasons[ai[i]] + relation_reasons[ri[i]],
+                          key=lambda item: (-item[1].weight, item[0], item[1].category))
+        because = "; ".join(
+            f"{'relation ' if role == 'relation' else role + ' '}{r.category}={r.value} is "
+            f"rejected by {r.weight:.0%} of {role} model weight" for role, r in rejected[:top])
+        out.append((False, f"cannot {belief.name} ({vote:.0%}): "
+                           f"{because or 'no single value explains it'}"))
+    return out
