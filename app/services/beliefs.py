@@ -100,7 +100,7 @@ _CACHE_SIZE = 64
 
 def _cached(session: Session, row: Belief, universe: Universe) -> Loaded:
     check_universe(row, universe)
-    key = (row.id, row.version)
+    key = (row.id, row.version, row.created_at)
     with _CACHE_LOCK:
         belief = _CACHE.get(key)
         if belief is not None:
