@@ -29,6 +29,9 @@ class Settings(BaseSettings):
     port: int = Field(8000, ge=1, le=65535)
     log_level: Literal["critical", "error", "warning", "info", "debug"] = "info"
     workers: int = Field(1, ge=1, le=64, description="Server processes (uvicorn workers).")
+    max_active_runs: int = Field(
+        2, ge=1, le=1000,
+        description="Learning runs queued or running at once (each is a worker process).")
     data_dir: Path = Field(PROJECT_ROOT / "data", description="Folder of the bundled data.")
 
 

@@ -16,6 +16,7 @@ from datetime import timedelta
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.errors import TooManyRuns
 from app.schemas.runs import RunIn, RunRead
 from graph.errors import InvalidReference, NodeInUse
 from graph.models import Actor, Environment, Experiment, Run
@@ -23,7 +24,7 @@ from graph.repositories.common import get_node, get_node_by_name
 from graph.types import utcnow
 
 __all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", "resume_run",
-           "mark_stale_runs", "STALE_SECONDS", "HOST"]
+           "mark_stale_runs", "STALE_SECONDS", "HOST", "RETRY_AFTER_SECONDS"]
 
 #: A running run whose worker has not beaten for this long is taken as interrupted.
 STALE_SECONDS = float(os.environ.get("AKG_RUN_STALE_SECONDS", "15"))
@@ -32,6 +33,8 @@ HOST = socket.gethostname()
 #: here so that the service does not load the simulator.
 SIM_MAX_POSE_NOISE = 0.05
 _ACTIVE = ("queued", "running")
+#: What a refused client is told to wait before asking again (s).
+RETRY_AFTER_SECONDS = 30
 
 
 def run_read(run: Run) -> RunRead:
@@ -44,12 +47,27 @@ def run_read(run: Run) -> RunRead:
                    updated_at=run.updated_at)
 
 
-def create_run(*, session: Session, data: RunIn) -> Run:
+def _check_capacity(session: Session, max_active: int) -> None:
+    """Refuse one more active run when ``max_active`` are queued or running: each starts a
+    worker process (~100 MB). Runs whose worker died are marked interrupted first, so they
+    do not hold a place."""
+    mark_stale_runs(session=session)
+    active = list(session.scalars(select(Run.id).where(Run.status.in_(_ACTIVE))
+                                  .order_by(Run.id)))
+    if len(active) >= max_active:
+        raise TooManyRuns(
+            f"{len(active)} runs are active (runs {', '.join(map(str, active))}), the most "
+            f"AKG_MAX_ACTIVE_RUNS allows ({max_active}); retry when one has finished, or "
+            "cancel one.", active=active, retry_after=RETRY_AFTER_SECONDS)
+
+
+def create_run(*, session: Session, data: RunIn, max_active: int) -> Run:
     if data.executor == "sim" and data.noise > SIM_MAX_POSE_NOISE:
         raise InvalidReference(f"the sim executor's noise is a pose noise of at most "
                                f"{SIM_MAX_POSE_NOISE} m", field="noise")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     actor = get_node_by_name(session, Actor, data.actor, field="actor")
+    _check_capacity(session, max_active)
     run = Run(environment=environment, actor=actor, strategy=data.strategy,
               executor=data.executor, max_experiments=data.max_experiments,
               min_gain=data.min_gain, noise=data.noise, seed=data.seed,
@@ -119,11 +137,12 @@ def cancel_run(*, session: Session, run_id: int) -> RunRead:
     return run_read(run)
 
 
-def resume_run(*, session: Session, run_id: int) -> Run:
+def resume_run(*, session: Session, run_id: int, max_active: int) -> Run:
     run = get_node(session, Run, run_id, field="run_id")
     if run.status != "interrupted":
         raise NodeInUse(f"Run {run_id} is {run.status}; only an interrupted run resumes.",
                         field="run_id")
+    _check_capacity(session, max_active)
     run.status, run.error, run.heartbeat_at = "queued", None, utcnow()
     session.commit()
     return run

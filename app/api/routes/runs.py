@@ -19,10 +19,19 @@ def _start(request: Request, session, run) -> RunRead:
     return service.run_read(run)
 
 
-@router.post("", status_code=status.HTTP_202_ACCEPTED,
+def _max_active(request: Request) -> int:
+    return request.app.state.settings.max_active_runs
+
+
+_REFUSED = {429: {"description": "As many runs are active as AKG_MAX_ACTIVE_RUNS allows "
+                                 "(problem+json with `active`, and `Retry-After`)."}}
+
+
+@router.post("", status_code=status.HTTP_202_ACCEPTED, responses=_REFUSED,
              summary="Start the learning loop in a background worker process")
 def create(data: RunIn, request: Request, session: SessionDep) -> RunRead:
-    return _start(request, session, service.create_run(session=session, data=data))
+    return _start(request, session, service.create_run(session=session, data=data,
+                                                       max_active=_max_active(request)))
 
 
 @router.get("/{run_id}", summary="Progress and result of a run")
@@ -35,7 +44,8 @@ def cancel(run_id: PathId, session: SessionDep) -> RunRead:
     return service.cancel_run(session=session, run_id=run_id)
 
 
-@router.post("/{run_id}/resume", status_code=status.HTTP_202_ACCEPTED,
+@router.post("/{run_id}/resume", status_code=status.HTTP_202_ACCEPTED, responses=_REFUSED,
              summary="Resume an interrupted run")
 def resume(run_id: PathId, request: Request, session: SessionDep) -> RunRead:
-    return _start(request, session, service.resume_run(session=session, run_id=run_id))
+    return _start(request, session, service.resume_run(session=session, run_id=run_id,
+                                                       max_active=_max_active(request)))
