@@ -32,8 +32,9 @@ from sqlalchemy import (
     Text,
     UniqueConstraint,
 )
-from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship, validates
 
+from graph.names import name_key, normal_name
 from graph.types import JSONDocument, UTCDateTime, utcnow
 
 __all__ = [
@@ -78,6 +79,9 @@ ACTION_SOURCES = ("demonstration", "experiment")
 ROLES = ("tool", "affected")
 
 NAME = String(128)
+#: Room for a name's key: case folding can triple a name's length (``ΐ`` folds to three
+#: code points).
+NAME_KEY = String(512)
 
 
 class Base(DeclarativeBase):
@@ -94,13 +98,31 @@ class Timestamped:
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
 
 
-class PropertyCategory(Timestamped, Base):
+class Named:
+    """``name`` as given, in Unicode NFC, and ``name_key``, the key it shares with every
+    name that differs from it only in case or normalisation (:mod:`graph.names`).
+
+    The unique constraints hold the key, so ``toy`` and ``TOY`` cannot name two nodes on
+    any backend; setting ``name`` (constructor, attribute) sets the key.
+    """
+
+    name: Mapped[str] = mapped_column(NAME)
+    name_key: Mapped[str] = mapped_column(NAME_KEY)
+
+    @validates("name")
+    def _set_name_key(self, _attribute: str, name: str) -> str:
+        name = normal_name(name)
+        self.name_key = name_key(name)
+        return name
+
+
+class PropertyCategory(Named, Timestamped, Base):
     """A property category such as ``size``; ordinal categories order their values."""
 
     __tablename__ = "property_category"
+    __table_args__ = (UniqueConstraint("name_key"),)
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    name: Mapped[str] = mapped_column(NAME, unique=True)
     ordinal: Mapped[bool] = mapped_column(default=False)
     #: Position of the category in the schema (display and vector order).
     position: Mapped[int] = mapped_column(default=0)
@@ -134,24 +156,23 @@ class PropertyValue(Base):
     category: Mapped[PropertyCategory] = relationship(back_populates="values")
 
 
-class Environment(Timestamped, Base):
+class Environment(Named, Timestamped, Base):
     """A place with objects the robot can act on (``toy``, ``breakfast``, ...)."""
 
     __tablename__ = "environment"
+    __table_args__ = (UniqueConstraint("name_key"),)
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    name: Mapped[str] = mapped_column(NAME, unique=True)
     description: Mapped[str] = mapped_column(Text, default="")
 
 
-class Object(Timestamped, Base):
+class Object(Named, Timestamped, Base):
     """A physical object: one value per property category, and free-form attributes."""
 
     __tablename__ = "object"
-    __table_args__ = (UniqueConstraint("environment_id", "name"),)
+    __table_args__ = (UniqueConstraint("environment_id", "name_key"),)
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    name: Mapped[str] = mapped_column(NAME)
     environment_id: Mapped[int] = mapped_column(
         ForeignKey("environment.id", ondelete="RESTRICT"), index=True
     )
@@ -190,26 +211,26 @@ class HasValue(Base):
     )
 
 
-class Affordance(Timestamped, Base):
+class Affordance(Named, Timestamped, Base):
     """An action type an object may afford: ``carry``, ``place``, ``stack``, ``insert``."""
 
     __tablename__ = "affordance"
+    __table_args__ = (UniqueConstraint("name_key"),)
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    name: Mapped[str] = mapped_column(NAME, unique=True)
     #: ``["tool"]`` or ``["tool", "affected"]``.
     roles: Mapped[list[str]] = mapped_column(JSONDocument)
     description: Mapped[str] = mapped_column(Text, default="")
 
 
-class Actor(Timestamped, Base):
+class Actor(Named, Timestamped, Base):
     """Who performs actions: a human demonstrator or a robot, with its embodiment."""
 
     __tablename__ = "actor"
-    __table_args__ = (CheckConstraint("kind IN ('human', 'robot')", name="kind"),)
+    __table_args__ = (CheckConstraint("kind IN ('human', 'robot')", name="kind"),
+                      UniqueConstraint("name_key"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
-    name: Mapped[str] = mapped_column(NAME, unique=True)
     kind: Mapped[str] = mapped_column(String(16))
     embodiment: Mapped[str] = mapped_column(NAME, default="")
 

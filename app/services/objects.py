@@ -119,6 +119,8 @@ def update_object(*, session: Session, obj: Object, data: ObjectUpdate) -> Objec
     return object_read(obj)
 
 
-def delete_object(*, session: Session, obj: Object) -> None:
-    repo.delete_object(session, obj)
+def delete_object(*, session: Session, obj: Object, cascade: bool = False) -> dict[str, int]:
+    """Delete an object; its ground-truth labels go too only with ``cascade``."""
+    went = repo.delete_object(session, obj, cascade=cascade)
     session.commit()
+    return went

@@ -8,7 +8,8 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from graph.errors import InvalidReference, NodeInUse
-from graph.models import ACTOR_KINDS, ROLES, Action, Actor, Affordance
+from graph.models import ACTOR_KINDS, ROLES, Action, Actor, Affordance, Experiment, Run
+from graph.names import name_key
 from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
 
 __all__ = [
@@ -41,7 +42,7 @@ def _actions_of(column, node_id: int):
 def list_affordances(session: Session, *, name: str | None = None, limit: int, offset: int) -> Page:
     stmt = select(Affordance).order_by(Affordance.id)
     if name is not None:
-        stmt = stmt.where(Affordance.name == name)
+        stmt = stmt.where(Affordance.name_key == name_key(name))
     return page(session, stmt, limit=limit, offset=offset)
 
 
@@ -82,9 +83,10 @@ def update_affordance(
 
 
 def delete_affordance(session: Session, affordance: Affordance) -> None:
-    ensure_unreferenced(
-        session, affordance, {"actions": _actions_of(Action.affordance_id, affordance.id)}
-    )
+    ensure_unreferenced(session, affordance, {
+        "actions": _actions_of(Action.affordance_id, affordance.id),
+        "experiments": select(func.count()).select_from(Experiment)
+        .where(Experiment.affordance_id == affordance.id)})
     session.delete(affordance)
     session.flush()
 
@@ -94,7 +96,7 @@ def list_actors(
 ) -> Page:
     stmt = select(Actor).order_by(Actor.id)
     if name is not None:
-        stmt = stmt.where(Actor.name == name)
+        stmt = stmt.where(Actor.name_key == name_key(name))
     if kind is not None:
         stmt = stmt.where(Actor.kind == kind)
     return page(session, stmt, limit=limit, offset=offset)
@@ -136,6 +138,10 @@ def update_actor(
 
 
 def delete_actor(session: Session, actor: Actor) -> None:
-    ensure_unreferenced(session, actor, {"actions": _actions_of(Action.actor_id, actor.id)})
+    ensure_unreferenced(session, actor, {
+        "actions": _actions_of(Action.actor_id, actor.id),
+        "experiments": select(func.count()).select_from(Experiment)
+        .where(Experiment.claimed_by_id == actor.id),
+        "runs": select(func.count()).select_from(Run).where(Run.actor_id == actor.id)})
     session.delete(actor)
     session.flush()

@@ -5,7 +5,8 @@ from __future__ import annotations
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from graph.models import Action, Environment, Object
+from graph.models import Action, Environment, Experiment, Object, Run
+from graph.names import name_key
 from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
 
 __all__ = ["list_environments", "create_environment", "update_environment", "delete_environment"]
@@ -16,7 +17,7 @@ def list_environments(
 ) -> Page:
     stmt = select(Environment).order_by(Environment.id)
     if name is not None:
-        stmt = stmt.where(Environment.name == name)
+        stmt = stmt.where(Environment.name_key == name_key(name))
     return page(session, stmt, limit=limit, offset=offset)
 
 
@@ -54,6 +55,10 @@ def delete_environment(session: Session, environment: Environment) -> None:
                 Object.environment_id == environment.id),
             "actions": select(func.count()).select_from(Action).where(
                 Action.environment_id == environment.id),
+            "experiments": select(func.count()).select_from(Experiment).where(
+                Experiment.environment_id == environment.id),
+            "runs": select(func.count()).select_from(Run).where(
+                Run.environment_id == environment.id),
         },
     )
     session.delete(environment)

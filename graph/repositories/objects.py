@@ -5,15 +5,25 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from sqlalchemy import func, or_, select
+from sqlalchemy import delete, func, or_, select
 from sqlalchemy.orm import Session
 
-from graph.errors import DuplicateNode
-from graph.models import Action, Environment, HasValue, Object, PropertyValue
+from graph.errors import DuplicateNode, NodeNotFound
+from graph.models import (
+    Action,
+    Environment,
+    Experiment,
+    GroundTruth,
+    HasValue,
+    Object,
+    PropertyValue,
+)
+from graph.names import name_key
 from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
 
 __all__ = [
     "list_objects",
+    "object_by_name",
     "create_object",
     "ensure_unique_names",
     "update_object",
@@ -48,7 +58,7 @@ def list_objects(
     if environment_id is not None:
         stmt = stmt.where(Object.environment_id == environment_id)
     if name is not None:
-        stmt = stmt.where(Object.name == name)
+        stmt = stmt.where(Object.name_key == name_key(name))
     by_category: dict[int, list[int]] = {}
     for value in session.scalars(select(PropertyValue).where(PropertyValue.id.in_(value_ids))):
         by_category.setdefault(value.category_id, []).append(value.id)
@@ -56,6 +66,19 @@ def list_objects(
         held = select(HasValue.object_id).where(HasValue.property_value_id.in_(ids))
         stmt = stmt.where(Object.id.in_(held))
     return page(session, stmt, limit=limit, offset=offset)
+
+
+def object_by_name(
+    session: Session, environment: Environment, name: str, field: str = "name"
+) -> Object:
+    """The object of ``environment`` with this name, in any case and normalisation, or
+    :class:`NodeNotFound` naming ``field``."""
+    obj = session.scalars(select(Object).where(
+        Object.environment_id == environment.id, Object.name_key == name_key(name))).first()
+    if obj is None:
+        raise NodeNotFound(f"No object {name!r} in environment {environment.name!r}.",
+                           field=field, name=name)
+    return obj
 
 
 def create_object(
@@ -80,12 +103,17 @@ def create_object(
 
 
 def ensure_unique_names(names: Sequence[tuple[int, str]], *, field: str = "items") -> None:
-    """Raise :class:`DuplicateNode` when a batch names one object twice in one environment."""
+    """Raise :class:`DuplicateNode` when a batch names one object twice in one environment,
+    in any case and normalisation."""
     seen: dict[tuple[int, str], int] = {}
-    for index, key in enumerate(names):
+    for index, (environment_id, name) in enumerate(names):
+        key = (environment_id, name_key(name))
         if key in seen:
+            first = names[seen[key]][1]
+            what = (f"both name {name!r}" if first == name else
+                    f"name {first!r} and {name!r}, which differ only in case or normalisation,")
             raise DuplicateNode(
-                f"Items {seen[key]} and {index} both name {key[1]!r} in one environment.",
+                f"Items {seen[key]} and {index} {what} in one environment.",
                 field=f"{field}.{index}.name",
             )
         seen[key] = index
@@ -126,13 +154,20 @@ def update_object(
     return obj
 
 
-def delete_object(session: Session, obj: Object) -> None:
-    """Remove an object that no action refers to."""
-    ensure_unreferenced(
-        session,
-        obj,
-        {"actions": select(func.count()).select_from(Action).where(
-            or_(Action.tool_id == obj.id, Action.affected_id == obj.id))},
-    )
+def delete_object(session: Session, obj: Object, *, cascade: bool = False) -> dict[str, int]:
+    """Remove an object that no action, experiment or (unless ``cascade``) ground-truth
+    label refers to; returns what went with it (``{"ground_truth": n}``)."""
+    either = (lambda model: or_(model.tool_id == obj.id, model.affected_id == obj.id))
+    references = {
+        "actions": select(func.count()).select_from(Action).where(either(Action)),
+        "experiments": select(func.count()).select_from(Experiment).where(either(Experiment)),
+    }
+    labels = select(func.count()).select_from(GroundTruth).where(either(GroundTruth))
+    if not cascade:
+        references["ground_truth"] = labels
+    ensure_unreferenced(session, obj, references)
+    went = {"ground_truth": int(session.scalar(labels) or 0)}
+    session.execute(delete(GroundTruth).where(either(GroundTruth)))
     session.delete(obj)
     session.flush()
+    return went

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, status
+from fastapi import APIRouter, Query, Response, status
+from fastapi.responses import JSONResponse
 
 from app.deps import CurrentObject, Limit, Offset, SessionDep
 from app.schemas.common import Id, Name, Page
@@ -60,6 +61,15 @@ def update_object(obj: CurrentObject, data: ObjectUpdate, session: SessionDep) -
     return service.update_object(session=session, obj=obj, data=data)
 
 
-@router.delete("/{object_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_object(obj: CurrentObject, session: SessionDep) -> None:
-    service.delete_object(session=session, obj=obj)
+@router.delete("/{object_id}", status_code=status.HTTP_204_NO_CONTENT,
+               responses={200: {"description": "Deleted with ?cascade=true: what went with it"}})
+def delete_object(obj: CurrentObject, session: SessionDep,
+                  cascade: Annotated[bool, Query(description="Also delete the object's "
+                                                 "ground-truth labels (reported).")] = False,
+                  ) -> Response:
+    """Refused (409 with ``references``) while actions or experiments use the object, or,
+    without ``cascade``, while ground-truth labels name it."""
+    went = service.delete_object(session=session, obj=obj, cascade=cascade)
+    if not cascade:
+        return Response(status_code=status.HTTP_204_NO_CONTENT)
+    return JSONResponse({"deleted": {"object": obj.id, **went}})
