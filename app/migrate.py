@@ -9,6 +9,7 @@ from alembic.script import ScriptDirectory
 from sqlalchemy import Connection, Engine
 
 from app.config import PROJECT_ROOT
+from graph.db import schema_change
 
 __all__ = ["alembic_config", "upgrade", "downgrade", "migration_state"]
 
@@ -25,12 +26,12 @@ def alembic_config(connection: Connection | None = None, url: str | None = None)
 
 
 def upgrade(engine: Engine, revision: str = "head") -> None:
-    with engine.begin() as connection:
+    with schema_change(engine) as connection:
         command.upgrade(alembic_config(connection), revision)
 
 
 def downgrade(engine: Engine, revision: str = "base") -> None:
-    with engine.begin() as connection:
+    with schema_change(engine) as connection:
         command.downgrade(alembic_config(connection), revision)
 
 

@@ -7,14 +7,22 @@ savepoints and transactional DDL behave as on PostgreSQL.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
-__all__ = ["DEFAULT_DATABASE_URL", "SQLITE_BUSY_TIMEOUT_MS", "make_engine", "make_sessionmaker"]
+__all__ = [
+    "DEFAULT_DATABASE_URL",
+    "SQLITE_BUSY_TIMEOUT_MS",
+    "make_engine",
+    "make_sessionmaker",
+    "schema_change",
+]
 
 #: The embedded default: a SQLite file under ``var/`` in the working directory.
 DEFAULT_DATABASE_URL = "sqlite:///var/akg.db"
@@ -81,3 +89,31 @@ def make_sessionmaker(engine: Engine, *, immediate: bool = False) -> sessionmake
     """
     bind = engine.execution_options(sqlite_begin="IMMEDIATE") if immediate else engine
     return sessionmaker(bind=bind, expire_on_commit=False)
+
+
+@contextmanager
+def schema_change(engine: Engine) -> Iterator[Connection]:
+    """A connection in one transaction for migrations; committed when the block ends.
+
+    SQLite cannot drop a constraint or make a column NOT NULL in place, so migrations
+    rebuild such tables (Alembic's batch mode: copy, drop the old table, rename). With
+    foreign keys enforced that drop is refused, or cascades, when rows refer to the
+    table. SQLite ignores ``PRAGMA foreign_keys`` inside a transaction, so it is turned
+    off before BEGIN and on again afterwards, and ``PRAGMA foreign_key_check`` must
+    find every reference intact before the transaction commits.
+    """
+    with engine.connect() as connection:
+        if connection.dialect.name != "sqlite":
+            with connection.begin():
+                yield connection
+            return
+        driver = connection.connection.driver_connection
+        driver.execute("PRAGMA foreign_keys=OFF")
+        try:
+            with connection.begin():
+                yield connection
+                broken = connection.exec_driver_sql("PRAGMA foreign_key_check").all()
+                if broken:
+                    raise RuntimeError(f"The migration broke foreign keys: {broken[:10]}")
+        finally:
+            driver.execute("PRAGMA foreign_keys=ON")

@@ -11,7 +11,7 @@ import os
 
 from alembic import context
 
-from graph.db import DEFAULT_DATABASE_URL, make_engine
+from graph.db import DEFAULT_DATABASE_URL, make_engine, schema_change
 from graph.models import Base
 
 config = context.config
@@ -51,9 +51,8 @@ def run_migrations_online() -> None:
         return
     engine = make_engine(_url())
     try:
-        with engine.connect() as connection:
+        with schema_change(engine) as connection:
             _run(connection)
-            connection.commit()
     finally:
         engine.dispose()
 

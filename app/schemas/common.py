@@ -18,11 +18,14 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from graph.names import normal_name
+
 __all__ = [
     "Schema",
     "ReadSchema",
     "UpdateSchema",
     "Name",
+    "MAX_NAME_LENGTH",
     "Text",
     "Id",
     "JSONObject",
@@ -32,6 +35,7 @@ __all__ = [
     "MAX_JSON_BYTES",
 ]
 
+MAX_NAME_LENGTH = 128
 #: Ids are 32-bit on every backend.
 MAX_ID = 2**31 - 1
 MAX_JSON_BYTES = 256 * 1024
@@ -51,10 +55,25 @@ def _no_nul(value: str) -> str:
     return value
 
 
+def _nfc(value: str) -> str:
+    value = normal_name(value)
+    # A few characters grow under NFC (their composed forms are excluded); names are
+    # stored in 128 characters on every backend.
+    if len(value) > MAX_NAME_LENGTH:
+        raise PydanticCustomError(
+            "string_too_long", "at most {max_length} characters in Unicode NFC",
+            {"max_length": MAX_NAME_LENGTH})
+    return value
+
+
+#: A name: stripped, printable, in Unicode NFC (``Cafe\u0301`` is stored as ``Café``).
+#: Names of property categories, environments, objects (in their environment),
+#: affordances and actors are unique, and found, regardless of case and normalisation.
 Name = Annotated[
     str,
-    StringConstraints(strip_whitespace=True, min_length=1, max_length=128),
+    StringConstraints(strip_whitespace=True, min_length=1, max_length=MAX_NAME_LENGTH),
     AfterValidator(_printable),
+    AfterValidator(_nfc),
 ]
 Text = Annotated[str, StringConstraints(max_length=10_000), AfterValidator(_no_nul)]
 Id = Annotated[int, Field(ge=1, le=MAX_ID)]

@@ -1,8 +1,8 @@
 """Loading the bundled data (``data/``) into the graph: idempotent, in one transaction.
 
-Loading creates what is missing and keeps what exists (matched by name, and by
-``external_id`` for demonstrations), so running it twice changes nothing and edits
-made through the API are never overwritten.
+Loading creates what is missing and keeps what exists (matched by name, in any case and
+normalisation as everywhere, and by ``external_id`` for demonstrations), so running it
+twice changes nothing and edits made through the API are never overwritten.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from app.schemas.objects import ObjectAttributes
 from app.services.evaluation import resolve_labels, stored_label
 from graph.errors import GraphError, InvalidReference
 from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
+from graph.names import name_key
 from graph.repositories import actions as action_repo
 from graph.repositories import agents as agent_repo
 from graph.repositories import environments as environment_repo
@@ -114,9 +115,9 @@ def _read(path: Path, model: type[F]) -> F:
 
 
 def _load_schema(session: Session, doc: _Schema, report: LoadReport) -> None:
-    existing = {c.name for c in schema_repo.list_categories(session)}
+    existing = {c.name_key for c in schema_repo.list_categories(session)}
     for position, category in enumerate(doc.categories):
-        if category.name in existing:
+        if name_key(category.name) in existing:
             report["property categories"]["kept"] += 1
             continue
         schema_repo.create_category(
@@ -132,7 +133,8 @@ def _exists(session: Session, model: type, **where: Any) -> bool:
 
 
 def _load_environment(session: Session, doc: _Environment, report: LoadReport) -> None:
-    environment = session.scalars(select(Environment).filter_by(name=doc.name)).one_or_none()
+    environment = session.scalars(
+        select(Environment).filter_by(name_key=name_key(doc.name))).one_or_none()
     if environment is None:
         environment = environment_repo.create_environment(
             session, name=doc.name, description=doc.description)
@@ -141,7 +143,7 @@ def _load_environment(session: Session, doc: _Environment, report: LoadReport) -
         report["environments"]["kept"] += 1
     index = schema_repo.load_schema_index(session)
     for i, obj in enumerate(doc.objects):
-        if _exists(session, Object, environment_id=environment.id, name=obj.name):
+        if _exists(session, Object, environment_id=environment.id, name_key=name_key(obj.name)):
             report["objects"]["kept"] += 1
             continue
         try:
@@ -159,14 +161,6 @@ def _load_demonstrations(session: Session, doc: _Demonstrations, report: LoadRep
     environment = get_node_by_name(session, Environment, doc.environment, field="environment")
     actor = get_node_by_name(session, Actor, doc.actor, field="actor")
 
-    def object_named(name: str, field: str) -> Object:
-        obj = session.scalars(
-            select(Object).filter_by(environment_id=environment.id, name=name)
-        ).one_or_none()
-        if obj is None:
-            raise InvalidReference(f"No object {name!r} in {doc.environment!r}.", field=field)
-        return obj
-
     for i, demo in enumerate(doc.demonstrations):
         if _exists(session, Action, external_id=demo.id):
             report["demonstrations"]["kept"] += 1
@@ -177,8 +171,9 @@ def _load_demonstrations(session: Session, doc: _Demonstrations, report: LoadRep
             affordance=get_node_by_name(session, Affordance, demo.affordance,
                                         field=f"{at}.affordance"),
             actor=actor,
-            tool=object_named(demo.tool, f"{at}.tool"),
-            affected=object_named(demo.affected, f"{at}.affected") if demo.affected else None,
+            tool=object_repo.object_by_name(session, environment, demo.tool, f"{at}.tool"),
+            affected=(object_repo.object_by_name(session, environment, demo.affected,
+                                                 f"{at}.affected") if demo.affected else None),
             environment=environment,
             source="demonstration",
             success=True,
@@ -190,7 +185,7 @@ def _load_demonstrations(session: Session, doc: _Demonstrations, report: LoadRep
 def _load_named(session: Session, model: type, items: list[Any], counts: Counter[str],
                 create: Callable[[Any], object]) -> None:
     for item in items:
-        if _exists(session, model, name=item.name):
+        if _exists(session, model, name_key=name_key(item.name)):
             counts["kept"] += 1
         else:
             create(item)

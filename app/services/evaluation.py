@@ -14,6 +14,7 @@ from app.services.beliefs import current_universe, load_all
 from graph.errors import GraphError, InvalidReference, NodeNotFound
 from graph.learning_store import object_codes
 from graph.models import Affordance, Environment, GroundTruth, Object
+from graph.names import name_key
 from graph.repositories.common import get_node_by_name
 
 __all__ = ["resolve_labels", "stored_label", "store_labels", "list_labels", "evaluate",
@@ -21,7 +22,8 @@ __all__ = ["resolve_labels", "stored_label", "store_labels", "list_labels", "eva
 
 
 def _objects(session: Session, environment: Environment) -> dict[str, Object]:
-    return {o.name: o for o in session.scalars(
+    """The objects of ``environment`` by name key."""
+    return {o.name_key: o for o in session.scalars(
         select(Object).where(Object.environment_id == environment.id))}
 
 
@@ -29,11 +31,11 @@ def resolve_labels(session: Session, environment: Environment, labels: Sequence[
     """(affordance, tool, affected, label) of each label, by names in ``environment``;
     raises on an unknown name, a role mismatch or a tool that is its own affected."""
     objects = _objects(session, environment)
-    affordances = {a.name: a for a in session.scalars(select(Affordance))}
+    affordances = {a.name_key: a for a in session.scalars(select(Affordance))}
     out = []
     for i, item in enumerate(labels):
         at = f"labels.{i}"
-        affordance = affordances.get(item.affordance)
+        affordance = affordances.get(name_key(item.affordance))
         if affordance is None:
             raise NodeNotFound(f"No affordance named {item.affordance!r}.", field=f"{at}.affordance")
         two = "affected" in affordance.roles
@@ -41,11 +43,11 @@ def resolve_labels(session: Session, environment: Environment, labels: Sequence[
             raise InvalidReference(f"{item.affordance!r} has roles {affordance.roles}.",
                                    field=f"{at}.affected")
         for field, name in (("tool", item.tool), ("affected", item.affected)):
-            if name is not None and name not in objects:
+            if name is not None and name_key(name) not in objects:
                 raise NodeNotFound(f"No object {name!r} in {environment.name!r}.",
                                    field=f"{at}.{field}")
-        tool = objects[item.tool]
-        affected = objects[item.affected] if item.affected else None
+        tool = objects[name_key(item.tool)]
+        affected = objects[name_key(item.affected)] if item.affected else None
         if affected is not None and affected.id == tool.id:
             raise InvalidReference("tool and affected must differ.", field=f"{at}.affected")
         out.append((affordance, tool, affected, item))

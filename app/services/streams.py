@@ -10,6 +10,7 @@ from app.schemas.learning import DemonstrationIn
 from app.services.learning import record_demonstrations
 from graph.errors import InvalidReference
 from graph.models import Environment, Object
+from graph.names import name_key
 from graph.repositories.common import get_node_by_name
 from learning.perception import Segment, read_csv, read_jsonl, segment, with_dimensions
 
@@ -28,13 +29,15 @@ def segment_stream(*, session: Session, environment: str, actor: str, text: str,
                    dry_run: bool) -> dict:
     """Segment the stream; unless ``dry_run``, record each perceived action (all or none)."""
     env = get_node_by_name(session, Environment, environment, field="environment")
-    objects = {o.name: o for o in session.scalars(select(Object)
-                                                  .where(Object.environment_id == env.id))}
+    by_key = {o.name_key: o for o in session.scalars(select(Object)
+                                                     .where(Object.environment_id == env.id))}
     stream = read_csv(text) if fmt == "csv" else read_jsonl(text.splitlines())
-    unknown = sorted(set(stream.objects()) - set(objects))
+    unknown = sorted(name for name in stream.objects() if name_key(name) not in by_key)
     if unknown:
         raise InvalidReference(f"the stream tracks objects not in {environment!r}: "
                                f"{', '.join(unknown)}", field=f"body.poses.{unknown[0]}")
+    # By the names the stream tracks, which may differ from the stored ones in case.
+    objects = {name: by_key[name_key(name)] for name in stream.objects()}
     dimensions = {name: o.attributes["dimensions_m"] for name, o in objects.items()
                   if isinstance((o.attributes or {}).get("dimensions_m"), list)}
     segments = segment(with_dimensions(stream, dimensions))

@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session
 
 from graph.errors import DuplicateNode, NodeInUse, NodeNotFound
 from graph.models import Base
+from graph.names import name_key
 
 __all__ = ["get_node", "get_node_by_name", "ensure_unique", "page", "ensure_unreferenced", "Page"]
 
@@ -32,8 +33,11 @@ def get_node(session: Session, model: type[T], node_id: int, *, field: str = "id
 
 
 def get_node_by_name(session: Session, model: type[T], name: str, *, field: str = "name") -> T:
-    """Load ``model`` by its unique ``name`` or raise :class:`NodeNotFound`."""
-    node = session.scalars(select(model).where(model.name == name)).one_or_none()  # type: ignore[attr-defined]
+    """Load ``model`` by its unique name, in any case and normalisation (``TOY`` finds
+    ``toy``), or raise :class:`NodeNotFound`."""
+    node = session.scalars(
+        select(model).where(model.name_key == name_key(name))  # type: ignore[attr-defined]
+    ).one_or_none()
     if node is None:
         raise NodeNotFound(f"No {_label(model)} named {name!r}.", field=field, name=name)
     return node
@@ -48,19 +52,23 @@ def ensure_unique(
     field: str = "name",
     scope: dict[str, Any] | None = None,
 ) -> None:
-    """Raise :class:`DuplicateNode` when another ``model`` row has this name (in ``scope``)."""
-    stmt = select(model.id).where(model.name == name)  # type: ignore[attr-defined]
+    """Raise :class:`DuplicateNode` when another ``model`` row (in ``scope``) has this name
+    or one that differs from it only in case or Unicode normalisation."""
+    stmt = select(model.id, model.name).where(  # type: ignore[attr-defined]
+        model.name_key == name_key(name))  # type: ignore[attr-defined]
     for column, value in (scope or {}).items():
         stmt = stmt.where(getattr(model, column) == value)
     if exclude_id is not None:
         stmt = stmt.where(model.id != exclude_id)  # type: ignore[attr-defined]
-    existing = session.scalars(stmt.limit(1)).first()
+    existing = session.execute(stmt.limit(1)).first()
     if existing is not None:
         where = "".join(f" with {column}={value}" for column, value in (scope or {}).items())
+        same = "" if existing.name == name else (
+            f" as {existing.name!r}; names are unique regardless of case and normalisation")
         raise DuplicateNode(
-            f"A {_label(model)} named {name!r}{where} already exists (id {existing}).",
+            f"A {_label(model)} named {name!r}{where} already exists (id {existing.id}){same}.",
             field=field,
-            existing_id=existing,
+            existing_id=existing.id,
         )
 
 

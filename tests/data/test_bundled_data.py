@@ -177,3 +177,21 @@ def test_a_recalibrated_file_replaces_calibrated_labels_and_keeps_a_users(client
     assert stored[key(calibrated)]["rate"] == calibrated["rate"]
     assert stored[key(users)]["source"] == "manual" and stored[key(users)]["rate"] is None
     assert stored[key(users)]["label"] == mine["label"]
+
+
+def test_loading_keeps_nodes_renamed_to_another_case(client, session):
+    """The load matches names as the API does, regardless of case: a node renamed from
+    ``toy`` to ``TOY`` is kept, not created again (which the unique keys would refuse)."""
+    renamed = {}
+    for path, name in (("/environments", "toy"), ("/affordances", "carry"), ("/actors", "pr2")):
+        node = client.get(path, params={"name": name}).json()["items"][0]
+        renamed[path] = client.patch(f"{path}/{node['id']}", json={"name": name.upper()}).json()
+    cube = client.get("/objects", params={"environment": "toy", "name": "Red Cube"}).json()
+    assert client.patch(f"/objects/{cube['items'][0]['id']}",
+                        json={"name": "RED CUBE"}).status_code == 200
+    before = _counts(session)
+    report = load_bundled_data(session=session, data_dir=DATA_DIR)
+    assert all(c["created"] == 0 for c in report.values())
+    assert _counts(session) == before
+    for path, node in renamed.items():
+        assert client.get(f"{path}/{node['id']}").json()["name"] == node["name"].upper()
