@@ -10,14 +10,18 @@ of 100 objects.
 
 Pools of a given size are salient super-sets (every subset of chosen salient values per
 category), since pools consistent with demonstrations over 8 categories hold at most
-2^8 models. Run: ``.venv/bin/python bench/learning_core.py``.
+2^8 models. Run: ``.venv/bin/python bench/learning_core.py [--quick]``; ``--quick`` times
+the two smaller pools, 10 and 100 candidates and smaller two-role pools with fewer repeats
+(a check that the bench runs, in seconds; not figures to quote).
 """
 
 from __future__ import annotations
 
+import argparse
 import gc
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from statistics import median
 
@@ -38,6 +42,28 @@ U = Universe(tuple(Category(c["name"], tuple(c["values"]), c["ordinal"])
 #: surface, shape) giving pools of 2^10, 2^13, 2^17 and 2^20 models.
 SALIENT = {1_024: (2, 2, 1, 1, 1, 1, 1, 1), 8_192: (2, 2, 2, 2, 2, 1, 1, 1),
            131_072: (2, 2, 3, 3, 2, 2, 2, 1), 1_048_576: (2, 2, 3, 3, 2, 3, 2, 3)}
+
+
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """What one run of the bench measures."""
+
+    pools: tuple[int, ...]  # keys of SALIENT
+    candidates: tuple[int, ...]
+    repeat: int  # runs per median
+    tool: tuple[int, ...]  # salient values per category of the two-role pools
+    affected: tuple[int, ...]
+    failures: tuple[int, ...]
+
+
+FULL = Sizes(pools=tuple(SALIENT), candidates=(10, 100, 1000), repeat=5,
+             tool=(2, 2, 2, 2, 2, 2, 1, 1), affected=(1, 1, 2, 2, 2, 2, 2, 2),
+             failures=(0, 3, 6, 10))
+QUICK = Sizes(pools=(1_024, 8_192), candidates=(10, 100), repeat=1,
+              tool=(2, 2, 2, 1, 1, 1, 1, 1), affected=(1, 1, 2, 2, 1, 1, 1, 1),
+              failures=(0, 3))
 
 
 def space_of(counts) -> "OptionSpace":  # noqa: F821
@@ -76,17 +102,19 @@ def random_objects(rng, n):
     return np.stack([rng.integers(0, k, n) for k in U.sizes], axis=1)
 
 
-def single_role() -> None:
+def single_role(sizes: Sizes) -> None:
+    repeat = sizes.repeat
     toy = json.loads((DATA / "environments" / "toy.json").read_text())["objects"]
     demos = [Demonstration("carry", U.encode(o["properties"])) for o in toy[:6]]
-    generate = timed(lambda: generate_beliefs(U, {"carry": ("tool",)}, demos), 5)
+    generate = timed(lambda: generate_beliefs(U, {"carry": ("tool",)}, demos), repeat)
     print(f"generate the toy carry pool from 6 demonstrations: {generate * 1e3:.2f} ms "
           f"({generate_space(U, np.stack([d.tool for d in demos]))[1]})")
-    print("\nSingle-role pools: median of 5 runs, milliseconds")
+    print(f"\nSingle-role pools: median of {repeat} run(s), milliseconds")
     print(f"{'models':>9} {'cands':>6} {'build':>7} {'select':>8} {'update':>8} {'vote':>8} "
           f"{'ideal':>7} {'B/model':>8} {'naive':>9} {'ratio':>6}")
-    for size, salient in SALIENT.items():
-        build = timed(lambda: RoleBelief(space_of(salient), 0.05), 3)
+    for size in sizes.pools:
+        salient = SALIENT[size]
+        build = timed(lambda: RoleBelief(space_of(salient), 0.05), min(3, repeat))
         space = space_of(salient)
         assert space.size == size
         single = RoleBelief(space, 0.05)
@@ -95,25 +123,27 @@ def single_role() -> None:
         rng = np.random.default_rng(size)
         for obj in random_objects(rng, 4):
             belief.update(obj, None, bool(rng.integers(2)))  # some evidence first
-        ideal = timed(lambda: ideal_experiment(belief), 5)
+        ideal = timed(lambda: ideal_experiment(belief), repeat)
         bytes_per_model = single.weights.nbytes / size
-        for n in (10, 100, 1000):
+        for n in sizes.candidates:
             objects = random_objects(rng, n)
             beliefs = {"carry": belief}
-            select = timed(lambda: select_experiments(beliefs, objects, 1))
-            vote = timed(lambda: certainty(belief, objects))
+            select = timed(lambda: select_experiments(beliefs, objects, 1), repeat)
+            vote = timed(lambda: certainty(belief, objects), repeat)
             copy = single.copy()
-            update = timed(lambda: copy.update(objects[0], True))
-            naive = timed(lambda: naive_votes(single, objects), 1 if size * n >= 1e8 else 3)
+            update = timed(lambda: copy.update(objects[0], True), repeat)
+            naive = timed(lambda: naive_votes(single, objects),
+                          1 if size * n >= 1e8 else min(3, repeat))
             assert np.allclose(naive_votes(single, objects[:5]), certainty(belief, objects[:5]))
             print(f"{size:>9} {n:>6} {build * 1e3:>7.1f} {select * 1e3:>8.2f} "
                   f"{update * 1e3:>8.2f} {vote * 1e3:>8.2f} {ideal * 1e3:>7.1f} "
                   f"{bytes_per_model:>8.1f} {naive * 1e3:>9.1f} {naive / select:>6.0f}")
 
 
-def two_role() -> None:
-    salient = (2, 2, 2, 2, 2, 2, 1, 1)  # 16,384 models per role
-    tool, affected = space_of(salient), space_of((1, 1, 2, 2, 2, 2, 2, 2))
+def two_role(sizes: Sizes) -> None:
+    repeat = min(3, sizes.repeat)
+    # FULL: 16,384 models per role.
+    tool, affected = space_of(sizes.tool), space_of(sizes.affected)
     relation = superset_space(U.relational(), [0b111] * len(U.relational().categories))
     pair = PairBelief.of(tool, affected, relation, 0.05)
     belief = AffordanceBelief("stack", ("tool", "affected"), U,
@@ -126,18 +156,18 @@ def two_role() -> None:
           f"{relation.size} relational models; 100 objects, 9,900 ordered pairs")
     print(f"{'failures':>8} {'groups t/a/r':>14} {'select ms':>10} {'update ms':>10} "
           f"{'B/model':>8}")
-    for failures in (0, 3, 6, 10):
+    for failures in sizes.failures:
         while len(belief.history) < failures:
             i, j = rng.choice(len(objects), 2, replace=False)
             belief.update(objects[i], objects[j], False)
         pair = belief.pair
-        select = timed(lambda: select_experiments(beliefs, objects, 1), 3)
+        select = timed(lambda: select_experiments(beliefs, objects, 1), repeat)
 
         def one_update():
             copy = pair.copy()
             copy.update(objects[0], objects[1], U.relate(objects[0], objects[1]), False)
 
-        update = timed(one_update, 3)
+        update = timed(one_update, repeat)
         groups = f"{pair.tool.n_groups}/{pair.affected.n_groups}/{pair.relation.n_groups}"
         per_model = (pair.tool.labels.nbytes + pair.affected.labels.nbytes
                      + pair.relation.labels.nbytes + pair.joint.nbytes) / (
@@ -146,20 +176,28 @@ def two_role() -> None:
               f"{per_model:>8.1f}")
 
 
-def toy_ideal_pair() -> None:
+def toy_ideal_pair(sizes: Sizes) -> None:
     toy = json.loads((DATA / "environments" / "toy.json").read_text())["objects"]
     codes = {o["name"]: U.encode(o["properties"]) for o in toy}
     demos = json.loads((DATA / "demonstrations" / "toy.json").read_text())["demonstrations"]
     pairs = [Demonstration(d["affordance"], codes[d["tool"]], codes[d["affected"]])
              for d in demos if d["affordance"] == "stack"]
     belief = generate_beliefs(U, {"stack": ("tool", "affected")}, pairs)["stack"]
-    t = timed(lambda: ideal_experiment(belief), 3)
+    t = timed(lambda: ideal_experiment(belief), min(3, sizes.repeat))
     sizes = {s.role: s.size for s in belief.summaries()}
     print(f"\nideal stack pair over all {int(np.prod(U.sizes)):,}^2 combinations, toy pools "
           f"{sizes}: {t * 1e3:.0f} ms")
 
 
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="smaller pools, fewer candidates and repeats (seconds)")
+    sizes = QUICK if parser.parse_args(argv).quick else FULL
+    single_role(sizes)
+    two_role(sizes)
+    toy_ideal_pair(sizes)
+
+
 if __name__ == "__main__":
-    single_role()
-    two_role()
-    toy_ideal_pair()
+    main()

@@ -6,12 +6,15 @@
 3. POST /predictions for 100 ad-hoc objects with 50 concurrent readers: p50/p99, for
    bodies that are all different (each computed) and all the same (answered from cache).
 
-Run: ``.venv/bin/python bench/service.py`` (PostgreSQL from AKG_TEST_POSTGRES_URL, default
-the local server; skipped if it does not answer).
+Run: ``.venv/bin/python bench/service.py [--quick]`` (PostgreSQL from AKG_TEST_POSTGRES_URL,
+default the local server; skipped if it does not answer). ``--quick`` stores a 131,072-model
+pool, posts 40 outcomes to the 1,024-model pool and loads predictions for 3 s: a check that
+the bench runs, not figures to quote.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
@@ -22,6 +25,7 @@ import threading
 import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx2 as httpx
@@ -45,8 +49,23 @@ from tests.backends import fresh_database, postgres_unavailable  # noqa: E402
 
 SALIENT = {1_024: (2, 2, 1, 1, 1, 1, 1, 1), 131_072: (2, 2, 3, 3, 2, 2, 2, 1),
            1_048_576: (2, 2, 3, 3, 2, 3, 2, 3)}
-OUTCOMES = 160
 ROBOTS = 8
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """What one run of the bench measures."""
+
+    stored_pool: int  # models of the pool stored and loaded (a key of SALIENT)
+    outcome_pools: tuple[int, ...]  # carry pools outcomes are posted to
+    outcomes: int
+    bodies: int  # distinct prediction bodies
+    seconds: int  # of each prediction load
+
+
+FULL = Sizes(stored_pool=1_048_576, outcome_pools=(1_024, 131_072), outcomes=160,
+             bodies=3000, seconds=10)
+QUICK = Sizes(stored_pool=131_072, outcome_pools=(1_024,), outcomes=40, bodies=200, seconds=3)
 
 
 def install_carry_pool(engine, size: int) -> tuple[float, float]:
@@ -76,7 +95,7 @@ def percentiles(samples: list[float]) -> str:
     return f"p50 {np.percentile(a, 50):6.1f} ms  p99 {np.percentile(a, 99):6.1f} ms"
 
 
-def robots(bases: list[str]) -> tuple[float, list[float]]:
+def robots(bases: list[str], outcomes: int) -> tuple[float, list[float]]:
     lock = threading.Lock()
     latencies: list[float] = []
 
@@ -85,13 +104,13 @@ def robots(bases: list[str]) -> tuple[float, list[float]]:
         with httpx.Client(base_url=bases[i % len(bases)], timeout=60) as http:
             while True:
                 with lock:
-                    if len(latencies) >= OUTCOMES:
+                    if len(latencies) >= outcomes:
                         return
                 http.post("/experiments/select", json={"environment": "toy", "k": 1,
                                                         "strategy": "random", "seed": i,
                                                         "affordances": ["carry"]})
-                claimed = http.get("/experiments/next", params={"actor": name})
-                if claimed.status_code != 200:
+                claimed = http.post("/experiments/next", json={"actor": name})
+                if claimed.status_code != 200:  # 204: another robot took it
                     continue
                 e = claimed.json()
                 start = time.perf_counter()
@@ -202,40 +221,50 @@ def _thread_readers(base: str, bodies: list[bytes]) -> str:
     return f"{percentiles(latencies)}  {rate:.0f} requests/s (Python threads; install wrk)"
 
 
-def bench(backend: str) -> None:
+def bench(backend: str, sizes: Sizes) -> None:
     with tempfile.TemporaryDirectory() as folder, \
             fresh_database(backend, Path(folder)) as (engine, _):
         upgrade(engine)
         with sessionmaker(bind=engine)() as session:
             load_bundled_data(session=session, data_dir=ROOT / "data")
-        stored, loaded = install_carry_pool(engine, 1_048_576)
-        print(f"[{backend}] 1,048,576-model pool: store {stored:.2f} s, load {loaded * 1e3:.0f} ms")
+        stored, loaded = install_carry_pool(engine, sizes.stored_pool)
+        print(f"[{backend}] {sizes.stored_pool:,}-model pool: store {stored:.2f} s, "
+              f"load {loaded * 1e3:.0f} ms")
         url = child_url(engine)
         with servers(url, count=2) as bases:
             with httpx.Client(base_url=bases[0], timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
                 for i in range(ROBOTS):
                     http.post("/actors", json={"name": f"robot-{i}", "kind": "robot"})
-            for size in (1_024, 131_072):
+            for size in sizes.outcome_pools:
                 install_carry_pool(engine, size)
-                seconds, latencies = robots(bases)
+                seconds, latencies = robots(bases, sizes.outcomes)
                 print(f"[{backend}] outcomes, carry pool {size:>7,} models, {ROBOTS} robots, "
                       f"2 servers: {len(latencies) / seconds:6.1f} outcomes/s  "
                       f"{percentiles(latencies)}")
             with httpx.Client(base_url=bases[0], timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
         with servers(url, count=1, workers=2) as [base]:
-            distinct = prediction_bodies(base, 3000)
+            distinct = prediction_bodies(base, sizes.bodies)
             for bodies, label in ((distinct[:1], "all the same"), (distinct, "all different")):
                 time.sleep(3)  # let the server finish what an earlier load left queued
                 print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, "
-                      f"requests {label}, 1 server x 2 workers: {readers(base, bodies)}")
+                      f"requests {label}, 1 server x 2 workers: "
+                      f"{readers(base, bodies, sizes.seconds)}")
 
 
-if __name__ == "__main__":
-    bench("sqlite")
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="a smaller pool, fewer outcomes, shorter loads")
+    sizes = QUICK if parser.parse_args(argv).quick else FULL
+    bench("sqlite", sizes)
     reason = postgres_unavailable()
     if reason:
         print(f"[postgresql] skipped: {reason}")
     else:
-        bench("postgresql")
+        bench("postgresql", sizes)
+
+
+if __name__ == "__main__":
+    main()

@@ -10,7 +10,9 @@
 4. With ``--compare-models``: item 1 for the full PR2 model (every joint held by a motor)
    and for the model with the unused joints fixed, side by side, with their ratio.
 
-Run: ``.venv/bin/python bench/sim.py [--pairs N] [--compare-models] [--calibrate ENV ...]``.
+Run: ``.venv/bin/python bench/sim.py [--quick] [--pairs N] [--compare-models]
+[--calibrate ENV ...]``. ``--quick`` attempts three objects and two pairs and stops the run
+after 5 experiments: a check that the bench runs, not figures to quote.
 """
 
 from __future__ import annotations
@@ -40,9 +42,10 @@ def bodies(environment: str):
     return bodies_of(json.loads(path.read_text())["objects"])
 
 
-def per_affordance(pairs: int, label: str = "") -> dict[str, float]:
-    """Median wall seconds per experiment, by affordance (and prints the figures)."""
-    specs = list(bodies("toy").values())
+def per_affordance(pairs: int, label: str = "", objects: int | None = None) -> dict[str, float]:
+    """Median wall seconds per experiment, by affordance (and prints the figures); the
+    first ``objects`` of toy's objects, or all."""
+    specs = list(bodies("toy").values())[:objects]
     rng = np.random.default_rng(0)
     ordered = list(itertools.permutations(specs, 2))
     sample = [ordered[i] for i in rng.choice(len(ordered), size=min(pairs, len(ordered)),
@@ -67,7 +70,7 @@ def per_affordance(pairs: int, label: str = "") -> dict[str, float]:
     return medians
 
 
-def compare_models(pairs: int) -> None:
+def compare_models(pairs: int, objects: int | None = None) -> None:
     """Before/after in one run: the full PR2 model (every joint held by a motor) against
     the model with the joints an experiment does not move fixed (``sim.robot.LOCKED``)."""
     import sim.robot
@@ -75,13 +78,13 @@ def compare_models(pairs: int) -> None:
     results = {}
     for locked in (False, True):
         sim.robot.LOCKED = locked
-        results[locked] = per_affordance(pairs, "locked " if locked else "full   ")
+        results[locked] = per_affordance(pairs, "locked " if locked else "full   ", objects)
     for affordance, full in results[False].items():
         print(f"{affordance:>6}: full model {full:.2f} s, locked {results[True][affordance]:.2f} s"
               f" per experiment ({full / results[True][affordance]:.1f}x)")
 
 
-def learning_run() -> None:
+def learning_run(max_experiments: int = 200) -> None:
     from sqlalchemy.orm import sessionmaker
 
     from app.migrate import upgrade
@@ -97,7 +100,7 @@ def learning_run() -> None:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             start = time.perf_counter()
             run = http.post("/runs", json={"environment": "toy", "executor": "sim",
-                                           "max_experiments": 200}).json()
+                                           "max_experiments": max_experiments}).json()
             while run["status"] in ("queued", "running"):
                 time.sleep(0.5)
                 run = http.get(f"/runs/{run['id']}").json()
@@ -119,16 +122,25 @@ def calibration(environments: list[str]) -> None:
               f"{seconds:.0f} s with 2 processes ({sum(x['label'] for x in labels)} afford)")
 
 
-if __name__ == "__main__":
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--pairs", type=int, default=12, help="ordered pairs for stack/insert")
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="3 objects, 2 pairs, a run of 5 experiments")
+    parser.add_argument("--pairs", type=int, default=None,
+                        help="ordered pairs for stack/insert (default 12, quick 2)")
     parser.add_argument("--calibrate", nargs="*", default=[], metavar="ENV")
     parser.add_argument("--compare-models", action="store_true",
                         help="also time the full PR2 model against the locked one")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
+    pairs = args.pairs if args.pairs is not None else (2 if args.quick else 12)
+    objects = 3 if args.quick else None
     if args.compare_models:
-        compare_models(args.pairs)
+        compare_models(pairs, objects)
     else:
-        per_affordance(args.pairs)
-    learning_run()
+        per_affordance(pairs, objects=objects)
+    learning_run(5 if args.quick else 200)
     calibration(args.calibrate)
+
+
+if __name__ == "__main__":
+    main()
