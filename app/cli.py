@@ -17,6 +17,23 @@ cli = typer.Typer(help="akg: the causal affordance knowledge graph.", no_args_is
                   add_completion=False)
 
 
+#: Loggers that report every request at INFO: the HTTP commands' client.
+_HTTP_LOGGERS = ("httpx2", "httpcore2")
+
+
+@cli.callback()
+def _options(
+    verbose: Annotated[bool, typer.Option(
+        "--verbose", help="Log every HTTP request the client commands make (as "
+                          "AKG_LOG_LEVEL=debug does).")] = False,
+) -> None:
+    """akg: the causal affordance knowledge graph."""
+    # The HTTP client logs each request at INFO; that line would follow every table.
+    quiet = not verbose and get_settings().log_level != "debug"
+    for name in _HTTP_LOGGERS:
+        logging.getLogger(name).setLevel(logging.WARNING if quiet else logging.NOTSET)
+
+
 def _engine():
     from graph.db import make_engine
 

@@ -103,7 +103,9 @@ def register(cli: typer.Typer) -> None:
     @cli.command("select")
     def select_(
         environment: Annotated[str, typer.Option()], strategy: str = "info_gain",
-        mode: str = "available", k: int = 1, seed: int = 0,
+        mode: str = "available",
+        k: Annotated[int, typer.Option("--k", "-k", help="Experiments to propose.")] = 1,
+        seed: int = 0,
         url: URL = DEFAULT_URL, as_json: AS_JSON = False,
     ) -> None:
         """Propose the experiments that would teach most."""

@@ -1,0 +1,144 @@
+"""Every ``akg`` command line the README shows parses and runs, and the client commands keep
+the terminal free of per-request log lines."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+
+import pytest
+from sqlalchemy.orm import sessionmaker
+from typer.testing import CliRunner
+
+import app.cli
+import app.cli_http
+from app.cli import cli
+from app.config import PROJECT_ROOT, Settings
+from app.migrate import upgrade
+from app.services.bundled_data import load_bundled_data
+from graph.db import make_engine
+from tests.app.servers import AKG, servers
+from tests.conftest import DATA_DIR
+
+README = PROJECT_ROOT / "README.md"
+
+
+def readme_command_lines() -> list[str]:
+    """The ``akg ...`` lines of the README's code blocks, comments dropped; an optional
+    part shown in brackets is kept, without its brackets."""
+    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", README.read_text(), flags=re.M | re.S)
+    lines = []
+    for block in blocks:
+        for line in block.splitlines():
+            line = line.split("#", 1)[0].strip()
+            if line.startswith("akg "):
+                lines.append(line.replace("[", "").replace("]", ""))
+    return lines
+
+
+def test_the_readme_shows_the_commands_this_test_runs():
+    commands = [shlex.split(line)[1] for line in readme_command_lines()]
+    assert {"migrate", "load-data", "serve", "select", "claim", "outcome", "predict",
+            "run"} <= set(commands)
+    assert "akg select --environment toy -k 3" in readme_command_lines()
+
+
+class _Service:
+    """Stands in for the running service at the outer HTTP boundary (``cli_http._call``):
+    the commands' options are parsed and their bodies built for real; the service answers
+    canned values shaped as the API's."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, str, dict]] = []
+
+    def __call__(self, url, method, path, *, retries=0, **kwargs):
+        self.calls.append((method, path, kwargs))
+        if path == "/runs":
+            return {"id": 1}
+        if path.startswith("/runs/"):
+            return {"id": 1, "status": "done", "experiments_done": 0, "last_gain": None,
+                    "result": {"reason": "stopping rule", "pools": []}}
+        if path == "/predictions":
+            return {"threshold": 0.33, "affordances": []}
+        if path.endswith("/outcome") or path == "/hypotheses/generate":
+            return {"pools": []}
+        if path == "/experiments/select":
+            return []
+        return None  # /experiments/next with no open experiment
+
+
+@pytest.fixture
+def offline(monkeypatch, tmp_path):
+    """Local commands on a scratch SQLite database and a scratch copy of data/ (calibrate
+    writes into it); the simulator's long runs (performing demonstrations, measuring ground
+    truth: minutes) and uvicorn's serve loop replaced by recorders, so that their option
+    parsing and set-up run for real."""
+    data = tmp_path / "data"
+    shutil.copytree(DATA_DIR, data, ignore=shutil.ignore_patterns("streams"))
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'akg.db'}", data_dir=data)
+    monkeypatch.setattr(app.cli, "get_settings", lambda: settings)
+    service = _Service()
+    monkeypatch.setattr(app.cli_http, "_call", service)
+    ran: dict[str, dict] = {}
+    monkeypatch.setattr("uvicorn.run", lambda *a, **kw: ran.setdefault("serve", kw))
+    monkeypatch.setattr("sim.demonstrator.demonstrate",
+                        lambda bodies, demos, folder, seed: ran.setdefault("demonstrate", {
+                            "demonstrations": len(demos)}) and [])
+    monkeypatch.setattr("sim.calibration.calibrate",
+                        lambda bodies, **kw: ran.setdefault("calibrate", kw) and [])
+    return service, ran, data
+
+
+def test_every_readme_command_line_runs(offline):
+    service, ran, data = offline
+    runner = CliRunner()
+    for line in readme_command_lines():
+        result = runner.invoke(cli, shlex.split(line)[1:], catch_exceptions=False)
+        assert result.exit_code == 0, f"{line!r} exited {result.exit_code}:\n{result.output}"
+    assert ran["serve"]["host"] and ran["serve"]["port"]
+    assert ran["demonstrate"]["demonstrations"] > 0
+    assert ran["calibrate"]["trials"] == 3 and ran["calibrate"]["workers"] == 2
+    assert (data / "ground_truth" / "toy.json").exists()
+    bodies = {path: kw.get("json") for _, path, kw in service.calls}
+    assert bodies["/experiments/select"]["k"] == 3
+    assert bodies["/experiments/1/outcome"] == {"actor": "pr2", "success": False}
+    assert bodies["/predictions"]["environment"] == "breakfast"
+    assert bodies["/runs"]["environment"] == "toy"
+
+
+def test_k_has_a_short_and_a_long_form(offline):
+    service, _, _ = offline
+    runner = CliRunner()
+    for flag in ("-k", "--k"):
+        result = runner.invoke(cli, ["select", "--environment", "toy", flag, "2"])
+        assert result.exit_code == 0, result.output
+    assert [kw["json"]["k"] for _, _, kw in service.calls] == [2, 2]
+
+
+def test_client_commands_log_requests_only_when_asked(tmp_path):
+    """A real server and the console script: by default the table is the whole output;
+    ``--verbose`` or AKG_LOG_LEVEL=debug shows httpx2's line per request."""
+    url = f"sqlite:///{tmp_path / 'akg.db'}"
+    engine = make_engine(url)
+    upgrade(engine)
+    with sessionmaker(bind=engine)() as session:
+        load_bundled_data(session=session, data_dir=DATA_DIR)
+    engine.dispose()
+    env = {k: v for k, v in os.environ.items() if k not in ("AKG_LOG_LEVEL", "AKG_URL")}
+
+    def akg(*args: str, **extra: str) -> str:
+        result = subprocess.run([AKG, *args], env={**env, **extra}, capture_output=True,
+                                text=True, timeout=60, check=False, cwd=tmp_path)
+        assert result.returncode == 0, result.stdout + result.stderr
+        return result.stdout + result.stderr
+
+    with servers(url, count=1) as [base]:
+        quiet = akg("generate", "--affordance", "carry", "--url", base)
+        assert "consistent" in quiet and "HTTP Request" not in quiet
+        assert "HTTP Request: POST" in akg("--verbose", "generate", "--affordance", "carry",
+                                           "--url", base)
+        assert "HTTP Request: POST" in akg("generate", "--affordance", "carry", "--url", base,
+                                           AKG_LOG_LEVEL="debug")
