@@ -13,6 +13,7 @@ import logging
 import os
 import sys
 import time
+from collections.abc import Callable
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -20,15 +21,17 @@ from sqlalchemy.orm import Session
 from app.config import get_settings
 from app.schemas.experiments import OutcomeIn, SelectIn
 from app.services import experiments as experiment_service
-from app.services.beliefs import load_all
+from app.services.beliefs import current_universe, load_all
 from app.services.evaluation import labels_by_id
 from app.services.runs import HOST
 from graph.db import make_engine, make_sessionmaker
-from graph.models import Experiment, Object, Run
-from graph.repositories.objects import properties_of
+from graph.learning_store import object_codes
+from graph.models import Experiment, Run
 from graph.repositories.events import emit
+from graph.repositories.objects import objects_of, properties_of
 from graph.types import utcnow
-from learning.executors import TableExecutor
+from learning.executors import EXECUTORS, Executor, TableExecutor
+from learning.stopping import StopDecision, should_stop
 
 log = logging.getLogger("akg.worker")
 LEASE_SECONDS = 300.0
@@ -53,15 +56,37 @@ def _finish(session: Session, run: Run, status: str, reason: str, error: str | N
     session.commit()
 
 
-def _executor(session: Session, run: Run):
-    if run.executor == "sim":
-        from sim.bodies import spec_of  # the simulator is loaded only by runs that use it
-        from sim.executor import SimExecutor
-
-        objects = session.scalars(select(Object).where(Object.environment_id == run.environment_id))
-        return SimExecutor({o.id: spec_of(o.name, properties_of(o), o.attributes or {})
-                            for o in objects}, run.noise, run.seed)
+def _table_executor(session: Session, run: Run):
     return TableExecutor(labels_by_id(session, run.environment), run.noise, run.seed)
+
+
+def _sim_executor(session: Session, run: Run):
+    from sim.bodies import spec_of  # the simulator is loaded only by runs that use it
+    from sim.executor import SimExecutor
+
+    objects = session.scalars(objects_of(run.environment)).all()
+    return SimExecutor({o.id: spec_of(o.name, properties_of(o), o.attributes or {})
+                        for o in objects}, run.noise, run.seed)
+
+
+#: How each executor of ``learning.executors.EXECUTORS`` is built for a run.
+EXECUTOR_FACTORIES: dict[str, Callable[[Session, Run], Executor]] = {
+    "table": _table_executor, "sim": _sim_executor}
+assert set(EXECUTOR_FACTORIES) == set(EXECUTORS)
+
+
+def _executor(session: Session, run: Run) -> Executor:
+    return EXECUTOR_FACTORIES[run.executor](session, run)
+
+
+def _stop(session: Session, run: Run) -> StopDecision:
+    """The stopping rule of the learning core, whatever the strategy: a random or linear
+    run stops when no experiment could teach ``min_gain`` bits, not when its own pick
+    happens to teach little (the strategies are compared on the same rule)."""
+    beliefs = {name: item.belief for name, item in load_all(session).items()}
+    objects = session.scalars(objects_of(run.environment)).all()
+    codes = object_codes(current_universe(session), objects)
+    return should_stop(beliefs, codes, run.min_gain)
 
 
 def execute_run(sessions, run_id: int) -> str:
@@ -86,14 +111,18 @@ def execute_run(sessions, run_id: int) -> str:
             if run.experiments_done >= run.max_experiments:
                 _finish(session, run, "done", "max experiments")
                 return "done"
+            decision = _stop(session, run)
+            if decision.stop:
+                run.last_gain = decision.best_gain
+                _finish(session, run, "done", f"stopping rule: {decision.reason}")
+                return "done"
             chosen = experiment_service.select_experiments(
                 session=session, run_id=run.id,
                 data=SelectIn(environment=run.environment.name, strategy=run.strategy, k=1,
                               seed=run.seed + run.experiments_done))
-            if not chosen or chosen[0].gain < run.min_gain:
+            if not chosen:
                 run = session.get(Run, run_id)
-                run.last_gain = chosen[0].gain if chosen else None
-                _finish(session, run, "done", "stopping rule: best gain below min_gain")
+                _finish(session, run, "done", "stopping rule: the strategy proposes nothing")
                 return "done"
             experiment = chosen[0]
             actor = session.get(Run, run_id).actor.name

@@ -266,6 +266,10 @@ class Action(Base):
     recorded_at: Mapped[datetime] = mapped_column(default=utcnow)
     #: Measured effects (displacements, final poses, contact facts), free-form.
     effects: Mapped[dict[str, Any]] = mapped_column(default=dict)
+    #: The property values the objects had when the action was observed, by role:
+    #: ``{"tool": {category: value}, "affected": {...} | null}``. Evidence is replayed
+    #: with these, so editing an object later changes only future predictions.
+    observed: Mapped[dict[str, Any]] = mapped_column(default=dict)
 
     affordance: Mapped[Affordance] = relationship(lazy="joined")
     actor: Mapped[Actor] = relationship(lazy="joined")

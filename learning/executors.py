@@ -15,7 +15,13 @@ import numpy as np
 
 from learning.errors import InvalidParameter, LearningError
 
-__all__ = ["Execution", "Executor", "TableExecutor", "MissingGroundTruth"]
+__all__ = ["Execution", "Executor", "TableExecutor", "MissingGroundTruth", "MAX_POSE_NOISE",
+           "EXECUTORS"]
+
+#: The largest pose noise (metres of start-pose perturbation) a simulated executor takes.
+MAX_POSE_NOISE = 0.05
+#: The executors a learning run can use: stored ground truth, or the simulated PR2.
+EXECUTORS = ("table", "sim")
 
 #: (affordance, tool key, affected key or None)
 Case = tuple[str, Any, Any]

@@ -14,6 +14,7 @@ import numpy as np
 from learning.contraction import marginals
 from learning.generation import check_threshold
 from learning.pools import AffordanceBelief
+from learning.voting import DEFAULT_THRESHOLD
 
 __all__ = [
     "Reason",
@@ -52,7 +53,7 @@ def explain(
     codes: np.ndarray,
     *,
     role: str = "tool",
-    threshold: float = 0.33,
+    threshold: float = DEFAULT_THRESHOLD,
     top: int = 3,
 ) -> Explanation:
     """Why ``role``'s pool of ``belief`` accepts or rejects the object (or relation) ``codes``."""
@@ -69,7 +70,7 @@ def explain_many(
     objects: np.ndarray,
     *,
     role: str = "tool",
-    threshold: float = 0.33,
+    threshold: float = DEFAULT_THRESHOLD,
     top: int = 3,
 ) -> list[Explanation]:
     """:func:`explain` for many objects at once: the posterior's per-category marginals are
@@ -100,7 +101,7 @@ def explain_texts(
     certainty: np.ndarray,
     *,
     role: str = "tool",
-    threshold: float = 0.33,
+    threshold: float = DEFAULT_THRESHOLD,
     top: int = 3,
 ) -> list[str]:
     """The ``text`` of :func:`explain_many` alone, for objects whose ``certainty`` (their
@@ -209,7 +210,7 @@ def explain_pair(
     tool: np.ndarray,
     affected: np.ndarray,
     *,
-    threshold: float = 0.33,
+    threshold: float = DEFAULT_THRESHOLD,
     top: int = 3,
 ) -> PairExplanation:
     """Explain a two-role experiment: the joint certainty, and per pool (tool, affected,

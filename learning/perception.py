@@ -54,6 +54,8 @@ __all__ = [
 ]
 
 ACTIONS = ("carry", "place", "stack", "insert")
+#: The affordances acting on one object (the others take a tool and an affected object).
+SINGLE_OBJECT_ACTIONS = ACTIONS[:2]
 
 
 class StreamError(LearningError):

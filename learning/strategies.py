@@ -11,7 +11,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -23,7 +23,8 @@ from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
 from learning.selection import RankedExperiment, candidate_table, select_experiments
 
-__all__ = ["Strategy", "InfoGain", "RandomStrategy", "Linear", "make_strategy", "STRATEGIES"]
+__all__ = ["Strategy", "InfoGain", "RandomStrategy", "Linear", "make_strategy", "STRATEGIES",
+           "REGISTRY"]
 
 
 class Strategy(Protocol):
@@ -130,15 +131,19 @@ class Linear:
         return []
 
 
-STRATEGIES = ("info_gain", "random", "linear")
+#: Each strategy by name, built from a seed (only ``random`` uses it). A new strategy
+#: registers itself here; the service's schemas take their choices from this.
+REGISTRY: dict[str, Callable[[int], Strategy]] = {
+    "info_gain": lambda seed: InfoGain(),
+    "random": lambda seed: RandomStrategy(seed),
+    "linear": lambda seed: Linear(),
+}
+STRATEGIES = tuple(REGISTRY)
 
 
 def make_strategy(name: str, *, seed: int = 0) -> Strategy:
-    if name == "info_gain":
-        return InfoGain()
-    if name == "random":
-        return RandomStrategy(seed)
-    if name == "linear":
-        return Linear()
-    raise InvalidParameter(f"strategy must be one of {', '.join(STRATEGIES)}, not {name!r}",
-                           field="strategy")
+    factory = REGISTRY.get(name)
+    if factory is None:
+        raise InvalidParameter(f"strategy must be one of {', '.join(STRATEGIES)}, not {name!r}",
+                               field="strategy")
+    return factory(seed)

@@ -13,11 +13,12 @@ import multiprocessing
 from collections.abc import Callable, Mapping, Sequence
 
 from sim.bodies import BodySpec
+from learning.perception import SINGLE_OBJECT_ACTIONS
 from sim.primitives import attempt
 
 __all__ = ["cases_of", "run_case", "calibrate", "SINGLE", "PAIRED"]
 
-SINGLE = ("carry", "place")
+SINGLE = SINGLE_OBJECT_ACTIONS
 PAIRED = ("stack", "insert")
 
 Case = tuple[str, str, str | None]

@@ -14,13 +14,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from learning.errors import InvalidParameter
-from learning.executors import Execution, MissingGroundTruth
+from learning.executors import MAX_POSE_NOISE, Execution, MissingGroundTruth
 from sim.bodies import BodySpec
 from sim.primitives import attempt
 
 __all__ = ["SimExecutor", "MAX_POSE_NOISE"]
 
-MAX_POSE_NOISE = 0.05
 
 
 @dataclass

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as pb
 
-from learning.perception import Segment, Stream, Thresholds, segment
+from learning.perception import ACTIONS, SINGLE_OBJECT_ACTIONS, Segment, Stream, Thresholds, segment
 from sim.bodies import BodySpec
 from sim.robot import DOWN
 from sim.scene import TABLE_TOP, Scene
@@ -42,7 +42,7 @@ PLACE_TOLERANCE = 0.05
 LIFT = 0.15
 #: How far the held object's bottom clears the tallest object on the way to the target (m).
 CLEARANCE = 0.04
-AFFORDANCES = ("carry", "place", "stack", "insert")
+AFFORDANCES = ACTIONS
 PERCEPTION = Thresholds()
 
 
@@ -115,7 +115,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
     """
     if affordance not in AFFORDANCES:
         raise ValueError(f"unknown affordance {affordance!r}")
-    if (affected is None) != (affordance in ("carry", "place")):
+    if (affected is None) != (affordance in SINGLE_OBJECT_ACTIONS):
         raise ValueError(f"{affordance} takes {'no' if affected is None else 'an'} affected object")
     started = time.perf_counter()
     with Scene(seed=seed) as scene:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from app.schemas.common import Name, ReadSchema, Schema
+from learning.voting import DEFAULT_THRESHOLD
 
 __all__ = ["LabelIn", "GroundTruthIn", "LabelRead", "EvaluateIn", "AccuracyRead", "EvaluateRead"]
 
@@ -38,7 +39,7 @@ class LabelRead(ReadSchema):
 class EvaluateIn(Schema):
     environment: Name
     affordances: list[Name] | None = Field(None, min_length=1)
-    threshold: float = Field(0.33, gt=0, le=1, allow_inf_nan=False)
+    threshold: float = Field(DEFAULT_THRESHOLD, gt=0, le=1, allow_inf_nan=False)
     labels: list[LabelIn] | None = Field(
         None, min_length=1, description="Labels to score against; stored ground truth if left out.")
 

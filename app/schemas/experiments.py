@@ -8,10 +8,11 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.schemas.common import Id, JSONObject, Name, ReadSchema, Schema
+from learning.strategies import STRATEGIES
 
 __all__ = ["SelectIn", "ExperimentRead", "ClaimIn", "ClaimNextIn", "OutcomeIn", "OutcomeRead"]
 
-Strategy = Literal["info_gain", "random", "linear"]
+Strategy = Literal[STRATEGIES]  # type: ignore[valid-type]
 
 
 class SelectIn(Schema):

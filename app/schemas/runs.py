@@ -8,6 +8,8 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.schemas.common import Name, ReadSchema, Schema
+from learning.executors import EXECUTORS, MAX_POSE_NOISE
+from learning.strategies import STRATEGIES
 
 __all__ = ["RunIn", "RunRead"]
 
@@ -15,14 +17,15 @@ __all__ = ["RunIn", "RunRead"]
 class RunIn(Schema):
     environment: Name
     actor: Name = Field("pr2", description="The robot the run's experiments are recorded for.")
-    strategy: Literal["info_gain", "random", "linear"] = "info_gain"
-    executor: Literal["table", "sim"] = Field(
+    strategy: Literal[STRATEGIES] = "info_gain"  # type: ignore[valid-type]
+    executor: Literal[EXECUTORS] = Field(  # type: ignore[valid-type]
         "table", description="table: stored ground truth; sim: the simulated PR2.")
     max_experiments: int = Field(50, ge=1, le=100_000)
     min_gain: float = Field(0.01, ge=0, le=1, allow_inf_nan=False)
     noise: float = Field(0.0, ge=0, le=0.5, allow_inf_nan=False,
                          description="table: probability of flipping an outcome; sim: pose "
-                                     "noise of the objects' start positions in metres (≤ 0.05).")
+                                     "noise of the objects' start positions in metres "
+                                     f"(≤ {MAX_POSE_NOISE}).")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     pace_seconds: float = Field(0.0, ge=0, le=60, allow_inf_nan=False)
 

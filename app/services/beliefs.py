@@ -12,6 +12,7 @@ from sqlalchemy.orm import Session, defer
 from app.exceptions import NoHypotheses
 from graph.errors import NodeNotFound
 from graph.learning_store import check_universe, load_belief
+from graph.names import name_key
 from graph.models import Affordance, Belief, PropertyCategory, PropertyValue
 from learning.pools import AffordanceBelief
 from learning.universe import Category, Universe
@@ -126,14 +127,19 @@ def load_all(session: Session, names: list[str] | None = None, *,
                            .order_by(Affordance.name)).all()
     by_name = {r.affordance.name: r for r in rows}
     if names is not None:
+        by_key = {name_key(n): n for n in by_name}
+        chosen = {}
         for i, name in enumerate(names):
-            if name not in by_name:
-                exists = session.scalars(select(Affordance.id).where(Affordance.name == name)).first()
+            stored = by_key.get(name_key(name))
+            if stored is None:
+                exists = session.scalars(select(Affordance.id).where(
+                    Affordance.name_key == name_key(name))).first()
                 if exists is None:
                     raise NodeNotFound(f"No affordance named {name!r}.", field=f"affordances.{i}")
                 raise NoHypotheses(f"No hypotheses for {name!r} yet; POST /hypotheses/generate.",
                                    field=f"affordances.{i}")
-        by_name = {n: by_name[n] for n in names}
+            chosen[stored] = by_name[stored]
+        by_name = chosen
     if not by_name:
         raise NoHypotheses("No hypotheses yet; POST /hypotheses/generate first.",
                            field="affordances")

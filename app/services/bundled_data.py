@@ -21,6 +21,7 @@ from app.schemas.agents import ActorKind
 from app.schemas.evaluation import LabelIn
 from app.schemas.objects import ObjectAttributes
 from app.services.evaluation import resolve_labels, stored_label
+from app.services.evidence import evidence_changed
 from graph.errors import GraphError, InvalidReference
 from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
 from graph.names import name_key
@@ -264,6 +265,10 @@ def load_bundled_data(*, session: Session, data_dir: Path) -> LoadReport:
         "demonstrations", "ground truth")}
     try:
         _load_all(session, data_dir, report)
+        if report["demonstrations"]["created"]:
+            # Hypotheses already generated follow the new demonstrations.
+            evidence_changed(session=session,
+                             affordance_ids=session.scalars(select(Affordance.id)).all())
     except GraphError as error:
         session.rollback()
         raise BundledDataError(f"{data_dir}: {error.field or '-'}: {error.detail}") from error

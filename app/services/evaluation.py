@@ -16,6 +16,7 @@ from graph.learning_store import object_codes
 from graph.models import Affordance, Environment, GroundTruth, Object
 from graph.names import name_key
 from graph.repositories.common import get_node_by_name
+from graph.repositories.objects import objects_of
 
 __all__ = ["resolve_labels", "stored_label", "store_labels", "list_labels", "evaluate",
            "labels_by_id"]
@@ -24,7 +25,7 @@ __all__ = ["resolve_labels", "stored_label", "store_labels", "list_labels", "eva
 def _objects(session: Session, environment: Environment) -> dict[str, Object]:
     """The objects of ``environment`` by name key."""
     return {o.name_key: o for o in session.scalars(
-        select(Object).where(Object.environment_id == environment.id))}
+        objects_of(environment))}
 
 
 def resolve_labels(session: Session, environment: Environment, labels: Sequence[LabelIn]):
@@ -116,8 +117,7 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
         raise InvalidReference(f"No ground-truth labels for {environment.name!r}; give labels.",
                                field="labels")
     loaded = load_all(session, data.affordances)
-    objects = list(session.scalars(select(Object).where(Object.environment_id == environment.id)
-                                   .order_by(Object.id)))
+    objects = list(session.scalars(objects_of(environment)))
     index = {o.id: i for i, o in enumerate(objects)}
     codes = object_codes(current_universe(session), objects)
     by_affordance = defaultdict(list)

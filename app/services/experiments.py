@@ -30,6 +30,7 @@ from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node, get_node_by_name
 from graph.repositories.events import emit
 from graph.types import utcnow
+from graph.repositories.objects import objects_of
 from learning.selection import ideal_experiment
 from learning.strategies import make_strategy
 
@@ -64,7 +65,7 @@ def select_experiments(*, session: Session, data: SelectIn,
                 strategy="info_gain", mode="ideal", gain=r.gain, p_success=r.p_success,
                 informs=list(r.informs), belief_version=loaded[r.affordance].row.version))
     else:
-        objects = session.scalars(select_objects(environment)).all()
+        objects = session.scalars(objects_of(environment)).all()
         if not objects:
             raise InvalidReference(f"Environment {environment.name!r} has no objects.",
                                    field="environment")
@@ -88,10 +89,6 @@ def select_experiments(*, session: Session, data: SelectIn,
              p_success=experiment.p_success, run=run_id)
     session.commit()
     return [experiment_read(e) for e in created]
-
-
-def select_objects(environment: Environment):
-    return select(Object).where(Object.environment_id == environment.id).order_by(Object.id)
 
 
 def _open(now):

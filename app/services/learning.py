@@ -23,21 +23,14 @@ from app.services.beliefs import current_universe, load
 from app.services.evidence import evidence_changed, rebuild
 from graph.errors import GraphError, NodeNotFound
 from graph.evidence import evidence_of
-from graph.models import Actor, Affordance, Belief, Environment, Model, Object, Pool, PoolHistory
+from graph.models import Actor, Affordance, Belief, Environment, Model, Pool, PoolHistory
 from graph.repositories import actions as action_repo
 from graph.repositories.common import get_node_by_name
+from graph.repositories.objects import object_by_name
 from learning.pools import generate_beliefs
 
 __all__ = ["record_demonstrations", "generate", "list_pools", "list_models", "pool_history",
            "pool_read"]
-
-
-def _object(session: Session, environment: Environment, name: str, field: str) -> Object:
-    obj = session.scalars(select(Object).where(Object.environment_id == environment.id,
-                                               Object.name == name)).first()
-    if obj is None:
-        raise NodeNotFound(f"No object {name!r} in environment {environment.name!r}.", field=field)
-    return obj
 
 
 def record_demonstrations(*, session: Session, items: Sequence[DemonstrationIn]) -> list[ActionRead]:
@@ -52,8 +45,8 @@ def record_demonstrations(*, session: Session, items: Sequence[DemonstrationIn])
                 session,
                 affordance=get_node_by_name(session, Affordance, item.affordance, field="affordance"),
                 actor=get_node_by_name(session, Actor, item.actor, field="actor"),
-                tool=_object(session, environment, item.tool, "tool"),
-                affected=(_object(session, environment, item.affected, "affected")
+                tool=object_by_name(session, environment, item.tool, "tool"),
+                affected=(object_by_name(session, environment, item.affected, "affected")
                           if item.affected else None),
                 environment=environment, source="demonstration", success=True,
                 effects=item.effects, external_id=item.external_id))

@@ -16,8 +16,10 @@ from app.schemas.predictions import MAX_RANKED_PAIRS, PredictIn
 from app.services.beliefs import belief_versions, current_universe, load_all, schema_fingerprint
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
+from graph.names import name_key
 from graph.models import Environment, HasValue, Object
 from graph.repositories.common import get_node_by_name
+from graph.repositories.objects import objects_of
 from learning.errors import LearningError
 from learning.explanations import explain_many, explain_texts
 from learning.voting import label
@@ -28,8 +30,7 @@ __all__ = ["body_digest", "cached_answer", "compute_answer", "top_pairs", "pair_
 def _candidates(session: Session, data: PredictIn, universe):
     if data.environment is not None:
         environment = get_node_by_name(session, Environment, data.environment, field="environment")
-        objects = session.scalars(select(Object).where(Object.environment_id == environment.id)
-                                  .order_by(Object.id)).all()
+        objects = session.scalars(objects_of(environment)).all()
         return [o.name for o in objects], [o.id for o in objects], object_codes(universe, objects)
     assert data.objects is not None
     try:
@@ -50,7 +51,7 @@ _ENVIRONMENT_VALUES = (
     select(Object.id, Object.name, HasValue.category_id, HasValue.property_value_id)
     .join(Environment, Environment.id == Object.environment_id)
     .outerjoin(HasValue, HasValue.object_id == Object.id)
-    .where(Environment.name == bindparam("environment"))
+    .where(Environment.name_key == bindparam("environment"))
     .order_by(Object.id, HasValue.category_id))
 
 
@@ -58,7 +59,7 @@ def _state(db: Session | Connection, environment: str | None) -> tuple:
     """Everything an answer depends on besides the body: schema, beliefs and, for an
     environment, its objects and their values."""
     objects = () if environment is None else tuple(
-        db.execute(_ENVIRONMENT_VALUES, {"environment": environment}).all())
+        db.execute(_ENVIRONMENT_VALUES, {"environment": name_key(environment)}).all())
     return schema_fingerprint(db), belief_versions(db), objects
 
 

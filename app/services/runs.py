@@ -22,6 +22,7 @@ from graph.errors import InvalidReference, NodeInUse
 from graph.models import Actor, Environment, Experiment, Run
 from graph.repositories.common import get_node, get_node_by_name
 from graph.types import utcnow
+from learning.executors import MAX_POSE_NOISE
 
 __all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", "resume_run",
            "mark_stale_runs", "STALE_SECONDS", "HOST", "RETRY_AFTER_SECONDS"]
@@ -29,9 +30,6 @@ __all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", 
 #: A running run whose worker has not beaten for this long is taken as interrupted.
 STALE_SECONDS = float(os.environ.get("AKG_RUN_STALE_SECONDS", "15"))
 HOST = socket.gethostname()
-#: The sim executor's largest pose noise (m); sim.executor.MAX_POSE_NOISE, not imported
-#: here so that the service does not load the simulator.
-SIM_MAX_POSE_NOISE = 0.05
 _ACTIVE = ("queued", "running")
 #: What a refused client is told to wait before asking again (s).
 RETRY_AFTER_SECONDS = 30
@@ -62,9 +60,9 @@ def _check_capacity(session: Session, max_active: int) -> None:
 
 
 def create_run(*, session: Session, data: RunIn, max_active: int) -> Run:
-    if data.executor == "sim" and data.noise > SIM_MAX_POSE_NOISE:
+    if data.executor == "sim" and data.noise > MAX_POSE_NOISE:
         raise InvalidReference(f"the sim executor's noise is a pose noise of at most "
-                               f"{SIM_MAX_POSE_NOISE} m", field="noise")
+                               f"{MAX_POSE_NOISE} m", field="noise")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     actor = get_node_by_name(session, Actor, data.actor, field="actor")
     _check_capacity(session, max_active)

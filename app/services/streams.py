@@ -3,15 +3,15 @@ the perception pipeline into actions and recorded as demonstrations."""
 
 from __future__ import annotations
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.schemas.learning import DemonstrationIn
 from app.services.learning import record_demonstrations
 from graph.errors import InvalidReference
-from graph.models import Environment, Object
+from graph.models import Environment
 from graph.names import name_key
 from graph.repositories.common import get_node_by_name
+from graph.repositories.objects import objects_of
 from learning.perception import Segment, read_csv, read_jsonl, segment, with_dimensions
 
 __all__ = ["segment_stream", "FORMATS"]
@@ -29,8 +29,7 @@ def segment_stream(*, session: Session, environment: str, actor: str, text: str,
                    dry_run: bool) -> dict:
     """Segment the stream; unless ``dry_run``, record each perceived action (all or none)."""
     env = get_node_by_name(session, Environment, environment, field="environment")
-    by_key = {o.name_key: o for o in session.scalars(select(Object)
-                                                     .where(Object.environment_id == env.id))}
+    by_key = {o.name_key: o for o in session.scalars(objects_of(env))}
     stream = read_csv(text) if fmt == "csv" else read_jsonl(text.splitlines())
     unknown = sorted(name for name in stream.objects() if name_key(name) not in by_key)
     if unknown:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from sqlalchemy import delete, func, or_, select
+from sqlalchemy import Select, delete, func, or_, select
 from sqlalchemy.orm import Session
 
 from graph.errors import DuplicateNode, NodeNotFound
@@ -23,6 +23,7 @@ from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, 
 
 __all__ = [
     "list_objects",
+    "objects_of",
     "object_by_name",
     "create_object",
     "ensure_unique_names",
@@ -66,6 +67,12 @@ def list_objects(
         held = select(HasValue.object_id).where(HasValue.property_value_id.in_(ids))
         stmt = stmt.where(Object.id.in_(held))
     return page(session, stmt, limit=limit, offset=offset)
+
+
+def objects_of(environment: Environment) -> Select[tuple[Object]]:
+    """The query of an environment's objects, in id order (the order candidates are
+    numbered in by selection, predictions and executors)."""
+    return select(Object).where(Object.environment_id == environment.id).order_by(Object.id)
 
 
 def object_by_name(

@@ -1,4 +1,5 @@
-"""The doctests in the learning core's docstrings run as tests."""
+"""The doctests in the learning core's docstrings run as tests: one test per module that
+has examples (a module without any is not collected as a test that checks nothing)."""
 
 from __future__ import annotations
 
@@ -10,10 +11,25 @@ import pytest
 
 import learning
 
-MODULES = [m.name for m in pkgutil.iter_modules(learning.__path__, "learning.")]
+
+def _with_examples() -> list[str]:
+    finder = doctest.DocTestFinder()
+    names = []
+    for info in pkgutil.iter_modules(learning.__path__, "learning."):
+        module = importlib.import_module(info.name)
+        if any(test.examples for test in finder.find(module)):
+            names.append(info.name)
+    return names
+
+
+MODULES = _with_examples()
+
+
+def test_the_documented_examples_are_found():
+    assert {"learning.information", "learning.generation", "learning.belief"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_doctests(name):
     result = doctest.testmod(importlib.import_module(name))
-    assert result.failed == 0
+    assert result.failed == 0 and result.attempted > 0

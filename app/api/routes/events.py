@@ -14,11 +14,10 @@ from pydantic_core import PydanticCustomError
 from sse_starlette.sse import EventSourceResponse, ServerSentEvent
 
 from app.schemas.common import MAX_ID
-from graph.repositories.events import events_after
+from graph.repositories.events import KINDS, events_after
 
 router = APIRouter(tags=["events"])
-Kind = Literal["experiment.proposed", "experiment.claimed", "experiment.outcome", "pool.changed",
-               "run.progress", "run.finished"]
+Kind = Literal[KINDS]  # type: ignore[valid-type]
 POLL_SECONDS = 0.5
 
 
