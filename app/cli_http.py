@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import uuid
 from typing import Annotated, Any, Optional
 
 import httpx2 as httpx
@@ -13,6 +14,8 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Table
+
+from learning.voting import DEFAULT_THRESHOLD
 
 __all__ = ["register"]
 
@@ -22,12 +25,19 @@ DEFAULT_URL = os.environ.get("AKG_URL", "http://127.0.0.1:8000")
 console = Console()
 
 
-def _call(url: str, method: str, path: str, **kwargs: Any) -> Any:
-    try:
-        response = httpx.request(method, url.rstrip("/") + path, timeout=60, **kwargs)
-    except httpx.TransportError as error:
-        console.print(f"[red]error:[/red] cannot reach {url}: {error}")
-        raise typer.Exit(2) from error
+def _call(url: str, method: str, path: str, *, retries: int = 0, **kwargs: Any) -> Any:
+    """One request; ``retries`` more attempts after a transport error (only for requests
+    that are safe to repeat: reads, or writes with an Idempotency-Key)."""
+    for attempt in range(retries + 1):
+        try:
+            response = httpx.request(method, url.rstrip("/") + path, timeout=60, **kwargs)
+            break
+        except httpx.TransportError as error:
+            if attempt < retries:
+                time.sleep(0.5 * (attempt + 1))
+                continue
+            console.print(f"[red]error:[/red] cannot reach {url}: {error}")
+            raise typer.Exit(2) from error
     if response.status_code >= 400:
         try:
             body = response.json()
@@ -122,8 +132,11 @@ def register(cli: typer.Typer) -> None:
     ) -> None:
         """Claim an experiment under a lease."""
         if experiment is None:
-            data = _call(url, "GET", "/experiments/next", params={"actor": actor,
-                                                                 "ttl_seconds": ttl})
+            # One key for this claim: if the response is lost, the retry gets the same claim.
+            key = {"Idempotency-Key": f"claim-{uuid.uuid4()}"}
+            data = _call(url, "POST", "/experiments/next", json={"actor": actor,
+                                                                "ttl_seconds": ttl},
+                         headers=key, retries=2)
             if data is None:
                 console.print("no open experiment")
                 return
@@ -151,7 +164,7 @@ def register(cli: typer.Typer) -> None:
     def predict(
         environment: Annotated[str, typer.Option()],
         affordance: Annotated[Optional[list[str]], typer.Option()] = None,
-        threshold: float = 0.33, pairs: int = 5,
+        threshold: float = DEFAULT_THRESHOLD, pairs: int = 5,
         url: URL = DEFAULT_URL, as_json: AS_JSON = False,
     ) -> None:
         """Predict what the environment's objects afford, with explanations."""

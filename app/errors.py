@@ -18,6 +18,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.exceptions import AppError
 from graph.errors import DuplicateNode, GraphError, InvalidReference, NodeInUse, NodeNotFound
 from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
@@ -121,6 +122,11 @@ def _on_graph_error(request: Request, exc: GraphError) -> JSONResponse:
                    **exc.extra)
 
 
+def _on_app_error(request: Request, exc: AppError) -> JSONResponse:
+    return problem(exc.status, exc.title, exc.detail, slug=exc.slug, field=exc.field,
+                   request=request, headers=exc.headers, **exc.extra)
+
+
 def _on_learning_error(request: Request, exc: LearningError) -> JSONResponse:
     if isinstance(exc, EmptyPool):
         status, slug, title = 409, "empty-pool", "Every hypothesis ruled out"
@@ -173,6 +179,7 @@ def install_error_handlers(app: FastAPI) -> None:
     """Map each exception root to its problem response (request ids: :mod:`app.middleware`)."""
     app.add_exception_handler(RequestValidationError, _on_validation)  # type: ignore[arg-type]
     app.add_exception_handler(GraphError, _on_graph_error)  # type: ignore[arg-type]
+    app.add_exception_handler(AppError, _on_app_error)  # type: ignore[arg-type]
     app.add_exception_handler(LearningError, _on_learning_error)  # type: ignore[arg-type]
     app.add_exception_handler(TooManyRuns, _on_too_many_runs)  # type: ignore[arg-type]
     app.add_exception_handler(StarletteHTTPException, _on_http)  # type: ignore[arg-type]

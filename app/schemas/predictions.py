@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field, model_validator
 
 from app.schemas.common import Name, ReadSchema, Schema
+from learning.voting import DEFAULT_THRESHOLD
 
 __all__ = ["AdHocObject", "PredictIn", "ObjectPrediction", "PairPrediction",
            "AffordancePrediction", "PredictRead", "MAX_OBJECTS", "MAX_TOP_PAIRS",
@@ -34,7 +35,7 @@ class PredictIn(Schema):
         description=f"Ad-hoc objects (at most {MAX_OBJECTS}; with a two-role affordance, "
                     f"at most {MAX_RANKED_PAIRS:,} ordered pairs of them).")
     affordances: list[Name] | None = Field(None, min_length=1)
-    threshold: float = Field(0.33, gt=0, le=1, allow_inf_nan=False)
+    threshold: float = Field(DEFAULT_THRESHOLD, gt=0, le=1, allow_inf_nan=False)
     top_pairs: int = Field(20, ge=1, le=MAX_TOP_PAIRS,
                            description="Pairs listed per two-role affordance.")
 
