@@ -131,8 +131,11 @@ class AffordanceBelief:
         relations = self.universe.relate(tools[:, None, :], affected[None, :, :])
         shape = relations.shape[:2]
         flat = relations.reshape(shape[0] * shape[1], relations.shape[-1])
-        # Pairs share few distinct relation tuples (3^ordinal at most): count those once.
-        distinct, inverse = np.unique(flat, axis=0, return_inverse=True)
+        # Pairs share few distinct relation tuples (3^ordinal at most): count those once,
+        # found by their base-3 number (a 1-D unique, not a sort of rows).
+        key = flat @ (3 ** np.arange(flat.shape[1], dtype=np.int64))
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        distinct = flat[first]
         kr = pair.relation.accepted_counts(distinct)[inverse.reshape(-1)]
         return pair.vote_pairs(kt, ka, kr.reshape(*shape, -1))
 
