@@ -19,7 +19,14 @@ from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.exceptions import AppError
-from graph.errors import DuplicateNode, GraphError, InvalidReference, NodeInUse, NodeNotFound
+from graph.errors import (
+    DuplicateNode,
+    GraphError,
+    InvalidReference,
+    MissingBelief,
+    NodeInUse,
+    NodeNotFound,
+)
 from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
 __all__ = [
@@ -57,6 +64,7 @@ _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
     NodeNotFound: (404, "not-found"),
     DuplicateNode: (409, "duplicate"),
     NodeInUse: (409, "in-use"),
+    MissingBelief: (409, "no-hypotheses"),
     InvalidReference: (422, "invalid-reference"),
 }
 _HTTP_SLUGS = {400: "bad-request", 404: "not-found", 405: "method-not-allowed",

@@ -1,6 +1,6 @@
 """The service's own exception tree, rooted at :class:`AppError`: states of the workflow
 that are neither graph errors (a missing node, a duplicate name) nor learning errors
-(an empty pool), such as "no hypotheses yet" or a reused idempotency key.
+(an empty pool), such as missing demonstrations or a reused idempotency key.
 
 Each class carries its HTTP status and problem type; :mod:`app.errors` maps the root once.
 """
@@ -11,7 +11,6 @@ from typing import Any
 
 __all__ = [
     "AppError",
-    "NoHypotheses",
     "NoDemonstrations",
     "IdempotencyConflict",
     "EvidenceConflict",
@@ -32,12 +31,6 @@ class AppError(Exception):
         self.field = field
         self.extra = extra
         self.headers: dict[str, str] | None = None
-
-
-class NoHypotheses(AppError):
-    """An operation needs hypothesis pools that have not been generated yet."""
-
-    status, slug, title = 409, "no-hypotheses", "No hypotheses yet"
 
 
 class NoDemonstrations(AppError):

@@ -21,7 +21,7 @@ from sqlalchemy.orm import Session
 from app.config import get_settings
 from app.schemas.experiments import OutcomeIn, SelectIn
 from app.services import experiments as experiment_service
-from app.services.beliefs import current_universe, load_all
+from graph.beliefs import current_universe, load_all
 from app.services.evaluation import labels_by_id
 from app.services.runs import HOST
 from graph.db import make_engine, make_sessionmaker

@@ -15,6 +15,7 @@ __all__ = [
     "InvalidReference",
     "NodeInUse",
     "StaleBelief",
+    "MissingBelief",
 ]
 
 
@@ -74,3 +75,9 @@ class StaleBelief(NodeInUse):
     the recorded evidence (``akg migrate`` does it)."""
 
     title = "Stale belief"
+
+
+class MissingBelief(GraphError):
+    """An affordance has no stored belief: its hypothesis pools have not been generated yet."""
+
+    title = "No hypotheses yet"

@@ -10,7 +10,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session, aliased
 
 from app.schemas.evaluation import AccuracyRead, EvaluateIn, EvaluateRead, GroundTruthIn, LabelIn, LabelRead
-from app.services.beliefs import current_universe, load_all
+from graph.beliefs import current_universe, load_all
 from graph.errors import GraphError, InvalidReference, NodeNotFound
 from graph.learning_store import object_codes
 from graph.models import Affordance, Environment, GroundTruth, Object

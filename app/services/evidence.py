@@ -16,7 +16,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.exceptions import NoDemonstrations
-from app.services.beliefs import current_universe
+from graph.beliefs import current_universe
 from graph.evidence import evidence_of, lock_affordance
 from graph.learning_store import append_history, is_stale, lock_belief, save_belief
 from graph.models import Affordance, Belief, Pool

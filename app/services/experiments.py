@@ -21,7 +21,7 @@ from sqlalchemy.orm import Session
 from app.exceptions import IdempotencyConflict
 from app.schemas.common import Schema
 from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
-from app.services.beliefs import current_universe, load, load_all
+from graph.beliefs import current_universe, load, load_all
 from graph.errors import InvalidReference, NodeInUse, NodeNotFound
 from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update

@@ -19,7 +19,7 @@ from app.schemas.learning import (
 )
 from app.services.actions import action_read
 from app.exceptions import NoDemonstrations
-from app.services.beliefs import current_universe, load
+from graph.beliefs import current_universe, load
 from app.services.evidence import evidence_changed, rebuild
 from graph.errors import GraphError, NodeNotFound
 from graph.evidence import evidence_of

@@ -13,7 +13,7 @@ from sqlalchemy import Connection, bindparam, select
 from sqlalchemy.orm import Session
 
 from app.schemas.predictions import MAX_RANKED_PAIRS, PredictIn
-from app.services.beliefs import belief_versions, current_universe, load_all, schema_fingerprint
+from graph.beliefs import belief_versions, current_universe, load_all, schema_fingerprint
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.names import name_key

@@ -10,8 +10,8 @@ import io
 import numpy as np
 from sqlalchemy import select
 
-from app.services.beliefs import load
 from app.services.evidence import rebuild_stale
+from graph.beliefs import load
 from graph.models import Affordance, Belief, Pool
 from tests.app.test_learning_api import _objects, _replayed_posterior, _run_outcome
 from tests.factories import assert_problem

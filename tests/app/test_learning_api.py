@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.services.beliefs import current_universe, load
+from graph.beliefs import current_universe, load
 from graph.models import Action, Affordance
 from learning.pools import Demonstration, Outcome
 from learning.replay import replay

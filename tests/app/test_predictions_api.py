@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from app.schemas.predictions import MAX_RANKED_PAIRS, MAX_TOP_PAIRS
-from app.services import beliefs
-from app.services.beliefs import current_universe, load_all
 from app.services.predictions import top_pairs
+from graph import beliefs
+from graph.beliefs import current_universe, load_all
 from learning.explanations import explain_pair
 from tests import rules
 from tests.factories import assert_problem

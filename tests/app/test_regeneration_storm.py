@@ -15,7 +15,7 @@ import pytest
 from sqlalchemy import func, select
 from sqlalchemy.orm import sessionmaker
 
-from app.services.beliefs import load
+from graph.beliefs import load
 from graph.models import Action, Affordance, Belief, Pool, PoolHistory
 from tests import rules
 from tests.app.servers import child_url, servers
