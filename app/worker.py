@@ -15,19 +15,19 @@ import sys
 import time
 from collections.abc import Callable
 
-from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.config import get_settings
 from app.schemas.experiments import OutcomeIn, SelectIn
 from app.services import experiments as experiment_service
-from graph.beliefs import current_universe, load_all
-from app.services.evaluation import labels_by_id
 from app.services.runs import HOST
+from graph.beliefs import current_universe, load_all
 from graph.db import make_engine, make_sessionmaker
 from graph.learning_store import object_codes
-from graph.models import Experiment, Run
+from graph.models import Run
 from graph.repositories.events import emit
+from graph.repositories.experiments import done_count
+from graph.repositories.ground_truth import labels_by_case
 from graph.repositories.objects import objects_of, properties_of
 from graph.types import utcnow
 from learning.executors import EXECUTORS, Executor, TableExecutor
@@ -57,7 +57,7 @@ def _finish(session: Session, run: Run, status: str, reason: str, error: str | N
 
 
 def _table_executor(session: Session, run: Run):
-    return TableExecutor(labels_by_id(session, run.environment), run.noise, run.seed)
+    return TableExecutor(labels_by_case(session, run.environment), run.noise, run.seed)
 
 
 def _sim_executor(session: Session, run: Run):
@@ -102,9 +102,7 @@ def execute_run(sessions, run_id: int) -> str:
     while True:
         with sessions() as session:
             run = session.get(Run, run_id)
-            run.experiments_done = session.scalar(
-                select(func.count()).select_from(Experiment)
-                .where(Experiment.run_id == run.id, Experiment.status == "done")) or 0
+            run.experiments_done = done_count(session, run.id)
             if run.cancel_requested:
                 _finish(session, run, "cancelled", "cancelled")
                 return "cancelled"

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.exceptions import EvidenceConflict
 from app.schemas.actions import ActionCreate, ActionRead, ActionUpdate
 from app.schemas.common import Page
 from app.services.evidence import evidence_changed
-from graph.models import Action, Actor, Affordance, Environment, Experiment, Object
+from graph.models import Action, Actor, Affordance, Environment, Object
 from graph.repositories import actions as repo
 from graph.repositories.common import ensure_unreferenced, get_node
+from graph.repositories.experiments import experiment_of_action, experiments_of_action
 
 __all__ = ["action_read", "list_actions", "create_action", "update_action", "delete_action"]
 
@@ -73,8 +73,7 @@ def update_action(*, session: Session, action: Action, data: ActionUpdate) -> Ac
     transaction, so the stored posterior stays a replay of the evidence."""
     changes = _resolve(session, data.changes())
     before = {name: getattr(action, name) for name in repo.EVIDENCE_FIELDS}
-    experiment = session.scalars(select(Experiment.id).where(
-        Experiment.action_id == action.id)).first()
+    experiment = experiment_of_action(session, action.id)
     if experiment is not None:
         for name in ("affordance", "tool", "affected", "source"):
             if name in changes and changes[name] != before[name]:
@@ -95,8 +94,7 @@ def update_action(*, session: Session, action: Action, data: ActionUpdate) -> Ac
 def delete_action(*, session: Session, action: Action) -> None:
     """Delete an action that no experiment resulted in; the posterior follows."""
     ensure_unreferenced(session, action, {
-        "experiments": select(func.count()).select_from(Experiment)
-        .where(Experiment.action_id == action.id)})
+        "experiments": experiments_of_action(action.id)})
     affordance_id = action.affordance_id
     session.delete(action)
     session.flush()

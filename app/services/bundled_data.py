@@ -20,7 +20,7 @@ from sqlalchemy.orm import Session
 from app.schemas.agents import ActorKind
 from app.schemas.evaluation import LabelIn
 from app.schemas.objects import ObjectAttributes
-from app.services.evaluation import resolve_labels, stored_label
+from app.services.evaluation import resolve_labels
 from app.services.evidence import evidence_changed
 from graph.errors import GraphError, InvalidReference
 from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
@@ -31,6 +31,7 @@ from graph.repositories import environments as environment_repo
 from graph.repositories import objects as object_repo
 from graph.repositories import property_schema as schema_repo
 from graph.repositories.common import get_node_by_name
+from graph.repositories.ground_truth import label_of
 
 __all__ = ["BundledDataError", "LoadReport", "load_bundled_data"]
 
@@ -227,7 +228,7 @@ class _GroundTruth(_File):
 def _load_ground_truth(session: Session, doc: _GroundTruth, report: LoadReport) -> None:
     environment = get_node_by_name(session, Environment, doc.environment, field="environment")
     for affordance, tool, affected, item in resolve_labels(session, environment, doc.labels):
-        row = stored_label(session, affordance, tool, affected)
+        row = label_of(session, affordance, tool, affected)
         if row is not None:
             # A recalibrated file replaces what an earlier file loaded; labels written by
             # users (another source) are theirs and kept.

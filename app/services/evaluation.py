@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from sqlalchemy import select
-from sqlalchemy.orm import Session, aliased
+from sqlalchemy.orm import Session
 
 from app.schemas.evaluation import AccuracyRead, EvaluateIn, EvaluateRead, GroundTruthIn, LabelIn, LabelRead
 from graph.beliefs import current_universe, load_all
@@ -16,10 +16,10 @@ from graph.learning_store import object_codes
 from graph.models import Affordance, Environment, GroundTruth, Object
 from graph.names import name_key
 from graph.repositories.common import get_node_by_name
+from graph.repositories.ground_truth import label_of, labels_by_case, labels_of
 from graph.repositories.objects import objects_of
 
-__all__ = ["resolve_labels", "stored_label", "store_labels", "list_labels", "evaluate",
-           "labels_by_id"]
+__all__ = ["resolve_labels", "store_labels", "list_labels", "evaluate"]
 
 
 def _objects(session: Session, environment: Environment) -> dict[str, Object]:
@@ -55,15 +55,6 @@ def resolve_labels(session: Session, environment: Environment, labels: Sequence[
     return out
 
 
-def stored_label(session: Session, affordance: Affordance, tool: Object,
-                 affected: Object | None) -> GroundTruth | None:
-    """The stored label of one case, if any."""
-    return session.scalars(select(GroundTruth).where(
-        GroundTruth.affordance_id == affordance.id, GroundTruth.tool_id == tool.id,
-        GroundTruth.affected_id.is_(None) if affected is None
-        else GroundTruth.affected_id == affected.id)).first()
-
-
 def store_labels(*, session: Session, data: GroundTruthIn) -> int:
     """Insert or replace labels, all or none; returns how many were written."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
@@ -73,7 +64,7 @@ def store_labels(*, session: Session, data: GroundTruthIn) -> int:
         session.rollback()
         raise
     for affordance, tool, affected, item in resolved:
-        row = stored_label(session, affordance, tool, affected)
+        row = label_of(session, affordance, tool, affected)
         if row is None:
             row = GroundTruth(affordance_id=affordance.id, tool_id=tool.id,
                               affected_id=affected.id if affected else None)
@@ -83,27 +74,10 @@ def store_labels(*, session: Session, data: GroundTruthIn) -> int:
     return len(resolved)
 
 
-def _stored(session: Session, environment: Environment):
-    tool, affected = aliased(Object), aliased(Object)
-    return session.execute(
-        select(GroundTruth, Affordance.name, tool.name, affected.name)
-        .join(Affordance, GroundTruth.affordance_id == Affordance.id)
-        .join(tool, GroundTruth.tool_id == tool.id)
-        .outerjoin(affected, GroundTruth.affected_id == affected.id)
-        .where(tool.environment_id == environment.id)
-        .order_by(GroundTruth.id)).all()
-
-
 def list_labels(*, session: Session, environment: str) -> list[LabelRead]:
     env = get_node_by_name(session, Environment, environment, field="environment")
     return [LabelRead(affordance=a, tool=t, affected=x, label=row.label, rate=row.rate,
-                      source=row.source) for row, a, t, x in _stored(session, env)]
-
-
-def labels_by_id(session: Session, environment: Environment) -> dict[tuple, bool]:
-    """``(affordance name, tool id, affected id | None) -> label`` for an environment."""
-    return {(a, row.tool_id, row.affected_id): row.label
-            for row, a, _, _ in _stored(session, environment)}
+                      source=row.source) for row, a, t, x in labels_of(session, env)]
 
 
 def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
@@ -112,7 +86,7 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
         cases = [(a.name, t.id, x.id if x else None, item.label)
                  for a, t, x, item in resolve_labels(session, environment, data.labels)]
     else:
-        cases = [(*key, label) for key, label in labels_by_id(session, environment).items()]
+        cases = [(*key, label) for key, label in labels_by_case(session, environment).items()]
     if not cases:
         raise InvalidReference(f"No ground-truth labels for {environment.name!r}; give labels.",
                                field="labels")

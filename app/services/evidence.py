@@ -12,15 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.exceptions import NoDemonstrations
 from graph.beliefs import current_universe
 from graph.evidence import evidence_of, lock_affordance
 from graph.learning_store import append_history, is_stale, lock_belief, save_belief
-from graph.models import Affordance, Belief, Pool
+from graph.models import Affordance, Belief
 from graph.repositories.events import emit
+from graph.repositories.pools import pools_of, stored_beliefs
 from learning.belief import PRUNE_FLOOR
 from learning.replay import replay
 
@@ -59,7 +59,7 @@ def rebuild(*, session: Session, affordance: Affordance, event: str,
                       threshold=threshold, evidence=len(outcomes))
     append_history(session, row, event=event)
     session.flush()
-    pools = session.scalars(select(Pool).where(Pool.belief_id == row.id).order_by(Pool.id)).all()
+    pools = pools_of(session, row.id)
     emit(session, "pool.changed", affordance=affordance.name, event=event,
          pools=[{"pool": f"{affordance.name}/{p.role}", "size": p.size,
                  "entropy_bits": p.entropy_bits} for p in pools])
@@ -79,7 +79,7 @@ def rebuild_stale(*, session: Session) -> list[str]:
     """Rebuild, from the evidence, every belief stored in an older format (an earlier
     release kept pruned float weights); commits. Returns the affordances rebuilt."""
     rebuilt = []
-    for row in session.scalars(select(Belief).order_by(Belief.id)).all():
+    for row in stored_beliefs(session):
         if is_stale(row):
             rebuild(session=session, affordance=row.affordance, event="rebuilt")
             rebuilt.append(row.affordance.name)

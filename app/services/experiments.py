@@ -14,7 +14,6 @@ import json
 from collections.abc import Mapping
 from datetime import timedelta
 
-from sqlalchemy import and_, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -27,6 +26,7 @@ from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update
 from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object, Snapshot
 from graph.repositories import actions as action_repo
+from graph.repositories import experiments as repo
 from graph.repositories.common import get_node, get_node_by_name
 from graph.repositories.events import emit
 from graph.types import utcnow
@@ -34,7 +34,8 @@ from graph.repositories.objects import objects_of
 from learning.selection import ideal_experiment
 from learning.strategies import make_strategy
 
-__all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome"]
+__all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome",
+           "snapshot_kinds", "snapshot_png"]
 
 
 def experiment_read(e: Experiment) -> ExperimentRead:
@@ -91,21 +92,6 @@ def select_experiments(*, session: Session, data: SelectIn,
     return [experiment_read(e) for e in created]
 
 
-def _open(now):
-    return or_(Experiment.status == "proposed",
-               and_(Experiment.status == "claimed", Experiment.lease_expires_at <= now))
-
-
-def _locked(session: Session, where, order=(Experiment.id,)) -> Experiment | None:
-    """The first experiment matching ``where``, row-locked on PostgreSQL (rows another
-    transaction holds are skipped: that claimant gets them)."""
-    stmt = select(Experiment.id).where(*where).order_by(*order).limit(1)
-    if session.get_bind().dialect.name == "postgresql":
-        stmt = stmt.with_for_update(skip_locked=True)
-    found = session.scalars(stmt).first()
-    return None if found is None else session.get(Experiment, found)
-
-
 def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float, *,
           commit: bool = True) -> ExperimentRead:
     experiment.status = "claimed"
@@ -123,13 +109,12 @@ def claim(*, session: Session, experiment_id: int, actor: str, ttl: float) -> Ex
     """Take a proposed experiment (or one whose lease expired) under a lease."""
     who = get_node_by_name(session, Actor, actor, field="actor")
     get_node(session, Experiment, experiment_id, field="experiment_id")
-    now = utcnow()
-    experiment = _locked(session, (Experiment.id == experiment_id, _open(now)))
-    if experiment is None:
+    taken = repo.open_by_id(session, experiment_id, utcnow())
+    if taken is None:
         current = session.get(Experiment, experiment_id)
         raise NodeInUse(f"Experiment {experiment_id} is {current.status if current else 'gone'}"
                         " and not open for claims.", field="experiment_id")
-    return _take(session, experiment, who, ttl)
+    return _take(session, taken, who, ttl)
 
 
 def claim_next(*, session: Session, data: ClaimNextIn, key: str | None = None
@@ -143,11 +128,12 @@ def claim_next(*, session: Session, data: ClaimNextIn, key: str | None = None
         if first is not None:
             return first
     who = get_node_by_name(session, Actor, data.actor, field="actor")
-    where = [_open(utcnow()), Experiment.mode == "available"]
+    now = utcnow()
+    environment_id = None
     if data.environment is not None:
-        env = get_node_by_name(session, Environment, data.environment, field="environment")
-        where.append(Experiment.environment_id == env.id)
-    experiment = _locked(session, where, (Experiment.gain.desc(), Experiment.id))
+        environment_id = get_node_by_name(session, Environment, data.environment,
+                                          field="environment").id
+    experiment = repo.next_by_gain(session, now, environment_id=environment_id)
     if experiment is None:
         session.rollback()  # nothing was claimed: a retry with this key may claim
         return 204, None
@@ -216,8 +202,7 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
     who = get_node_by_name(session, Actor, data.actor, field="actor")
     get_node(session, Experiment, experiment_id, field="experiment_id")
     # Lock the experiment (PostgreSQL), then read it as the lock holder sees it.
-    session.execute(select(Experiment.id).where(Experiment.id == experiment_id).with_for_update())
-    experiment = session.get(Experiment, experiment_id, populate_existing=True)
+    experiment = repo.lock_experiment(session, experiment_id)
     now = utcnow()
     if experiment.status != "claimed":
         raise NodeInUse(f"Experiment {experiment_id} is {experiment.status}, not claimed.",
@@ -273,15 +258,15 @@ def _objects_of(session: Session, experiment: Experiment, data: OutcomeIn):
 
 
 def snapshot_kinds(*, session: Session, experiment_id: int) -> list[str]:
+    """The kinds of snapshot (``before``, ``after``) an executor recorded for an experiment."""
     get_node(session, Experiment, experiment_id, field="experiment_id")
-    return list(session.scalars(select(Snapshot.kind).where(Snapshot.experiment_id == experiment_id)
-                                .order_by(Snapshot.kind.desc())))
+    return repo.snapshot_kinds(session, experiment_id)
 
 
 def snapshot_png(*, session: Session, experiment_id: int, kind: str) -> bytes:
+    """One snapshot of an experiment, as PNG bytes."""
     get_node(session, Experiment, experiment_id, field="experiment_id")
-    png = session.scalars(select(Snapshot.png).where(Snapshot.experiment_id == experiment_id,
-                                                     Snapshot.kind == kind)).first()
+    png = repo.snapshot_png(session, experiment_id, kind)
     if png is None:
         raise NodeNotFound(f"Experiment {experiment_id} has no {kind!r} snapshot.", field="kind")
     return png

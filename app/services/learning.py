@@ -19,12 +19,13 @@ from app.schemas.learning import (
 )
 from app.services.actions import action_read
 from app.exceptions import NoDemonstrations
-from graph.beliefs import current_universe, load
 from app.services.evidence import evidence_changed, rebuild
+from graph.beliefs import current_universe, load
 from graph.errors import GraphError, NodeNotFound
 from graph.evidence import evidence_of
-from graph.models import Actor, Affordance, Belief, Environment, Model, Pool, PoolHistory
+from graph.models import Actor, Affordance, Belief, Environment, Pool
 from graph.repositories import actions as action_repo
+from graph.repositories import pools as pool_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import object_by_name
 from learning.pools import generate_beliefs
@@ -89,22 +90,18 @@ def generate(*, session: Session, data: GenerateIn) -> GenerateRead:
             continue
         assert row is not None
         replayed[affordance.name] = row.evidence
-        pools += [pool_read(p, row) for p in session.scalars(
-            select(Pool).where(Pool.belief_id == row.id).order_by(Pool.id))]
+        pools += [pool_read(p, row) for p in pool_repo.pools_of(session, row.id)]
     session.commit()
     return GenerateRead(pools=pools, replayed_outcomes=replayed, skipped=skipped)
 
 
 def list_pools(*, session: Session) -> list[PoolRead]:
-    rows = session.execute(select(Pool, Belief).join(Belief, Pool.belief_id == Belief.id)
-                           .join(Affordance, Pool.affordance_id == Affordance.id)
-                           .order_by(Affordance.name, Pool.id)).all()
-    return [pool_read(pool, belief) for pool, belief in rows]
+    return [pool_read(pool, belief) for pool, belief in pool_repo.pools_with_beliefs(session)]
 
 
 def _pool(session: Session, affordance: str, role: str) -> tuple[Affordance, Pool]:
     aff = get_node_by_name(session, Affordance, affordance, field="affordance")
-    pool = session.scalars(select(Pool).where(Pool.affordance_id == aff.id, Pool.role == role)).first()
+    pool = pool_repo.pool_of(session, aff.id, role)
     if pool is None:
         raise NodeNotFound(f"No {role!r} pool for {affordance!r}.", field="role")
     return aff, pool
@@ -136,8 +133,7 @@ def list_models(*, session: Session, affordance: str, role: str, limit: int, off
     order = np.lexsort((np.arange(len(weights)), -weights))
     page = order[offset:offset + limit]
     histories = _weight_history(session, aff, loaded.row, role, page) if history else None
-    ids = dict(session.execute(select(Model.flat_index, Model.id).where(
-        Model.pool_id == pool.id, Model.flat_index.in_([int(i) for i in page]))).all())
+    ids = pool_repo.model_ids(session, pool.id, page)
     space = loaded.belief.space(role)
     items = []
     for position, index in enumerate(page):
@@ -152,7 +148,5 @@ def list_models(*, session: Session, affordance: str, role: str, limit: int, off
 
 def pool_history(*, session: Session, affordance: str, role: str) -> list[HistoryPoint]:
     _, pool = _pool(session, affordance, role)
-    rows = session.scalars(select(PoolHistory).where(PoolHistory.pool_id == pool.id)
-                           .order_by(PoolHistory.id)).all()
-    return [HistoryPoint.model_validate(r) for r in rows]
+    return [HistoryPoint.model_validate(r) for r in pool_repo.history_of(session, pool.id)]
 

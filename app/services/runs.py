@@ -13,14 +13,15 @@ import subprocess
 import sys
 from datetime import timedelta
 
-from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.errors import TooManyRuns
 from app.schemas.runs import RunIn, RunRead
 from graph.errors import InvalidReference, NodeInUse
-from graph.models import Actor, Environment, Experiment, Run
+from graph.models import Actor, Environment, Run
+from graph.repositories import runs as repo
 from graph.repositories.common import get_node, get_node_by_name
+from graph.repositories.experiments import done_count
 from graph.types import utcnow
 from learning.executors import MAX_POSE_NOISE
 
@@ -30,7 +31,6 @@ __all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", 
 #: A running run whose worker has not beaten for this long is taken as interrupted.
 STALE_SECONDS = float(os.environ.get("AKG_RUN_STALE_SECONDS", "15"))
 HOST = socket.gethostname()
-_ACTIVE = ("queued", "running")
 #: What a refused client is told to wait before asking again (s).
 RETRY_AFTER_SECONDS = 30
 
@@ -50,8 +50,7 @@ def _check_capacity(session: Session, max_active: int) -> None:
     worker process (~100 MB). Runs whose worker died are marked interrupted first, so they
     do not hold a place."""
     mark_stale_runs(session=session)
-    active = list(session.scalars(select(Run.id).where(Run.status.in_(_ACTIVE))
-                                  .order_by(Run.id)))
+    active = repo.active_ids(session)
     if len(active) >= max_active:
         raise TooManyRuns(
             f"{len(active)} runs are active (runs {', '.join(map(str, active))}), the most "
@@ -104,7 +103,7 @@ def _dead(run: Run) -> bool:
 def mark_stale_runs(*, session: Session) -> int:
     """Mark active runs whose worker is gone as interrupted; returns how many."""
     count = 0
-    for run in session.scalars(select(Run).where(Run.status.in_(_ACTIVE))):
+    for run in repo.active_runs(session):
         if _dead(run):
             run.status = "interrupted"
             run.error = "the worker stopped before the run finished; POST /runs/{id}/resume"
@@ -114,20 +113,20 @@ def mark_stale_runs(*, session: Session) -> int:
 
 
 def read_run(*, session: Session, run_id: int) -> RunRead:
+    """A run as it stands (marked interrupted first if its worker died)."""
     run = get_node(session, Run, run_id, field="run_id")
-    if run.status in _ACTIVE and _dead(run):
+    if run.status in repo.ACTIVE and _dead(run):
         mark_stale_runs(session=session)
         session.refresh(run)
-    run.experiments_done = session.scalar(
-        select(func.count()).select_from(Experiment)
-        .where(Experiment.run_id == run.id, Experiment.status == "done")) or 0
+    run.experiments_done = done_count(session, run.id)
     return run_read(run)
 
 
 def cancel_run(*, session: Session, run_id: int) -> RunRead:
+    """Ask a run to stop: a running worker stops between steps; others stop now."""
     run = get_node(session, Run, run_id, field="run_id")
-    if run.status not in _ACTIVE + ("interrupted",):
-        raise NodeInUse(f"Run {run_id} is {run.status}.", field="run_id")
+    if run.status not in repo.ACTIVE + ("interrupted",):
+        raise NodeInUse(f"Run {run.id} is {run.status}.", field="run_id")
     run.cancel_requested = True
     if run.status != "running":
         run.status = "cancelled"
@@ -136,9 +135,10 @@ def cancel_run(*, session: Session, run_id: int) -> RunRead:
 
 
 def resume_run(*, session: Session, run_id: int, max_active: int) -> Run:
+    """Queue an interrupted run again."""
     run = get_node(session, Run, run_id, field="run_id")
     if run.status != "interrupted":
-        raise NodeInUse(f"Run {run_id} is {run.status}; only an interrupted run resumes.",
+        raise NodeInUse(f"Run {run.id} is {run.status}; only an interrupted run resumes.",
                         field="run_id")
     _check_capacity(session, max_active)
     run.status, run.error, run.heartbeat_at = "queued", None, utcnow()
