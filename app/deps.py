@@ -9,7 +9,16 @@ from fastapi import Depends, Path, Query, Request
 from sqlalchemy.orm import Session
 
 from app.schemas.common import MAX_ID
-from graph.models import Action, Actor, Affordance, Environment, Object, PropertyCategory
+from graph.models import (
+    Action,
+    Actor,
+    Affordance,
+    Environment,
+    Experiment,
+    Object,
+    PropertyCategory,
+    Run,
+)
 from graph.repositories.common import get_node
 
 __all__ = [
@@ -28,6 +37,8 @@ __all__ = [
     "CurrentAffordance",
     "CurrentActor",
     "CurrentAction",
+    "CurrentExperiment",
+    "CurrentRun",
 ]
 
 
@@ -100,9 +111,19 @@ def valid_action_id(action_id: PathId, session: SessionDep) -> Action:
     return get_node(session, Action, action_id, field="action_id")
 
 
+def valid_experiment_id(experiment_id: PathId, session: SessionDep) -> Experiment:
+    return get_node(session, Experiment, experiment_id, field="experiment_id")
+
+
+def valid_run_id(run_id: PathId, session: SessionDep) -> Run:
+    return get_node(session, Run, run_id, field="run_id")
+
+
 CurrentCategory = Annotated[PropertyCategory, Depends(valid_category_id)]
 CurrentEnvironment = Annotated[Environment, Depends(valid_environment_id)]
 CurrentObject = Annotated[Object, Depends(valid_object_id)]
 CurrentAffordance = Annotated[Affordance, Depends(valid_affordance_id)]
 CurrentActor = Annotated[Actor, Depends(valid_actor_id)]
 CurrentAction = Annotated[Action, Depends(valid_action_id)]
+CurrentExperiment = Annotated[Experiment, Depends(valid_experiment_id)]
+CurrentRun = Annotated[Run, Depends(valid_run_id)]

@@ -24,7 +24,8 @@ from app.services.runs import HOST
 from graph.beliefs import current_universe, load_all
 from graph.db import make_engine, make_sessionmaker
 from graph.learning_store import object_codes
-from graph.models import Run
+from graph.models import Experiment, Run
+from graph.repositories.common import get_node
 from graph.repositories.events import emit
 from graph.repositories.experiments import done_count
 from graph.repositories.ground_truth import labels_by_case
@@ -125,13 +126,15 @@ def execute_run(sessions, run_id: int) -> str:
             experiment = chosen[0]
             actor = session.get(Run, run_id).actor.name
         with sessions() as session:
-            experiment_service.claim(session=session, experiment_id=experiment.id, actor=actor,
-                                     ttl=LEASE_SECONDS)
+            experiment_service.claim(
+                session=session, actor=actor, ttl=LEASE_SECONDS,
+                experiment=get_node(session, Experiment, experiment.id, field="experiment_id"))
         execution = executor.execute(experiment.affordance, experiment.tool_id,
                                      experiment.affected_id)
         with sessions() as session:
             experiment_service.record_outcome(
-                session=session, experiment_id=experiment.id,
+                session=session,
+                experiment=get_node(session, Experiment, experiment.id, field="experiment_id"),
                 data=OutcomeIn(actor=actor, success=execution.success, effects=execution.effects),
                 key=f"run-{run_id}-experiment-{experiment.id}", snapshots=execution.snapshots)
         with sessions() as session:

@@ -105,10 +105,10 @@ def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float, *,
     return experiment_read(experiment)
 
 
-def claim(*, session: Session, experiment_id: int, actor: str, ttl: float) -> ExperimentRead:
+def claim(*, session: Session, experiment: Experiment, actor: str, ttl: float) -> ExperimentRead:
     """Take a proposed experiment (or one whose lease expired) under a lease."""
     who = get_node_by_name(session, Actor, actor, field="actor")
-    get_node(session, Experiment, experiment_id, field="experiment_id")
+    experiment_id = experiment.id
     taken = repo.open_by_id(session, experiment_id, utcnow())
     if taken is None:
         current = session.get(Experiment, experiment_id)
@@ -185,7 +185,7 @@ def _finish_idempotent(session: Session, key: str, status_code: int, body: str) 
     stored.status_code, stored.response = status_code, body
 
 
-def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
+def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
                    key: str | None, snapshots: Mapping[str, bytes] | None = None
                    ) -> tuple[int, str]:
     """Record an outcome in one transaction: the action, the posterior update and pruning,
@@ -194,13 +194,13 @@ def record_outcome(*, session: Session, experiment_id: int, data: OutcomeIn,
 
     Returns (status code, JSON body); a replayed key returns the first body, byte for byte.
     """
+    experiment_id = experiment.id
     digest = _hash(experiment_id, data)
     if key is not None:
         first = _begin_idempotent(session, key, f"outcome:{experiment_id}", digest)
         if first is not None:
             return first
     who = get_node_by_name(session, Actor, data.actor, field="actor")
-    get_node(session, Experiment, experiment_id, field="experiment_id")
     # Lock the experiment (PostgreSQL), then read it as the lock holder sees it.
     experiment = repo.lock_experiment(session, experiment_id)
     now = utcnow()
@@ -257,16 +257,14 @@ def _objects_of(session: Session, experiment: Experiment, data: OutcomeIn):
     return experiment.tool, experiment.affected
 
 
-def snapshot_kinds(*, session: Session, experiment_id: int) -> list[str]:
+def snapshot_kinds(*, session: Session, experiment: Experiment) -> list[str]:
     """The kinds of snapshot (``before``, ``after``) an executor recorded for an experiment."""
-    get_node(session, Experiment, experiment_id, field="experiment_id")
-    return repo.snapshot_kinds(session, experiment_id)
+    return repo.snapshot_kinds(session, experiment.id)
 
 
-def snapshot_png(*, session: Session, experiment_id: int, kind: str) -> bytes:
+def snapshot_png(*, session: Session, experiment: Experiment, kind: str) -> bytes:
     """One snapshot of an experiment, as PNG bytes."""
-    get_node(session, Experiment, experiment_id, field="experiment_id")
-    png = repo.snapshot_png(session, experiment_id, kind)
+    png = repo.snapshot_png(session, experiment.id, kind)
     if png is None:
-        raise NodeNotFound(f"Experiment {experiment_id} has no {kind!r} snapshot.", field="kind")
+        raise NodeNotFound(f"Experiment {experiment.id} has no {kind!r} snapshot.", field="kind")
     return png

@@ -11,6 +11,7 @@ import os
 import socket
 import subprocess
 import sys
+from collections.abc import Callable
 from datetime import timedelta
 
 from sqlalchemy.orm import Session
@@ -20,13 +21,14 @@ from app.schemas.runs import RunIn, RunRead
 from graph.errors import InvalidReference, NodeInUse
 from graph.models import Actor, Environment, Run
 from graph.repositories import runs as repo
-from graph.repositories.common import get_node, get_node_by_name
+from graph.repositories.common import get_node_by_name
 from graph.repositories.experiments import done_count
 from graph.types import utcnow
 from learning.executors import MAX_POSE_NOISE
 
-__all__ = ["run_read", "create_run", "launch_worker", "read_run", "cancel_run", "resume_run",
-           "mark_stale_runs", "STALE_SECONDS", "HOST", "RETRY_AFTER_SECONDS"]
+__all__ = ["run_read", "create_run", "launch_worker", "start_run", "read_run", "cancel_run",
+           "resume_run", "mark_stale_runs", "STALE_SECONDS", "HOST", "RETRY_AFTER_SECONDS",
+           "Launcher"]
 
 #: A running run whose worker has not beaten for this long is taken as interrupted.
 STALE_SECONDS = float(os.environ.get("AKG_RUN_STALE_SECONDS", "15"))
@@ -82,6 +84,19 @@ def launch_worker(database_url: str, run_id: int) -> int:
     return process.pid
 
 
+#: Starts the worker process of a run (database URL, run id) and returns its pid:
+#: :func:`launch_worker`, or a stand-in where no process may start (in-process tests).
+Launcher = Callable[[str, int], int]
+
+
+def start_run(*, session: Session, run: Run, launch: Launcher, database_url: str) -> RunRead:
+    """Launch the worker of a created or resumed run and record where it runs; commits."""
+    run.worker_pid = launch(database_url, run.id)
+    run.worker_host = HOST
+    session.commit()
+    return run_read(run)
+
+
 def _dead(run: Run) -> bool:
     if run.worker_pid and run.worker_host == HOST:
         try:
@@ -112,9 +127,8 @@ def mark_stale_runs(*, session: Session) -> int:
     return count
 
 
-def read_run(*, session: Session, run_id: int) -> RunRead:
+def read_run(*, session: Session, run: Run) -> RunRead:
     """A run as it stands (marked interrupted first if its worker died)."""
-    run = get_node(session, Run, run_id, field="run_id")
     if run.status in repo.ACTIVE and _dead(run):
         mark_stale_runs(session=session)
         session.refresh(run)
@@ -122,9 +136,8 @@ def read_run(*, session: Session, run_id: int) -> RunRead:
     return run_read(run)
 
 
-def cancel_run(*, session: Session, run_id: int) -> RunRead:
+def cancel_run(*, session: Session, run: Run) -> RunRead:
     """Ask a run to stop: a running worker stops between steps; others stop now."""
-    run = get_node(session, Run, run_id, field="run_id")
     if run.status not in repo.ACTIVE + ("interrupted",):
         raise NodeInUse(f"Run {run.id} is {run.status}.", field="run_id")
     run.cancel_requested = True
@@ -134,9 +147,8 @@ def cancel_run(*, session: Session, run_id: int) -> RunRead:
     return run_read(run)
 
 
-def resume_run(*, session: Session, run_id: int, max_active: int) -> Run:
-    """Queue an interrupted run again."""
-    run = get_node(session, Run, run_id, field="run_id")
+def resume_run(*, session: Session, run: Run, max_active: int) -> Run:
+    """Queue an interrupted run again (its worker is started by :func:`start_run`)."""
     if run.status != "interrupted":
         raise NodeInUse(f"Run {run.id} is {run.status}; only an interrupted run resumes.",
                         field="run_id")

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Header, Response, status
 
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from app.deps import PathId, SessionDep
+from app.deps import CurrentExperiment, SessionDep
 from app.schemas.experiments import (
     ClaimIn,
     ClaimNextIn,
@@ -18,8 +18,6 @@ from app.schemas.experiments import (
     SelectIn,
 )
 from app.services import experiments as service
-from graph.models import Experiment
-from graph.repositories.common import get_node
 
 router = APIRouter(prefix="/experiments", tags=["experiments"])
 IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", min_length=1,
@@ -55,35 +53,34 @@ def claim_next_by_get() -> None:
 
 
 @router.get("/{experiment_id}")
-def read(experiment_id: PathId, session: SessionDep) -> ExperimentRead:
-    return service.experiment_read(get_node(session, Experiment, experiment_id,
-                                            field="experiment_id"))
+def read(experiment: CurrentExperiment) -> ExperimentRead:
+    return service.experiment_read(experiment)
 
 
 @router.post("/{experiment_id}/claim", summary="Take an experiment under a lease")
-def claim(experiment_id: PathId, data: ClaimIn, session: SessionDep) -> ExperimentRead:
-    return service.claim(session=session, experiment_id=experiment_id, actor=data.actor,
+def claim(experiment: CurrentExperiment, data: ClaimIn, session: SessionDep) -> ExperimentRead:
+    return service.claim(session=session, experiment=experiment, actor=data.actor,
                          ttl=data.ttl_seconds)
 
 
 @router.post("/{experiment_id}/outcome", response_model=OutcomeRead,
              summary="Record the outcome: action, posterior update and history in one transaction")
-def outcome(experiment_id: PathId, data: OutcomeIn, session: SessionDep,
+def outcome(experiment: CurrentExperiment, data: OutcomeIn, session: SessionDep,
             idempotency_key: IdempotencyKey = None) -> Response:
-    code, body = service.record_outcome(session=session, experiment_id=experiment_id, data=data,
+    code, body = service.record_outcome(session=session, experiment=experiment, data=data,
                                         key=idempotency_key)
     return Response(body, status_code=code, media_type="application/json")
 
 
 @router.get("/{experiment_id}/snapshots", summary="Kinds of snapshot an experiment has")
-def snapshots(experiment_id: PathId, session: SessionDep) -> dict[str, list[str]]:
-    return {"snapshots": service.snapshot_kinds(session=session, experiment_id=experiment_id)}
+def snapshots(experiment: CurrentExperiment, session: SessionDep) -> dict[str, list[str]]:
+    return {"snapshots": service.snapshot_kinds(session=session, experiment=experiment)}
 
 
 @router.get("/{experiment_id}/snapshots/{kind}", summary="A picture of the scene (PNG)",
             response_class=Response,
             responses={200: {"content": {"image/png": {}}, "description": "PNG picture"}})
-def snapshot(experiment_id: PathId, kind: Literal["before", "after"],
+def snapshot(experiment: CurrentExperiment, kind: Literal["before", "after"],
              session: SessionDep) -> Response:
-    return Response(service.snapshot_png(session=session, experiment_id=experiment_id, kind=kind),
+    return Response(service.snapshot_png(session=session, experiment=experiment, kind=kind),
                     media_type="image/png")

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request, status
 
-from app.deps import PathId, SessionDep
+from app.deps import CurrentRun, SessionDep
 from app.schemas.runs import RunIn, RunRead
 from app.services import runs as service
+from graph.models import Run
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 
 
-def _start(request: Request, session, run) -> RunRead:
-    launch = request.app.state.launch_worker
-    run.worker_pid = launch(request.app.state.settings.database_url, run.id)
-    run.worker_host = service.HOST
-    session.commit()
-    return service.run_read(run)
+def _start(request: Request, session: SessionDep, run: Run) -> RunRead:
+    state = request.app.state
+    return service.start_run(session=session, run=run, launch=state.launch_worker,
+                             database_url=state.settings.database_url)
 
 
 def _max_active(request: Request) -> int:
@@ -35,17 +34,17 @@ def create(data: RunIn, request: Request, session: SessionDep) -> RunRead:
 
 
 @router.get("/{run_id}", summary="Progress and result of a run")
-def read(run_id: PathId, session: SessionDep) -> RunRead:
-    return service.read_run(session=session, run_id=run_id)
+def read(run: CurrentRun, session: SessionDep) -> RunRead:
+    return service.read_run(session=session, run=run)
 
 
 @router.post("/{run_id}/cancel")
-def cancel(run_id: PathId, session: SessionDep) -> RunRead:
-    return service.cancel_run(session=session, run_id=run_id)
+def cancel(run: CurrentRun, session: SessionDep) -> RunRead:
+    return service.cancel_run(session=session, run=run)
 
 
 @router.post("/{run_id}/resume", status_code=status.HTTP_202_ACCEPTED, responses=_REFUSED,
              summary="Resume an interrupted run")
-def resume(run_id: PathId, request: Request, session: SessionDep) -> RunRead:
-    return _start(request, session, service.resume_run(session=session, run_id=run_id,
+def resume(run: CurrentRun, request: Request, session: SessionDep) -> RunRead:
+    return _start(request, session, service.resume_run(session=session, run=run,
                                                        max_active=_max_active(request)))
