@@ -1,6 +1,11 @@
 """Background learning runs in worker processes, against real server processes: a run
 reaches the stopping rule; a killed worker leaves an interrupted run (no half-applied
-outcome) that resumes; a cancelled run stops."""
+outcome) that resumes; a cancelled run stops.
+
+The tests that interrupt a run give it ``min_gain: 0``, so that only "one distinguishable
+class per pool" can stop it early (which takes the toy environment over 100 experiments,
+more than they allow), and they act on what they poll from the run, never on a sleep.
+"""
 
 from __future__ import annotations
 
@@ -44,14 +49,27 @@ def _prepare(base):
         assert http.post("/hypotheses/generate", json={}).status_code == 200
 
 
-def _wait(http, run_id, statuses, timeout=120):
+def _until(http, run_id, done, timeout=120, interval=0.1):
+    """Poll the run until ``done(run)`` holds; fail with the run at the deadline."""
     deadline = time.monotonic() + timeout
     while True:
         run = http.get(f"/runs/{run_id}").json()
-        if run["status"] in statuses:
+        if done(run):
             return run
         assert time.monotonic() < deadline, run
-        time.sleep(0.2)
+        time.sleep(interval)
+
+
+def _wait(http, run_id, statuses, timeout=120):
+    return _until(http, run_id, lambda run: run["status"] in statuses, timeout, interval=0.2)
+
+
+def _running_with(http, run_id, experiments, timeout=60):
+    """Poll until the run has done ``experiments`` experiments; it must not end first."""
+    def enough(run):
+        assert run["status"] in ("queued", "running"), run
+        return run["experiments_done"] >= experiments
+    return _until(http, run_id, enough, timeout)
 
 
 def _consistent(engine):
@@ -98,20 +116,23 @@ def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
         _prepare(base)
         with httpx.Client(base_url=base, timeout=30) as http:
             run = http.post("/runs", json={"environment": "toy", "max_experiments": 40,
-                                           "pace_seconds": 0.3}).json()
-            deadline = time.monotonic() + 60
-            while http.get(f"/runs/{run['id']}").json()["experiments_done"] < 3:
-                assert time.monotonic() < deadline
-                time.sleep(0.1)
+                                           "min_gain": 0, "pace_seconds": 0.3}).json()
+            _running_with(http, run["id"], 3)
+            with sessionmaker(bind=database)() as session:
+                pid = session.get(Run, run["id"]).worker_pid
+            # Freeze the worker where it is, so it cannot reach max_experiments while
+            # the server stops.
+            os.kill(pid, signal.SIGSTOP)
     # The server is gone; now the worker dies mid-run.
-    with sessionmaker(bind=database)() as session:
-        pid = session.get(Run, run["id"]).worker_pid
     os.kill(pid, signal.SIGKILL)
-    time.sleep(0.5)
     with servers(url, count=1) as [base]:
         with httpx.Client(base_url=base, timeout=30) as http:
-            interrupted = http.get(f"/runs/{run['id']}").json()
-            assert interrupted["status"] == "interrupted", interrupted
+            # Seen as soon as the process is gone, or once its heartbeat is stale (a
+            # killed process nobody has reaped yet still answers kill(0)).
+            def interrupted(run):
+                assert run["status"] in ("running", "interrupted"), run
+                return run["status"] == "interrupted"
+            _until(http, run["id"], interrupted, timeout=60)
             done_before = _consistent(database)
             assert done_before >= 3
             resumed = http.post(f"/runs/{run['id']}/resume")
@@ -127,11 +148,12 @@ def test_a_cancelled_run_stops(database):
         _prepare(base)
         with httpx.Client(base_url=base, timeout=30) as http:
             run = http.post("/runs", json={"environment": "toy", "max_experiments": 100,
-                                           "pace_seconds": 0.2}).json()
-            time.sleep(0.6)
+                                           "min_gain": 0, "pace_seconds": 0.2}).json()
+            _running_with(http, run["id"], 1)
             assert http.post(f"/runs/{run['id']}/cancel").status_code == 200
             final = _wait(http, run["id"], {"cancelled", "done"})
-            assert final["status"] == "cancelled"
+            assert final["status"] == "cancelled", final
+            assert 1 <= final["experiments_done"] < 100, final
             assert http.post(f"/runs/{run['id']}/cancel").status_code == 409
             assert http.post(f"/runs/{run['id']}/resume").status_code == 409
         _consistent(database)
