@@ -164,6 +164,9 @@ class Environment(Named, Timestamped, Base):
 
     id: Mapped[int] = mapped_column(primary_key=True)
     description: Mapped[str] = mapped_column(Text, default="")
+    #: Counts the changes to its objects (created, edited, moved, deleted): readers that
+    #: cache answers about the environment check this one number.
+    revision: Mapped[int] = mapped_column(default=0)
 
 
 class Object(Named, Timestamped, Base):

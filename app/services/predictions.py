@@ -17,7 +17,7 @@ from graph.beliefs import belief_versions, current_universe, load_all, schema_fi
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.names import name_key
-from graph.models import Environment, HasValue, Object
+from graph.models import Environment
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import objects_of
 from learning.errors import LearningError
@@ -47,19 +47,18 @@ _CACHE: OrderedDict[bytes, tuple[str | None, tuple, bytes]] = OrderedDict()
 _CACHE_SIZE = 256
 _CACHE_LOCK = threading.Lock()
 
-_ENVIRONMENT_VALUES = (
-    select(Object.id, Object.name, HasValue.category_id, HasValue.property_value_id)
-    .join(Environment, Environment.id == Object.environment_id)
-    .outerjoin(HasValue, HasValue.object_id == Object.id)
-    .where(Environment.name_key == bindparam("environment"))
-    .order_by(Object.id, HasValue.category_id))
+#: What an environment's answers depend on: which environment it is (id and creation,
+#: since SQLite may reuse the id of a deleted one) and how many changes its objects saw.
+_ENVIRONMENT_REVISION = (
+    select(Environment.id, Environment.created_at, Environment.revision)
+    .where(Environment.name_key == bindparam("environment")))
 
 
 def _state(db: Session | Connection, environment: str | None) -> tuple:
     """Everything an answer depends on besides the body: schema, beliefs and, for an
-    environment, its objects and their values."""
+    environment, the revision of its objects (one row)."""
     objects = () if environment is None else tuple(
-        db.execute(_ENVIRONMENT_VALUES, {"environment": name_key(environment)}).all())
+        db.execute(_ENVIRONMENT_REVISION, {"environment": name_key(environment)}).all())
     return schema_fingerprint(db), belief_versions(db), objects
 
 

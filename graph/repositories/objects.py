@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from sqlalchemy import Select, delete, func, or_, select
+from sqlalchemy import Select, delete, func, or_, select, update
 from sqlalchemy.orm import Session
 
 from graph.errors import DuplicateNode, NodeNotFound
@@ -30,6 +30,7 @@ __all__ = [
     "update_object",
     "delete_object",
     "properties_of",
+    "touch_environment",
 ]
 
 
@@ -88,6 +89,13 @@ def object_by_name(
     return obj
 
 
+def touch_environment(session: Session, environment_id: int) -> None:
+    """Count one more change to the objects of an environment (in the caller's transaction)."""
+    session.execute(update(Environment).where(Environment.id == environment_id)
+                    .values(revision=Environment.revision + 1)
+                    .execution_options(synchronize_session=False))
+
+
 def create_object(
     session: Session,
     *,
@@ -105,6 +113,7 @@ def create_object(
     ]
     session.add(obj)
     session.flush()
+    touch_environment(session, environment.id)
     session.refresh(obj, ["has_values"])
     return obj
 
@@ -138,6 +147,8 @@ def update_object(
     """Rename, move, change some property values, or replace the attributes of an object."""
     target_env = environment or obj.environment
     target_name = name if name is not None else obj.name
+    for environment_id in {obj.environment_id, target_env.id}:
+        touch_environment(session, environment_id)
     if (target_name, target_env.id) != (obj.name, obj.environment_id):
         ensure_unique(
             session, Object, target_name, exclude_id=obj.id,
@@ -173,6 +184,7 @@ def delete_object(session: Session, obj: Object, *, cascade: bool = False) -> di
     if not cascade:
         references["ground_truth"] = labels
     ensure_unreferenced(session, obj, references)
+    touch_environment(session, obj.environment_id)
     went = {"ground_truth": int(session.scalar(labels) or 0)}
     session.execute(delete(GroundTruth).where(either(GroundTruth)))
     session.delete(obj)

@@ -407,3 +407,30 @@ def test_claiming_the_next_experiment_is_a_post_that_a_retry_repeats(client):
     # A GET must not write: it says where claiming went.
     body = assert_problem(client.get("/experiments/next", params={"actor": "pr2"}), 405)
     assert "POST /experiments/next" in body["detail"]
+
+
+def test_cached_environment_predictions_follow_every_change_to_its_objects(client):
+    """An environment's answers are cached by its revision: adding, renaming, moving and
+    deleting objects are each seen by the next prediction."""
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    env = client.post("/environments", json={"name": "shelf"}).json()
+    other = client.post("/environments", json={"name": "bin"}).json()
+    mug = {"size": "medium", "weight": "medium", "color": "white", "material": "ceramic",
+           "rigidity": "hard", "concavity": "high", "surface": "smooth", "shape": "cylinder"}
+
+    def names():
+        body = client.post("/predictions", json={"environment": "shelf"}).json()
+        return [o["name"] for o in body["affordances"][0]["objects"]]
+
+    assert names() == []
+    made = client.post("/objects", json={"name": "Mug", "environment_id": env["id"],
+                                         "properties": mug}).json()
+    assert names() == ["Mug"]
+    client.patch(f"/objects/{made['id']}", json={"name": "Cup"})
+    assert names() == ["Cup"]
+    client.patch(f"/objects/{made['id']}", json={"environment_id": other["id"]})
+    assert names() == []
+    client.patch(f"/objects/{made['id']}", json={"environment_id": env["id"]})
+    assert names() == ["Cup"]
+    assert client.delete(f"/objects/{made['id']}").status_code == 204
+    assert names() == []
