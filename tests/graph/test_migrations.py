@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from datetime import datetime, timezone
 
 import pytest
@@ -117,7 +118,16 @@ def _named_diff(engine) -> list:
             return change[2]  # (op, schema, table, ...)
         item = change[1]  # a table, constraint or index
         return item.name if change[0].endswith("_table") else item.table.name
-    return [change for change in _diff(engine) if table_of(change) in NAMED]
+
+    def later(change) -> bool:
+        # Columns a later migration adds to these tables (0007: environment.revision).
+        return change[0] == "add_column" and (change[2], change[3].name) in LATER_COLUMNS
+    return [change for change in _diff(engine)
+            if table_of(change) in NAMED and not later(change)]
+
+
+#: (table, column) of the named tables that migrations after 0005 add.
+LATER_COLUMNS = {("environment", "revision")}
 
 
 def _uniques(engine, table: str) -> set[tuple[str, ...]]:
@@ -186,3 +196,25 @@ def test_the_migration_computes_the_models_name_key():
     for name in ("toy", "TOY", "Cafe\u0301", "CAF\u00c9", "Stra\u00dfe", "\u01f0", "J\u030c",
                  "\u0390", "\u1e9e", "pr2-right-arm"):
         assert migration.name_key(name) == name_key(name)
+
+
+# --- 0006: observed values ---------------------------------------------------------------
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_observed_values_are_backfilled_from_the_objects(backend, tmp_path):
+    """Actions recorded before 0006 get the values their objects hold at the upgrade."""
+    with fresh_database(backend, tmp_path) as (engine, _):
+        upgrade(engine, "0004")
+        with engine.begin() as connection:
+            _seed(connection)
+        upgrade(engine, "0006")
+        with engine.connect() as connection:
+            observed = connection.execute(text("SELECT observed FROM action")).scalar()
+        if isinstance(observed, str):  # SQLite's JSON comes back as text
+            observed = json.loads(observed)
+        assert observed == {"tool": {"Size": "small"}, "affected": None}
+        downgrade(engine, "0005")
+        with engine.connect() as connection:
+            columns = {c["name"] for c in inspect(connection).get_columns("action")}
+        assert "observed" not in columns
+        upgrade(engine)
