@@ -80,6 +80,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
         if owns_engine:
             _recover_runs(app)
         yield
+        cache_connection = getattr(app.state, "cache_connection", None)
+        if cache_connection is not None:  # the predictions cache check's (PostgreSQL)
+            cache_connection.close()
         if owns_engine:
             engine.dispose()
 

@@ -47,7 +47,9 @@ def make_engine(url: str, **kwargs: Any) -> Engine:
         # Enough connections for the server's worker threads without queueing requests.
         kwargs.setdefault("pool_size", 10)
         kwargs.setdefault("max_overflow", 30)
-        return create_engine(parsed, **kwargs)
+        engine = create_engine(parsed, **kwargs)
+        _configure_postgresql(engine)
+        return engine
 
     database = parsed.database
     if database and database != ":memory:" and not database.startswith("file:"):
@@ -59,6 +61,17 @@ def make_engine(url: str, **kwargs: Any) -> Engine:
     engine = create_engine(parsed, connect_args=connect_args, **kwargs)
     _configure_sqlite(engine)
     return engine
+
+
+def _configure_postgresql(engine: Engine) -> None:
+    @event.listens_for(engine, "connect")
+    def _on_connect(dbapi_connection: Any, _record: Any) -> None:
+        # The service's queries are small and indexed; on tables without statistics yet
+        # the planner may overestimate one and JIT-compile it, which took 160 ms of a
+        # 0.1 ms lookup. Interactive queries gain nothing from JIT: turn it off.
+        with dbapi_connection.cursor() as cursor:
+            cursor.execute("SET jit = off")
+        dbapi_connection.commit()
 
 
 def _configure_sqlite(engine: Engine) -> None:

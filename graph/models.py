@@ -63,6 +63,7 @@ __all__ = [
     "Run",
     "RUN_STATUSES",
     "Event",
+    "SchemaRevision",
 ]
 
 NAMING_CONVENTION = {
@@ -154,6 +155,16 @@ class PropertyValue(Base):
     rank: Mapped[int] = mapped_column(default=0)
 
     category: Mapped[PropertyCategory] = relationship(back_populates="values")
+
+
+class SchemaRevision(Base):
+    """One row counting the changes to the property schema (categories and values):
+    readers that cache answers derived from the schema check this one number."""
+
+    __tablename__ = "schema_revision"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    revision: Mapped[int] = mapped_column(default=0)
 
 
 class Environment(Named, Timestamped, Base):

@@ -9,15 +9,15 @@ from collections import OrderedDict
 import numpy as np
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError, to_json
-from sqlalchemy import Connection, bindparam, select
+from sqlalchemy import Connection, bindparam, select, true
 from sqlalchemy.orm import Session
 
 from app.schemas.predictions import MAX_RANKED_PAIRS, PredictIn
-from graph.beliefs import belief_versions, current_universe, load_all, schema_fingerprint
+from graph.beliefs import current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.names import name_key
-from graph.models import Environment
+from graph.models import Affordance, Belief, Environment, SchemaRevision
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import objects_of
 from learning.errors import LearningError
@@ -42,44 +42,52 @@ def _candidates(session: Session, data: PredictIn, universe):
 
 #: Answers by request body: (environment, state it was computed from, JSON bytes). Predictions
 #: are a pure function of the body and that state, and dashboards and robots ask the same
-#: question again and again; a hit costs three small queries and no parsing.
+#: question again and again; a hit costs one small query and no parsing.
 _CACHE: OrderedDict[bytes, tuple[str | None, tuple, bytes]] = OrderedDict()
 _CACHE_SIZE = 256
 _CACHE_LOCK = threading.Lock()
 
-#: What an environment's answers depend on: which environment it is (id and creation,
-#: since SQLite may reuse the id of a deleted one) and how many changes its objects saw.
-_ENVIRONMENT_REVISION = (
-    select(Environment.id, Environment.created_at, Environment.revision)
-    .where(Environment.name_key == bindparam("environment")))
+#: Everything an answer depends on besides its body, in one round trip: the schema's
+#: revision; the environment asked about (id and creation, since SQLite may reuse the id
+#: of a deleted one) and the revision of its objects; and each belief's version, with its
+#: affordance's name. One row per belief (one of NULLs when there is none).
+_STATE = (
+    select(SchemaRevision.revision, Environment.id, Environment.created_at,
+           Environment.revision, Affordance.name, Belief.id, Belief.version, Belief.created_at)
+    .select_from(SchemaRevision)
+    .outerjoin(Environment, Environment.name_key == bindparam("environment"))
+    .outerjoin(Belief, true())
+    .outerjoin(Affordance, Affordance.id == Belief.affordance_id)
+    .order_by(Affordance.name))
 
 
 def _state(db: Session | Connection, environment: str | None) -> tuple:
-    """Everything an answer depends on besides the body: schema, beliefs and, for an
-    environment, the revision of its objects (one row)."""
-    objects = () if environment is None else tuple(
-        db.execute(_ENVIRONMENT_REVISION, {"environment": name_key(environment)}).all())
-    return schema_fingerprint(db), belief_versions(db), objects
+    """What the answers of requests about ``environment`` (or ad-hoc objects) depend on
+    besides the body, as one hashable value read in one query."""
+    key = "" if environment is None else name_key(environment)
+    return tuple(db.execute(_STATE, {"environment": key}).all())
 
 
 def body_digest(body: bytes) -> bytes:
     return hashlib.blake2b(body, digest_size=20).digest()
 
 
-def cached_answer(*, db: Session | Connection, digest: bytes) -> bytes | None:
-    """The cached JSON answer to the body with this digest, if nothing it depends on has
-    changed since it was computed (three small reads, no parsing)."""
+def cached_answer(*, db: Session | Connection, digest: bytes) -> tuple[bytes | None, tuple | None]:
+    """The cached JSON answer to the body with this digest if nothing it depends on has
+    changed since it was computed (one small query, no parsing), and the state read
+    (``None`` when nothing was cached for the body): a miss is computed for that state."""
     with _CACHE_LOCK:
         entry = _CACHE.get(digest)
     if entry is None:
-        return None
+        return None, None
     environment, state, answer = entry
-    if _state(db, environment) != state:
-        return None
+    now = _state(db, environment)
+    if now != state:
+        return None, now
     with _CACHE_LOCK:
         if digest in _CACHE:
             _CACHE.move_to_end(digest)
-    return answer
+    return answer, now
 
 
 def compute_answer(*, session: Session, body: bytes, digest: bytes) -> bytes:
@@ -87,7 +95,7 @@ def compute_answer(*, session: Session, body: bytes, digest: bytes) -> bytes:
     answer under its digest."""
     data = PredictIn.model_validate_json(body)
     state = _state(session, data.environment)
-    answer = to_json(_answer(session, data, state[0]))
+    answer = to_json(_answer(session, data))
     with _CACHE_LOCK:
         _CACHE[digest] = (data.environment, state, answer)
         while len(_CACHE) > _CACHE_SIZE:
@@ -95,8 +103,8 @@ def compute_answer(*, session: Session, body: bytes, digest: bytes) -> bytes:
     return answer
 
 
-def _answer(session: Session, data: PredictIn, fingerprint: tuple) -> dict:
-    universe = current_universe(session, fingerprint)
+def _answer(session: Session, data: PredictIn) -> dict:
+    universe = current_universe(session)
     names, ids, codes = _candidates(session, data, universe)
     loaded = load_all(session, data.affordances, universe=universe)
     ranked = len(codes) * (len(codes) - 1)

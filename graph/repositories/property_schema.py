@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from sqlalchemy import func, insert, literal, select
+from sqlalchemy import func, insert, literal, select, update
 from sqlalchemy.orm import Session
 
 from graph.errors import InvalidReference, NodeInUse
-from graph.models import HasValue, Object, PropertyCategory, PropertyValue
+from graph.models import HasValue, Object, PropertyCategory, PropertyValue, SchemaRevision
 from graph.repositories.common import ensure_unique, ensure_unreferenced, get_node_by_name
 
 __all__ = [
@@ -20,7 +20,14 @@ __all__ = [
     "update_category",
     "delete_category",
     "get_category_by_name",
+    "touch_schema",
 ]
+
+
+def touch_schema(session: Session) -> None:
+    """Count one more change to the property schema (in the caller's transaction)."""
+    session.execute(update(SchemaRevision).values(revision=SchemaRevision.revision + 1)
+                    .execution_options(synchronize_session=False))
 
 
 def list_categories(session: Session) -> Sequence[PropertyCategory]:
@@ -144,6 +151,7 @@ def create_category(
     )
     session.add(category)
     session.flush()
+    touch_schema(session)
     if existing_objects and default_value is not None:
         value = next(v for v in category.values if v.name == default_value)
         session.execute(
@@ -201,6 +209,7 @@ def update_category(
         for rank, value in enumerate(category.values):
             value.rank = rank
     session.flush()
+    touch_schema(session)
     return category
 
 
@@ -214,3 +223,4 @@ def delete_category(session: Session, category: PropertyCategory) -> None:
     )
     session.delete(category)
     session.flush()
+    touch_schema(session)

@@ -434,3 +434,24 @@ def test_cached_environment_predictions_follow_every_change_to_its_objects(clien
     assert names() == ["Cup"]
     assert client.delete(f"/objects/{made['id']}").status_code == 204
     assert names() == []
+
+
+def test_schema_changes_count_a_revision(client, session):
+    """Every change to the property schema counts one revision, which the predictions
+    cache checks."""
+    from sqlalchemy import select
+
+    from graph.models import SchemaRevision
+
+    def revision():
+        session.expire_all()
+        return session.scalars(select(SchemaRevision.revision)).one()
+
+    start = revision()
+    made = client.post("/property-categories", json={
+        "name": "texture", "values": ["rough", "fine"], "default_value": "rough"})
+    assert made.status_code == 201, made.text
+    assert revision() == start + 1
+    assert client.patch(f"/property-categories/{made.json()['id']}",
+                        json={"values": ["rough", "fine", "grainy"]}).status_code == 200
+    assert revision() == start + 2

@@ -130,3 +130,41 @@ def test_few_objects_list_every_pair_or_k(client, count, k):
     [stack] = body["affordances"]
     assert len(stack["pairs"]) == min(k, count * (count - 1))
     assert all(p["tool"] != p["affected"] for p in stack["pairs"])
+
+
+def test_concurrent_identical_questions_are_computed_once(app, client, monkeypatch):
+    """After a change every reader's next request misses the cache at once; they share
+    one computation (the service is instrumented, not replaced: it still computes)."""
+    import anyio
+    import httpx2
+
+    from app.services import predictions as service
+
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    calls = []
+    real = service.compute_answer
+
+    def counted(**kwargs):
+        calls.append(1)
+        return real(**kwargs)
+
+    monkeypatch.setattr(service, "compute_answer", counted)
+    body = {"environment": "toy", "threshold": 0.4}
+
+    async def ask_many():
+        transport = httpx2.ASGITransport(app=app)
+        async with httpx2.AsyncClient(transport=transport, base_url="http://test") as http:
+            results = []
+
+            async def ask():
+                results.append(await http.post("/predictions", json=body))
+
+            async with anyio.create_task_group() as group:
+                for _ in range(12):
+                    group.start_soon(ask)
+            return results
+
+    answers = anyio.run(ask_many)
+    assert {r.status_code for r in answers} == {200}
+    assert len({r.content for r in answers}) == 1
+    assert len(calls) == 1
