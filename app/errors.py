@@ -30,7 +30,6 @@ from graph.errors import (
 from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
 __all__ = [
-    "TooManyRuns",
     "problem",
     "install_error_handlers",
     "PROBLEM_JSON",
@@ -45,19 +44,6 @@ REQUEST_ID_HEADER = "X-Request-ID"
 #: Request bodies above this size are refused with 413 before they are read.
 MAX_BODY_BYTES = 16 * 1024 * 1024
 
-
-
-class TooManyRuns(Exception):
-    """As many learning runs are active as ``max_active_runs`` allows (each is a worker
-    process); answered 429 with ``Retry-After`` and the ids of the active runs."""
-
-    field = "runs"
-
-    def __init__(self, detail: str, *, active: list[int], retry_after: int = 30) -> None:
-        super().__init__(detail)
-        self.detail = detail
-        self.active = active
-        self.retry_after = retry_after
 
 
 _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
@@ -145,12 +131,6 @@ def _on_learning_error(request: Request, exc: LearningError) -> JSONResponse:
     return problem(status, title, exc.detail, slug=slug, field=exc.field, request=request)
 
 
-def _on_too_many_runs(request: Request, exc: TooManyRuns) -> JSONResponse:
-    return problem(429, "Too many runs", exc.detail, slug="too-many-runs", field=exc.field,
-                   request=request, headers={"Retry-After": str(exc.retry_after)},
-                   active=exc.active)
-
-
 def _on_http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
     detail = exc.detail if isinstance(exc.detail, str) else "Request failed."
     if exc.status_code == 404 and detail == "Not Found":
@@ -189,7 +169,6 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(GraphError, _on_graph_error)  # type: ignore[arg-type]
     app.add_exception_handler(AppError, _on_app_error)  # type: ignore[arg-type]
     app.add_exception_handler(LearningError, _on_learning_error)  # type: ignore[arg-type]
-    app.add_exception_handler(TooManyRuns, _on_too_many_runs)  # type: ignore[arg-type]
     app.add_exception_handler(StarletteHTTPException, _on_http)  # type: ignore[arg-type]
     app.add_exception_handler(IntegrityError, _on_integrity)  # type: ignore[arg-type]
     app.add_exception_handler(OperationalError, _on_operational)  # type: ignore[arg-type]

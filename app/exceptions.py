@@ -15,6 +15,7 @@ __all__ = [
     "IdempotencyConflict",
     "EvidenceConflict",
     "InvalidSetting",
+    "TooManyRuns",
 ]
 
 
@@ -56,3 +57,16 @@ class InvalidSetting(AppError):
     """A run or request setting outside what its executor or strategy accepts."""
 
     status, slug, title = 422, "invalid-setting", "Invalid setting"
+
+
+class TooManyRuns(AppError):
+    """As many learning runs are active as ``max_active_runs`` allows (each is a worker
+    process); answered 429 with ``Retry-After`` and the ids of the active runs."""
+
+    status, slug, title = 429, "too-many-runs", "Too many runs"
+
+    def __init__(self, detail: str, *, active: list[int], retry_after: int = 30) -> None:
+        super().__init__(detail, field="runs", active=active)
+        self.active = active
+        self.retry_after = retry_after
+        self.headers = {"Retry-After": str(retry_after)}

@@ -15,7 +15,8 @@ import numpy as np
 
 from learning.errors import InvalidParameter, LearningError
 
-__all__ = ["Execution", "Executor", "TableExecutor", "MissingGroundTruth", "MAX_POSE_NOISE",
+__all__ = ["Execution", "Executor", "TableExecutor", "ExecutionError", "MissingGroundTruth",
+           "NotInScene", "MAX_POSE_NOISE",
            "EXECUTORS"]
 
 #: The largest pose noise (metres of start-pose perturbation) a simulated executor takes.
@@ -27,8 +28,16 @@ EXECUTORS = ("table", "sim")
 Case = tuple[str, Any, Any]
 
 
-class MissingGroundTruth(LearningError):
+class ExecutionError(LearningError):
+    """An executor could not carry out the experiment asked of it."""
+
+
+class MissingGroundTruth(ExecutionError):
     """The table has no label for the experiment asked of it."""
+
+
+class NotInScene(ExecutionError):
+    """The simulated scene has no body for an object the experiment uses."""
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from learning.errors import InvalidParameter
-from learning.executors import MAX_POSE_NOISE, Execution, MissingGroundTruth
+from learning.executors import MAX_POSE_NOISE, Execution, NotInScene
 from sim.bodies import BodySpec
 from sim.primitives import attempt
 
@@ -39,7 +39,7 @@ class SimExecutor:
     def execute(self, affordance: str, tool: Any, affected: Any = None) -> Execution:
         for key in (tool, affected):
             if key is not None and key not in self.bodies:
-                raise MissingGroundTruth(f"object {key!r} is not in the simulated scene",
+                raise NotInScene(f"object {key!r} is not in the simulated scene",
                                          field="executor")
         self.count += 1
         result = attempt(affordance, self.bodies[tool],

@@ -29,7 +29,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as pb
 
-from learning.perception import ACTIONS, SINGLE_OBJECT_ACTIONS, Segment, Stream, Thresholds, segment
+from learning.errors import InvalidParameter, UnknownAffordance
+from learning.perception import (
+    ACTIONS,
+    SINGLE_OBJECT_ACTIONS,
+    Segment,
+    Stream,
+    Thresholds,
+    segment,
+)
 from sim.bodies import BodySpec
 from sim.robot import DOWN
 from sim.scene import TABLE_TOP, Scene
@@ -114,9 +122,11 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
     ``noise``: uniform pose noise (m) of the objects' start positions, from ``seed``.
     """
     if affordance not in AFFORDANCES:
-        raise ValueError(f"unknown affordance {affordance!r}")
+        raise UnknownAffordance(f"unknown affordance {affordance!r}", field="affordance")
     if (affected is None) != (affordance in SINGLE_OBJECT_ACTIONS):
-        raise ValueError(f"{affordance} takes {'no' if affected is None else 'an'} affected object")
+        raise InvalidParameter(
+            f"{affordance} takes {'no' if affected is None else 'an'} affected object",
+            field="affected")
     started = time.perf_counter()
     with Scene(seed=seed) as scene:
         scene.add(tool, TOOL_XY, noise=noise)

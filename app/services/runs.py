@@ -16,9 +16,9 @@ from datetime import timedelta
 
 from sqlalchemy.orm import Session
 
-from app.errors import TooManyRuns
+from app.exceptions import InvalidSetting, TooManyRuns
 from app.schemas.runs import RunIn, RunRead
-from graph.errors import InvalidReference, NodeInUse
+from graph.errors import NodeInUse
 from graph.models import Actor, Environment, Run
 from graph.repositories import runs as repo
 from graph.repositories.common import get_node_by_name
@@ -52,6 +52,7 @@ def _check_capacity(session: Session, max_active: int) -> None:
     worker process (~100 MB). Runs whose worker died are marked interrupted first, so they
     do not hold a place."""
     mark_stale_runs(session=session)
+    repo.lock_admission(session)
     active = repo.active_ids(session)
     if len(active) >= max_active:
         raise TooManyRuns(
@@ -62,8 +63,8 @@ def _check_capacity(session: Session, max_active: int) -> None:
 
 def create_run(*, session: Session, data: RunIn, max_active: int) -> Run:
     if data.executor == "sim" and data.noise > MAX_POSE_NOISE:
-        raise InvalidReference(f"the sim executor's noise is a pose noise of at most "
-                               f"{MAX_POSE_NOISE} m", field="noise")
+        raise InvalidSetting(f"the sim executor's noise is a pose noise of at most "
+                             f"{MAX_POSE_NOISE} m", field="noise")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     actor = get_node_by_name(session, Actor, data.actor, field="actor")
     _check_capacity(session, max_active)

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from graph.models import Run
 
-__all__ = ["ACTIVE", "active_runs", "active_ids"]
+__all__ = ["ACTIVE", "active_runs", "active_ids", "lock_admission"]
+
+#: The PostgreSQL advisory lock that admits one new run at a time (an arbitrary key).
+_ADMISSION_LOCK = 0x616B_6772  # "akgr"
 
 #: The statuses of a run that holds (or is about to hold) a worker process.
 ACTIVE = ("queued", "running")
@@ -23,3 +26,11 @@ def active_runs(session: Session) -> Sequence[Run]:
 def active_ids(session: Session) -> list[int]:
     """The ids of the runs that are queued or running, in id order."""
     return list(session.scalars(select(Run.id).where(Run.status.in_(ACTIVE)).order_by(Run.id)))
+
+
+def lock_admission(session: Session) -> None:
+    """Admit runs one at a time until the caller commits, so that two concurrent requests
+    cannot both count a free place (PostgreSQL: a transaction-level advisory lock; SQLite
+    write sessions already hold the database's write lock)."""
+    if session.get_bind().dialect.name == "postgresql":
+        session.execute(select(func.pg_advisory_xact_lock(_ADMISSION_LOCK)))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from graph.models import Run
 from tests.factories import assert_problem
 
@@ -50,3 +52,28 @@ def test_max_active_runs_comes_from_the_environment(monkeypatch):
     assert Settings().max_active_runs == 5
     monkeypatch.delenv("AKG_MAX_ACTIVE_RUNS")
     assert Settings().max_active_runs == 2
+
+
+@pytest.mark.slow
+def test_concurrent_starts_on_two_servers_admit_no_more_than_the_limit(database):
+    """Runs are admitted one at a time (PostgreSQL: an advisory lock; SQLite: the write
+    lock), so concurrent starts through two server processes cannot both take the last
+    place."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import httpx2 as httpx
+
+    from tests.app.servers import child_url, servers
+
+    with servers(child_url(database), count=2) as bases:
+        with httpx.Client(base_url=bases[0], timeout=60) as http:
+            assert http.post("/hypotheses/generate", json={}).status_code == 200
+
+        def start(i: int) -> int:
+            with httpx.Client(base_url=bases[i % 2], timeout=60) as http:
+                return http.post("/runs", json={"environment": "toy", "max_experiments": 1,
+                                                "pace_seconds": 2}).status_code
+
+        with ThreadPoolExecutor(8) as pool:
+            codes = list(pool.map(start, range(8)))
+    assert sorted(codes) == [202, 202] + [429] * 6, codes
