@@ -24,6 +24,7 @@ __all__ = [
     "explain_many",
     "explain_texts",
     "explain_pair",
+    "explain_pair_texts",
 ]
 
 
@@ -223,14 +224,46 @@ def explain_pair(
              "affected": explain(belief, affected, role="affected", threshold=threshold, top=top),
              "relation": explain(belief, relation, role="relation", threshold=threshold, top=top)}
     certainty = float(belief.vote_pairs(tool[None], affected[None])[0, 0])
-    rejected = sorted(((role, r) for role, e in roles.items() for r in e.rejected_by),
-                      key=lambda item: (-item[1].weight, item[0], item[1].category))
+    rejected = _ranked([(role, r) for role, e in roles.items() for r in e.rejected_by])
     affords = certainty >= threshold
+    return PairExplanation(belief.name, certainty, affords, tuple(rejected), roles,
+                           _pair_text(belief.name, certainty, affords, rejected, top))
+
+
+def _ranked(rejected: list[tuple[str, Reason]]) -> list[tuple[str, Reason]]:
+    return sorted(rejected, key=lambda item: (-item[1].weight, item[0], item[1].category))
+
+
+def _pair_text(name: str, certainty: float, affords: bool,
+               rejected: list[tuple[str, Reason]], top: int) -> str:
     if affords:
-        text = f"can {belief.name} ({certainty:.0%})"
-    else:
-        because = "; ".join(
-            f"{'relation ' if role == 'relation' else role + ' '}{r.category}={r.value} is "
-            f"rejected by {r.weight:.0%} of {role} model weight" for role, r in rejected[:top])
-        text = f"cannot {belief.name} ({certainty:.0%}): {because or 'no single value explains it'}"
-    return PairExplanation(belief.name, certainty, affords, tuple(rejected), roles, text)
+        return f"can {name} ({certainty:.0%})"
+    because = "; ".join(
+        f"{'relation ' if role == 'relation' else role + ' '}{r.category}={r.value} is "
+        f"rejected by {r.weight:.0%} of {role} model weight" for role, r in rejected[:top])
+    return f"cannot {name} ({certainty:.0%}): {because or 'no single value explains it'}"
+
+
+def explain_pair_texts(belief: AffordanceBelief, tools: np.ndarray, affected: np.ndarray,
+                       certainty: np.ndarray, *, threshold: float = DEFAULT_THRESHOLD,
+                       top: int = 3) -> list[tuple[bool, str]]:
+    """(affords, text) of :func:`explain_pair` for many pairs whose joint ``certainty`` the
+    caller has. A pool's rejections depend only on the codes it sees, so they are computed
+    once per distinct tool, affected object and relation (one :func:`explain_many` per
+    pool) and merged per pair: explain_pair per pair cost ~2 ms each."""
+    check_threshold(threshold)
+    relations = belief.universe.relate(tools, affected)
+    per_role = []
+    for role, role_codes in (("tool", tools), ("affected", affected), ("relation", relations)):
+        distinct, inverse = np.unique(role_codes, axis=0, return_inverse=True)
+        reasons = [[(role, r) for r in e.rejected_by]
+                   for e in explain_many(belief, distinct, role=role, threshold=threshold)]
+        per_role.append((reasons, inverse.reshape(-1).tolist()))
+    (tool_reasons, ti), (affected_reasons, ai), (relation_reasons, ri) = per_role
+    out = []
+    for i, vote in enumerate(np.asarray(certainty, dtype=np.float64).tolist()):
+        affords = vote >= threshold
+        rejected = [] if affords else _ranked(
+            tool_reasons[ti[i]] + affected_reasons[ai[i]] + relation_reasons[ri[i]])
+        out.append((affords, _pair_text(belief.name, vote, affords, rejected, top)))
+    return out

@@ -21,7 +21,7 @@ from graph.models import Affordance, Belief, Environment, SchemaRevision
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import objects_of
 from learning.errors import LearningError
-from learning.explanations import explain_many, explain_texts
+from learning.explanations import explain_pair_texts, explain_texts
 from learning.voting import label
 
 __all__ = ["body_digest", "cached_answer", "compute_answer", "top_pairs", "pair_explanations"]
@@ -167,29 +167,5 @@ def top_pairs(votes: np.ndarray, k: int) -> np.ndarray:
 
 def pair_explanations(belief, tools: np.ndarray, affected: np.ndarray, certainty: np.ndarray, *,
                       threshold: float, top: int = 3) -> list[tuple[bool, str]]:
-    """(affords, text) of :func:`learning.explanations.explain_pair` for each pair whose
-    joint ``certainty`` the caller has. A pool's rejections depend only on the codes it
-    sees, so they are computed once per distinct tool, affected object and relation (one
-    vectorised :func:`explain_many` per pool) and merged per pair; explain_pair per pair
-    cost ~2 ms, which for thousands of listed pairs was most of a prediction."""
-    relations = belief.universe.relate(tools, affected)
-    per_role = []
-    for role, role_codes in (("tool", tools), ("affected", affected), ("relation", relations)):
-        distinct, inverse = np.unique(role_codes, axis=0, return_inverse=True)
-        reasons = [[(role, r) for r in e.rejected_by]
-                   for e in explain_many(belief, distinct, role=role, threshold=threshold)]
-        per_role.append((reasons, inverse.reshape(-1).tolist()))
-    (tool_reasons, ti), (affected_reasons, ai), (relation_reasons, ri) = per_role
-    out = []
-    for i, vote in enumerate(certainty.tolist()):
-        if vote >= threshold:
-            out.append((True, f"can {belief.name} ({vote:.0%})"))
-            continue
-        rejected = sorted(tool_reasons[ti[i]] + affected_reasons[ai[i]] + relation_reasons[ri[i]],
-                          key=lambda item: (-item[1].weight, item[0], item[1].category))
-        because = "; ".join(
-            f"{'relation ' if role == 'relation' else role + ' '}{r.category}={r.value} is "
-            f"rejected by {r.weight:.0%} of {role} model weight" for role, r in rejected[:top])
-        out.append((False, f"cannot {belief.name} ({vote:.0%}): "
-                           f"{because or 'no single value explains it'}"))
-    return out
+    """(affords, text) per listed pair (:func:`learning.explanations.explain_pair_texts`)."""
+    return explain_pair_texts(belief, tools, affected, certainty, threshold=threshold, top=top)
