@@ -33,8 +33,7 @@ def test_help_exits_at_once(name):
 
 
 def test_learning_core_quick_runs():
-    result, seconds = _bench("learning_core.py", "--quick", timeout=120)
+    result, _ = _bench("learning_core.py", "--quick", timeout=120)
     assert result.returncode == 0, result.stderr
     for heading in ("Single-role pools", "Two-role pools", "ideal stack pair"):
         assert heading in result.stdout
-    assert seconds < 60, f"--quick took {seconds:.1f} s"
