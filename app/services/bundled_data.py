@@ -269,7 +269,7 @@ def load_bundled_data(*, session: Session, data_dir: Path) -> LoadReport:
         if report["demonstrations"]["created"]:
             # Hypotheses already generated follow the new demonstrations.
             evidence_changed(session=session,
-                             affordance_ids=session.scalars(select(Affordance.id)).all())
+                             affordance_ids=[a.id for a in agent_repo.all_affordances(session)])
     except GraphError as error:
         session.rollback()
         raise BundledDataError(f"{data_dir}: {error.field or '-'}: {error.detail}") from error

@@ -6,15 +6,15 @@ from collections import defaultdict
 from collections.abc import Sequence
 
 import numpy as np
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.schemas.evaluation import AccuracyRead, EvaluateIn, EvaluateRead, GroundTruthIn, LabelIn, LabelRead
 from graph.beliefs import current_universe, load_all
 from graph.errors import GraphError, InvalidReference, NodeNotFound
 from graph.learning_store import object_codes
-from graph.models import Affordance, Environment, GroundTruth, Object
+from graph.models import Environment, GroundTruth, Object
 from graph.names import name_key
+from graph.repositories import agents as agent_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.ground_truth import label_of, labels_by_case, labels_of
 from graph.repositories.objects import objects_of
@@ -32,7 +32,7 @@ def resolve_labels(session: Session, environment: Environment, labels: Sequence[
     """(affordance, tool, affected, label) of each label, by names in ``environment``;
     raises on an unknown name, a role mismatch or a tool that is its own affected."""
     objects = _objects(session, environment)
-    affordances = {a.name_key: a for a in session.scalars(select(Affordance))}
+    affordances = {a.name_key: a for a in agent_repo.all_affordances(session)}
     out = []
     for i, item in enumerate(labels):
         at = f"labels.{i}"

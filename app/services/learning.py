@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.schemas.actions import ActionRead
@@ -25,6 +24,7 @@ from graph.errors import GraphError, NodeNotFound
 from graph.evidence import evidence_of
 from graph.models import Actor, Affordance, Belief, Environment, Pool
 from graph.repositories import actions as action_repo
+from graph.repositories import agents as agent_repo
 from graph.repositories import pools as pool_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import object_by_name
@@ -73,7 +73,7 @@ def generate(*, session: Session, data: GenerateIn) -> GenerateRead:
     regenerating never drops evidence, and it serialises with outcomes (it takes the
     locks they take), so none is lost while it runs."""
     if data.affordances is None:
-        affordances = session.scalars(select(Affordance).order_by(Affordance.name)).all()
+        affordances = agent_repo.all_affordances(session)
     else:
         affordances = [get_node_by_name(session, Affordance, name, field=f"affordances.{i}")
                        for i, name in enumerate(data.affordances)]

@@ -15,6 +15,7 @@ from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, 
 __all__ = [
     "check_roles",
     "list_affordances",
+    "all_affordances",
     "create_affordance",
     "update_affordance",
     "delete_affordance",
@@ -37,6 +38,11 @@ def check_roles(roles: Sequence[str]) -> list[str]:
 
 def _actions_of(column, node_id: int):
     return select(func.count()).select_from(Action).where(column == node_id)
+
+
+def all_affordances(session: Session) -> Sequence[Affordance]:
+    """Every affordance, by name."""
+    return session.scalars(select(Affordance).order_by(Affordance.name)).all()
 
 
 def list_affordances(session: Session, *, name: str | None = None, limit: int, offset: int) -> Page:
