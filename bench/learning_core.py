@@ -124,7 +124,8 @@ def single_role(sizes: Sizes) -> None:
         for obj in random_objects(rng, 4):
             belief.update(obj, None, bool(rng.integers(2)))  # some evidence first
         ideal = timed(lambda: ideal_experiment(belief), repeat)
-        bytes_per_model = single.weights.nbytes / size
+        # The stored posterior (int32 mistake counts) and the float weights derived from it.
+        bytes_per_model = (single.mistakes.nbytes + single.weights.nbytes) / size
         for n in sizes.candidates:
             objects = random_objects(rng, n)
             beliefs = {"carry": belief}
@@ -170,7 +171,8 @@ def two_role(sizes: Sizes) -> None:
         update = timed(one_update, repeat)
         groups = f"{pair.tool.n_groups}/{pair.affected.n_groups}/{pair.relation.n_groups}"
         per_model = (pair.tool.labels.nbytes + pair.affected.labels.nbytes
-                     + pair.relation.labels.nbytes + pair.joint.nbytes) / (
+                     + pair.relation.labels.nbytes + pair.mistakes.nbytes
+                     + pair.joint.nbytes) / (
             tool.size + affected.size + relation.size)
         print(f"{failures:>8} {groups:>14} {select * 1e3:>10.1f} {update * 1e3:>10.2f} "
               f"{per_model:>8.1f}")
