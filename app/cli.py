@@ -182,6 +182,40 @@ def calibrate(
                f"{time.perf_counter() - started:.0f} s")
 
 
+@cli.command()
+def evaluate(
+    name: Annotated[str, typer.Option(help="Report folder name under --out.")] = "default",
+    out: Annotated[Path, typer.Option(help="Folder of reports.")] = Path("reports"),
+    training: Annotated[str, typer.Option(help="Environment learned in.")] = "toy",
+    seeds: Annotated[int, typer.Option(min=1, help="Seeds of the random strategy.")] = 5,
+    noise: Annotated[float, typer.Option(min=0, max=0.5,
+                                         help="Probability of flipping an outcome.")] = 0.0,
+    epsilon: Annotated[float, typer.Option(min=0, max=0.49, help="Outcome noise ε.")] = 0.05,
+    quick: Annotated[bool, typer.Option(help="info_gain and linear only, 50 experiments.")] = False,
+    data_dir: Annotated[
+        Optional[Path], typer.Option(help="Default: AKG_DATA_DIR or the bundled data/.")
+    ] = None,
+) -> None:
+    """Run the paper's study on fresh databases of its own (nothing of AKG_DATABASE_URL is
+    touched) and write reports/NAME/report.md, report.json and the figures."""
+    import time
+
+    from app.study import StudyConfig, run_study
+    from app.study_report import write_report
+
+    root = data_dir or get_settings().data_dir
+    targets = tuple(sorted(p.stem for p in (root / "ground_truth").glob("*.json")))
+    config = StudyConfig(name=name, data_dir=root, training=training,
+                         targets=tuple(t for t in targets if t != training) + (training,),
+                         random_seeds=seeds, noise=noise, epsilon=epsilon,
+                         **({"strategies": ("info_gain", "linear"), "max_experiments": 50}
+                            if quick else {}))
+    started = time.perf_counter()
+    report = run_study(config, progress=lambda line: typer.echo(line, err=True))
+    path = write_report(report, out / name)
+    typer.echo(f"{path} ({time.perf_counter() - started:.0f} s)")
+
+
 def _register_http_commands() -> None:
     from app.cli_http import register
 

@@ -1,0 +1,245 @@
+"""The evaluation study of paper 001, run through the service's own code paths.
+
+For each strategy (and each seed of ``random``) a fresh embedded database of its own is
+migrated and loaded with the bundled data (or another data folder); the pools are
+generated from the training environment's demonstrations; predictions for every target
+environment are scored against the stored ground truth (observational learning); then a
+learning run with the ``table`` executor experiments in the training environment until
+the stopping rule (``app.worker.execute_run``, in this process), and the predictions are
+scored again after 5, 10, 20 experiments and at the end (interventional learning).
+Baselines, lower bounds and effective model counts come from :mod:`learning.metrics`.
+
+The result is plain data (``report.json``); :mod:`app.study_report` writes it up.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sqlalchemy.orm import Session
+
+from app.config import PROJECT_ROOT
+from app.migrate import upgrade
+from app.schemas.evaluation import EvaluateIn
+from app.schemas.learning import GenerateIn
+from app.schemas.runs import RunIn
+from app.services import evaluation as evaluation_service
+from app.services import learning as learning_service
+from app.services import runs as run_service
+from app.services.bundled_data import load_bundled_data
+from app.worker import execute_run
+from graph.beliefs import current_universe, load_all
+from graph.db import make_engine, make_sessionmaker
+from graph.learning_store import object_codes
+from graph.models import Environment, Run
+from graph.repositories import pools as pool_repo
+from graph.repositories.common import get_node_by_name
+from graph.repositories.ground_truth import labels_by_case
+from graph.repositories.objects import objects_of
+from learning.metrics import Confusion, baselines, distinguishable_classes, lower_bound
+
+__all__ = ["StudyConfig", "run_study"]
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What one study measures."""
+
+    name: str = "default"
+    data_dir: Path = PROJECT_ROOT / "data"
+    training: str = "toy"
+    targets: tuple[str, ...] = ("breakfast", "bathroom", "chemistry", "toy")
+    strategies: tuple[str, ...] = ("info_gain", "linear", "random")
+    random_seeds: int = 5
+    epsilon: float = 0.05
+    noise: float = 0.0
+    min_gain: float = 0.01
+    max_experiments: int = 200
+    checkpoints: tuple[int, ...] = (5, 10, 20)
+    threshold: float = 0.33
+
+
+@dataclass
+class Arm:
+    """One learning run of the study: a strategy and a seed."""
+
+    strategy: str
+    seed: int
+    experiments: int = 0
+    stop_reason: str = ""
+    seconds: float = 0.0
+    #: pool name -> phase/experiment points {"experiment", "event", "size", "effective"}
+    curves: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    #: "observational" | "after k" | "interventional" -> env -> affordance -> confusion
+    scores: dict[str, dict[str, dict[str, dict[str, Any]]]] = field(default_factory=dict)
+
+
+def _confusions(session: Session, environment: str, threshold: float) -> dict[str, Confusion]:
+    answer = evaluation_service.evaluate(
+        session=session, data=EvaluateIn(environment=environment, threshold=threshold))
+    return {r.affordance: Confusion(r.true_positive, r.false_positive, r.true_negative,
+                                    r.false_negative) for r in answer.results}
+
+
+def _score(session: Session, config: StudyConfig) -> dict[str, dict[str, dict[str, Any]]]:
+    return {env: {name: c.as_dict() for name, c in _confusions(session, env,
+                                                              config.threshold).items()}
+            for env in config.targets}
+
+
+def _pools(session: Session) -> dict[str, dict[str, Any]]:
+    out = {}
+    for pool, belief in pool_repo.pools_with_beliefs(session):
+        out[f"{pool.affordance.name}/{pool.role}"] = {
+            "power_set": pool.power_set, "salient_super_set": pool.salient_super_set,
+            "consistent": pool.consistent, "size": pool.size,
+            "entropy_bits": pool.entropy_bits, "effective": 2.0 ** pool.entropy_bits}
+    return out
+
+
+def _lower_bounds(session: Session, training: str) -> dict[str, dict[str, int]]:
+    """Per pool: distinguishable model classes on the training objects, and the fewest
+    experiments that can tell them apart."""
+    environment = get_node_by_name(session, Environment, training, field="training")
+    objects = session.scalars(objects_of(environment)).all()
+    codes = object_codes(current_universe(session), objects)
+    out = {}
+    for name, loaded in load_all(session).items():
+        for role in loaded.belief.pool_names():
+            classes = distinguishable_classes(loaded.belief, codes, role)
+            out[f"{name}/{role}"] = {"classes": classes, "lower_bound": lower_bound(classes)}
+    return out
+
+
+def _curves(session: Session) -> dict[str, list[dict[str, Any]]]:
+    curves: dict[str, list[dict[str, Any]]] = {}
+    for pool, _ in pool_repo.pools_with_beliefs(session):
+        points = []
+        for step, point in enumerate(pool_repo.history_of(session, pool.id)):
+            points.append({"step": step, "event": point.event, "size": point.size,
+                           "effective": 2.0 ** point.entropy_bits})
+        curves[f"{pool.affordance.name}/{pool.role}"] = points
+    return curves
+
+
+def _arm(config: StudyConfig, strategy: str, seed: int, folder: Path,
+         shared: dict[str, Any]) -> Arm:
+    arm = Arm(strategy, seed)
+    engine = make_engine(f"sqlite:///{folder / f'{strategy}-{seed}.db'}")
+    try:
+        upgrade(engine)
+        sessions = make_sessionmaker(engine, immediate=True)
+        with sessions() as session:
+            load_bundled_data(session=session, data_dir=config.data_dir)
+            learning_service.generate(session=session, data=GenerateIn(epsilon=config.epsilon))
+            if not shared:
+                shared["generated"] = _pools(session)
+                shared["lower_bounds"] = _lower_bounds(session, config.training)
+            arm.scores["observational"] = _score(session, config)
+            run = run_service.create_run(session=session, max_active=1, data=RunIn(
+                environment=config.training, strategy=strategy, executor="table",
+                noise=config.noise, seed=seed, min_gain=config.min_gain,
+                max_experiments=config.max_experiments))
+            run_id = run.id
+        started = time.perf_counter()
+        for cap in sorted({*config.checkpoints, config.max_experiments}):
+            with sessions() as session:
+                run = session.get(Run, run_id)
+                if run.status == "done" and not run.result["reason"] == "max experiments":
+                    break
+                run.max_experiments, run.status = cap, "queued"
+                session.commit()
+            execute_run(sessions, run_id)
+            with sessions() as session:
+                run = session.get(Run, run_id)
+                if cap in config.checkpoints and run.experiments_done >= cap:
+                    arm.scores[f"after {cap}"] = _score(session, config)
+        arm.seconds = time.perf_counter() - started
+        with sessions() as session:
+            run = session.get(Run, run_id)
+            arm.experiments, arm.stop_reason = run.experiments_done, run.result["reason"]
+            arm.scores["interventional"] = _score(session, config)
+            arm.curves = _curves(session)
+            shared.setdefault("final_pools", {})[f"{strategy}-{seed}"] = _pools(session)
+    finally:
+        engine.dispose()
+    return arm
+
+
+def _baselines(config: StudyConfig, folder: Path) -> dict[str, dict[str, dict[str, Any]]]:
+    """The trivial predictors per target environment and affordance, the majority label
+    taken from the training environment's ground truth."""
+    engine = make_engine(f"sqlite:///{folder / 'baselines.db'}")
+    try:
+        upgrade(engine)
+        with make_sessionmaker(engine)() as session:
+            load_bundled_data(session=session, data_dir=config.data_dir)
+
+            def truth(name: str) -> dict[str, list[bool]]:
+                env = get_node_by_name(session, Environment, name, field="environment")
+                out: dict[str, list[bool]] = {}
+                for (affordance, _, _), label in labels_by_case(session, env).items():
+                    out.setdefault(affordance, []).append(label)
+                return out
+
+            training = truth(config.training)
+            result = {}
+            for env in config.targets:
+                result[env] = {}
+                for affordance, labels in sorted(truth(env).items()):
+                    scores = baselines(np.array(labels), np.array(training.get(affordance, [])))
+                    result[env][affordance] = {k: v.as_dict() for k, v in scores.items()}
+            return result
+    finally:
+        engine.dispose()
+
+
+def _arms(config: StudyConfig) -> list[tuple[str, int]]:
+    arms = []
+    for strategy in config.strategies:
+        seeds = range(config.random_seeds) if strategy == "random" else range(1)
+        arms += [(strategy, seed) for seed in seeds]
+    return arms
+
+
+def run_study(config: StudyConfig, *,
+              progress: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
+    """Run every arm of the study; returns the report's data (JSON-ready)."""
+    started = time.perf_counter()
+    shared: dict[str, Any] = {}
+    arms: list[Arm] = []
+    with tempfile.TemporaryDirectory(prefix="akg-study-") as folder:
+        for strategy, seed in _arms(config):
+            arm = _arm(config, strategy, seed, Path(folder), shared)
+            progress(f"{strategy} (seed {seed}): {arm.experiments} experiments, "
+                     f"{arm.stop_reason}")
+            arms.append(arm)
+        trivial = _baselines(config, Path(folder))
+    settings = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(config).items()}
+    return {"config": settings, "seconds": time.perf_counter() - started,
+            "pools": {"generated": shared["generated"], "final": shared["final_pools"],
+                      "lower_bounds": shared["lower_bounds"]},
+            "arms": [asdict(a) for a in arms], "baselines": trivial,
+            "uncertainty_decrease": _uncertainty_decrease(shared, arms)}
+
+
+def _uncertainty_decrease(shared: dict[str, Any], arms: Sequence[Arm]) -> dict[str, float]:
+    """Per pool, the information-gain arm's fall in effective models, as a share of the
+    effective models after observation: (before − after) / before."""
+    first = next((a for a in arms if a.strategy == "info_gain"), arms[0] if arms else None)
+    if first is None:
+        return {}
+    final = shared["final_pools"][f"{first.strategy}-{first.seed}"]
+    out = {}
+    for name, before in shared["generated"].items():
+        after = final.get(name, before)["effective"]
+        out[name] = (before["effective"] - after) / before["effective"] \
+            if before["effective"] > 0 and not math.isnan(after) else 0.0
+    return out

@@ -1,0 +1,230 @@
+"""Writing up an evaluation study: ``report.json`` (every figure), ``report.md`` (tables
+and a plain reading against the paper) and the figures, PNG and SVG (matplotlib, Agg):
+
+- ``fig7_pools``: effective candidate models per pool (2^entropy, log scale) across
+  generation and every experiment of the information-gain run (the paper's Fig. 7);
+- ``fig8_accuracy``: accuracy and balanced accuracy per environment, observational vs
+  interventional, with the trivial baselines drawn in (the paper's Fig. 8).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["write_report", "summary"]
+
+#: The paper's figures (001): mean transfer accuracy before and after interventions, and
+#: the decrease in uncertainty.
+PAPER = {"observational": 0.4706, "interventional": 0.6941, "uncertainty_decrease": 0.717}
+
+
+def _mean(values) -> float:
+    values = [v for v in values if v is not None and not math.isnan(v)]
+    return float(np.mean(values)) if values else float("nan")
+
+
+def _pct(value: float) -> str:
+    return "—" if value is None or math.isnan(value) else f"{100 * value:.1f}"
+
+
+def _unseen(report: dict[str, Any]) -> list[str]:
+    return [e for e in report["config"]["targets"] if e != report["config"]["training"]]
+
+
+def _phase_mean(scores: dict, environments: list[str], metric: str) -> float:
+    """Mean over environments of the mean over affordances."""
+    return _mean(_mean(c[metric] for c in scores[env].values())
+                 for env in environments if env in scores)
+
+
+def summary(report: dict[str, Any]) -> dict[str, Any]:
+    """The headline numbers: per strategy and phase, mean accuracy and balanced accuracy
+    over the unseen environments (random: mean and spread over its seeds)."""
+    unseen = _unseen(report)
+    phases = ["observational"] + [f"after {k}" for k in report["config"]["checkpoints"]] + [
+        "interventional"]
+    out: dict[str, Any] = {}
+    for strategy in report["config"]["strategies"]:
+        arms = [a for a in report["arms"] if a["strategy"] == strategy]
+        row: dict[str, Any] = {"experiments": [a["experiments"] for a in arms]}
+        for phase in phases:
+            for metric in ("accuracy", "balanced_accuracy"):
+                values = [_phase_mean(a["scores"][phase], unseen, metric)
+                          for a in arms if phase in a["scores"]]
+                row[f"{phase} {metric}"] = (_mean(values), float(np.std(values))
+                                            if len(values) > 1 else 0.0)
+        out[strategy] = row
+    base = {}
+    for name in ("all_no", "all_yes", "majority"):
+        for metric in ("accuracy", "balanced_accuracy"):
+            base[f"{name} {metric}"] = _mean(
+                _mean(b[name][metric] for b in report["baselines"][env].values())
+                for env in unseen)
+    out["baselines"] = base
+    return out
+
+
+def _figures(report: dict[str, Any], folder: Path) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = []
+    arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for pool, points in sorted(arm["curves"].items()):
+        ax.plot([p["step"] for p in points], [p["effective"] for p in points], marker=".",
+                label=pool)
+    ax.set_yscale("log")
+    ax.set_xlabel("generation (0), then the experiments on the pool's affordance")
+    ax.set_ylabel("effective candidate models (2^entropy)")
+    ax.set_title(f"Pools during the {arm['strategy']} run in {report['config']['training']}")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(folder / f"fig7_pools.{ext}")
+    plt.close(fig)
+    names.append("fig7_pools")
+
+    envs = report["config"]["targets"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    width = 0.35
+    x = np.arange(len(envs))
+    for ax, metric in zip(axes, ("accuracy", "balanced_accuracy")):
+        obs = [_mean(c[metric] for c in arm["scores"]["observational"][e].values()) for e in envs]
+        itv = [_mean(c[metric] for c in arm["scores"]["interventional"][e].values()) for e in envs]
+        ax.bar(x - width / 2, obs, width, label="observation")
+        ax.bar(x + width / 2, itv, width, label="intervention")
+        for name, style in (("all_no", "--"), ("majority", ":")):
+            values = [_mean(b[name][metric] for b in report["baselines"][e].values())
+                      for e in envs]
+            ax.scatter(x, values, marker="_", s=900, color="black" if name == "all_no"
+                       else "grey", label=f"baseline: {name.replace('_', ' ')}")
+        ax.set_xticks(x, envs)
+        ax.set_ylim(0, 1)
+        ax.set_title(metric.replace("_", " "))
+    axes[0].set_ylabel("mean over affordances")
+    axes[1].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(folder / f"fig8_accuracy.{ext}")
+    plt.close(fig)
+    names.append("fig8_accuracy")
+    return names
+
+
+def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str]) -> str:
+    config = report["config"]
+    unseen = _unseen(report)
+    lines = [f"# akg evaluation: {config['name']}", "",
+             f"Training environment `{config['training']}`; targets "
+             f"{', '.join(f'`{e}`' for e in config['targets'])}; ε = {config['epsilon']}, "
+             f"outcome flips {config['noise']:.0%}, stopping rule min gain "
+             f"{config['min_gain']} bits, decision threshold {config['threshold']}. "
+             f"Run time {report['seconds']:.0f} s.", "",
+             "## Pools", "",
+             "| pool | power set | salient super-set | consistent (observation) | "
+             "effective after observation | effective after interventions | classes on "
+             "training objects | lower bound (experiments) | decrease in uncertainty |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    final = next(iter(report["pools"]["final"].values()), {})
+    for pool, p in report["pools"]["generated"].items():
+        bound = report["pools"]["lower_bounds"].get(pool, {})
+        lines.append(
+            f"| {pool} | {p['power_set']:.3g} | {p['salient_super_set']:,} | "
+            f"{p['consistent']:,} | {p['effective']:.1f} | "
+            f"{final.get(pool, p)['effective']:.2f} | {bound.get('classes', '—')} | "
+            f"{bound.get('lower_bound', '—')} | "
+            f"{_pct(report['uncertainty_decrease'].get(pool, float('nan')))}% |")
+    lines += ["", "## Strategies (mean over " + ", ".join(unseen) + ")", "",
+              "| strategy | experiments | phase | accuracy % | balanced accuracy % |",
+              "|---|---|---|---|---|"]
+    for strategy in config["strategies"]:
+        row = heads[strategy]
+        experiments = row["experiments"]
+        shown = (f"{np.mean(experiments):.1f} ± {np.std(experiments):.1f}"
+                 if len(experiments) > 1 else str(experiments[0]))
+        for phase in ["observational"] + [f"after {k}" for k in config["checkpoints"]] + [
+                "interventional"]:
+            acc, acc_sd = row[f"{phase} accuracy"]
+            bal, bal_sd = row[f"{phase} balanced_accuracy"]
+            spread = (lambda sd: f" ± {100 * sd:.1f}" if sd else "")
+            lines.append(f"| {strategy} | {shown} | {phase} | {_pct(acc)}{spread(acc_sd)} | "
+                         f"{_pct(bal)}{spread(bal_sd)} |")
+    base = heads["baselines"]
+    lines += ["", "| baseline | accuracy % | balanced accuracy % |", "|---|---|---|"]
+    for name in ("all_no", "all_yes", "majority"):
+        lines.append(f"| {name.replace('_', ' ')} | {_pct(base[f'{name} accuracy'])} | "
+                     f"{_pct(base[f'{name} balanced_accuracy'])} |")
+    arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
+    lines += ["", f"## Per environment and affordance ({arm['strategy']} run)", "",
+              "| environment | affordance | cases | observational acc / bal % | "
+              "interventional acc / bal % | precision / recall % | tp fp tn fn | "
+              "all no acc / bal % | majority acc % |", "|---|---|---|---|---|---|---|---|---|"]
+    for env in config["targets"]:
+        for affordance, after in sorted(arm["scores"]["interventional"][env].items()):
+            before = arm["scores"]["observational"][env][affordance]
+            base = report["baselines"][env].get(affordance, {})
+            no = base.get("all_no", {})
+            lines.append(
+                f"| {env} | {affordance} | {after['cases']} | {_pct(before['accuracy'])} / "
+                f"{_pct(before['balanced_accuracy'])} | {_pct(after['accuracy'])} / "
+                f"{_pct(after['balanced_accuracy'])} | {_pct(after['precision'])} / "
+                f"{_pct(after['recall'])} | {after['tp']} {after['fp']} {after['tn']} "
+                f"{after['fn']} | {_pct(no.get('accuracy'))} / "
+                f"{_pct(no.get('balanced_accuracy'))} | "
+                f"{_pct(base.get('majority', {}).get('accuracy'))} |")
+    lines += ["", "## Figures", ""]
+    lines += [f"![{name}]({name}.png)" for name in figures]
+    lines += ["", "## Reading", "", *_reading(report, heads)]
+    return "\n".join(lines) + "\n"
+
+
+def _reading(report: dict[str, Any], heads: dict[str, Any]) -> list[str]:
+    unseen = ", ".join(_unseen(report))
+    gain = heads.get("info_gain") or next(iter(v for k, v in heads.items() if k != "baselines"))
+    obs, itv = gain["observational accuracy"][0], gain["interventional accuracy"][0]
+    bal_obs, bal_itv = (gain["observational balanced_accuracy"][0],
+                        gain["interventional balanced_accuracy"][0])
+    no = heads["baselines"]["all_no accuracy"]
+    out = [f"- Mean accuracy on {unseen}: {_pct(obs)}% after observation, {_pct(itv)}% after "
+           f"interventions (paper 001: {_pct(PAPER['observational'])}% → "
+           f"{_pct(PAPER['interventional'])}%). Predicting \"no\" everywhere scores {_pct(no)}%.",
+           f"- Balanced accuracy (0.5 for any constant predictor): {_pct(bal_obs)}% → "
+           f"{_pct(bal_itv)}%."]
+    worse = []
+    arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
+    for env in _unseen(report):
+        for affordance, after in sorted(arm["scores"]["interventional"][env].items()):
+            base = report["baselines"][env].get(affordance, {}).get("all_no", {})
+            if base and after["accuracy"] < base["accuracy"]:
+                worse.append(f"{affordance} in {env} ({_pct(after['accuracy'])}% vs "
+                             f"{_pct(base['accuracy'])}%)")
+    if itv <= no:
+        out.append("- **akg is worse than predicting \"no\" everywhere** on the mean of the "
+                   "unseen environments.")
+    if worse:
+        out.append("- Below \"no\" everywhere after interventions: " + "; ".join(worse) + ".")
+    decrease = _mean(report["uncertainty_decrease"].values())
+    out.append(f"- Mean decrease in uncertainty (effective models) over the pools: "
+               f"{_pct(decrease)}% (paper: {_pct(PAPER['uncertainty_decrease'])}%).")
+    return out
+
+
+def write_report(report: dict[str, Any], folder: Path) -> Path:
+    """Write ``report.json``, the figures and ``report.md`` into ``folder``; returns the
+    Markdown file."""
+    folder.mkdir(parents=True, exist_ok=True)
+    heads = summary(report)
+    (folder / "report.json").write_text(json.dumps({**report, "summary": heads}, indent=1,
+                                                   default=float) + "\n")
+    figures = _figures(report, folder)
+    path = folder / "report.md"
+    path.write_text(_markdown(report, heads, figures))
+    return path

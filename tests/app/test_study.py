@@ -1,0 +1,107 @@
+"""The evaluation harness on a tiny hand-made world finishes in seconds, and its figures
+equal values computed by hand; the report and its figures are written.
+
+The world: two ordinal categories, weight (light, heavy) and size (small, large); carry
+succeeds exactly for light objects. Two demonstrations carry light small objects, so the
+pool holds four models: ⊤, light, small, light ∧ small. The training environment has one
+object of each combination, the target three.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.study import StudyConfig, run_study
+from app.study_report import summary, write_report
+
+OBJECTS = {"ls": ("light", "small"), "ll": ("light", "large"), "hs": ("heavy", "small"),
+           "hl": ("heavy", "large")}
+
+
+def _environment(name, keys):
+    return {"name": name, "description": "", "objects": [
+        {"name": k, "properties": {"weight": OBJECTS[k][0], "size": OBJECTS[k][1]},
+         "attributes": {"dimensions_m": [0.05, 0.05, 0.05], "mass_kg": 0.1}}
+        for k in keys]}
+
+
+def _truth(name, keys):
+    return {"environment": name, "source": "by hand", "labels": [
+        {"affordance": "carry", "tool": k, "affected": None, "label": OBJECTS[k][0] == "light"}
+        for k in keys]}
+
+
+@pytest.fixture
+def world(tmp_path):
+    root = tmp_path / "data"
+    for folder in ("environments", "demonstrations", "ground_truth"):
+        (root / folder).mkdir(parents=True)
+    files = {
+        "property_schema.json": {"categories": [
+            {"name": "weight", "ordinal": True, "values": ["light", "heavy"]},
+            {"name": "size", "ordinal": True, "values": ["small", "large"]}]},
+        "affordances.json": {"affordances": [{"name": "carry", "roles": ["tool"]}]},
+        "actors.json": {"actors": [{"name": "human-teleop", "kind": "human"},
+                                   {"name": "pr2", "kind": "robot"}]},
+        "environments/train.json": _environment("train", ["ls", "ll", "hs", "hl"]),
+        "environments/target.json": _environment("target", ["ls", "hs", "ll"]),
+        "demonstrations/train.json": {"environment": "train", "actor": "human-teleop",
+                                      "demonstrations": [
+                                          {"id": "d1", "affordance": "carry", "tool": "ls"},
+                                          {"id": "d2", "affordance": "carry", "tool": "ls"}]},
+        "ground_truth/train.json": _truth("train", ["ls", "ll", "hs", "hl"]),
+        "ground_truth/target.json": _truth("target", ["ls", "hs", "ll"]),
+    }
+    for name, document in files.items():
+        (root / name).write_text(json.dumps(document))
+    return root
+
+
+def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
+    config = StudyConfig(name="tiny", data_dir=world, training="train",
+                         targets=("target", "train"), strategies=("info_gain", "random"),
+                         random_seeds=2, checkpoints=(1, 2), max_experiments=40)
+    report = run_study(config)
+    pools = report["pools"]
+    carry = pools["generated"]["carry/tool"]
+    assert (carry["power_set"], carry["consistent"]) == (2 ** 4, 4)
+    assert carry["effective"] == pytest.approx(4.0)
+    # Four objects tell the four models apart: at least two experiments are needed.
+    assert pools["lower_bounds"]["carry/tool"] == {"classes": 4, "lower_bound": 2}
+
+    [gain] = [a for a in report["arms"] if a["strategy"] == "info_gain"]
+    assert gain["experiments"] >= 2 and gain["stop_reason"].startswith("stopping rule")
+    # Observation only: light-small is carried by every model (yes); heavy-small and
+    # light-large by two of four (0.5 >= 0.33: yes): right, wrong, right.
+    observed = gain["scores"]["observational"]["target"]["carry"]
+    assert (observed["tp"], observed["fp"], observed["tn"], observed["fn"]) == (2, 1, 0, 0)
+    assert observed["accuracy"] == pytest.approx(2 / 3)
+    assert observed["balanced_accuracy"] == pytest.approx(0.5)
+    # After the interventions the model "light" carries the weight: all right.
+    learned = gain["scores"]["interventional"]["target"]["carry"]
+    assert learned["accuracy"] == 1.0 and learned["balanced_accuracy"] == 1.0
+    assert report["pools"]["final"]["info_gain-0"]["carry/tool"]["effective"] < 1.5
+    # Baselines on the target (truth yes, no, yes): "no" 1/3, "yes" 2/3; the training
+    # environment's labels are tied (2 of 4), so its majority says "no".
+    base = report["baselines"]["target"]["carry"]
+    assert base["all_no"]["accuracy"] == pytest.approx(1 / 3)
+    assert base["all_yes"]["accuracy"] == pytest.approx(2 / 3)
+    assert base["majority"]["accuracy"] == pytest.approx(1 / 3)
+    assert {"after 1", "after 2"} <= set(gain["scores"])
+    assert len([a for a in report["arms"] if a["strategy"] == "random"]) == 2
+
+    heads = summary(report)
+    assert heads["info_gain"]["observational accuracy"][0] == pytest.approx(2 / 3)
+    assert heads["info_gain"]["interventional accuracy"][0] == 1.0
+    assert heads["baselines"]["all_no accuracy"] == pytest.approx(1 / 3)
+
+    folder = tmp_path / "reports" / "tiny"
+    markdown = write_report(report, folder).read_text()
+    for figure in ("fig7_pools", "fig8_accuracy"):
+        assert (folder / f"{figure}.png").read_bytes().startswith(b"\x89PNG")
+        assert b"<svg" in (folder / f"{figure}.svg").read_bytes()[:500]
+        assert f"![{figure}]({figure}.png)" in markdown
+    assert "| target | carry | 3 | 66.7 / 50.0 | 100.0 / 100.0 |" in markdown
+    assert json.loads((folder / "report.json").read_text())["summary"]["info_gain"]
