@@ -89,6 +89,13 @@ def offline(monkeypatch, tmp_path):
                             "demonstrations": len(demos)}) and [])
     monkeypatch.setattr("sim.calibration.calibrate",
                         lambda bodies, **kw: ran.setdefault("calibrate", kw) and [])
+    # The evaluation study (a minute or more; tests/app/test_study.py runs it on a tiny
+    # world) and its report, recorded: the command's options and set-up run for real.
+    monkeypatch.setattr("app.study.run_study",
+                        lambda config, **kw: ran.setdefault("evaluate", {"config": config}))
+    monkeypatch.setattr("app.study_report.write_report",
+                        lambda report, folder: ran.setdefault("report", {"folder": folder})
+                        and folder / "report.md")
     return service, ran, data
 
 
@@ -102,6 +109,8 @@ def test_every_readme_command_line_runs(offline):
     assert ran["demonstrate"]["demonstrations"] > 0
     assert ran["calibrate"]["trials"] == 3 and ran["calibrate"]["workers"] == 2
     assert (data / "ground_truth" / "toy.json").exists()
+    assert ran["evaluate"]["config"].training == "toy"
+    assert ran["evaluate"]["config"].targets[-1] == "toy"
     bodies = {path: kw.get("json") for _, path, kw in service.calls}
     assert bodies["/experiments/select"]["k"] == 3
     assert bodies["/experiments/1/outcome"] == {"actor": "pr2", "success": False}
