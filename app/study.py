@@ -56,7 +56,7 @@ class StudyConfig:
     data_dir: Path = PROJECT_ROOT / "data"
     training: str = "toy"
     targets: tuple[str, ...] = ("breakfast", "bathroom", "chemistry", "toy")
-    strategies: tuple[str, ...] = ("info_gain", "linear", "random")
+    strategies: tuple[str, ...] = ("info_gain", "linear", "learning_progress", "random")
     random_seeds: int = 5
     epsilon: float = 0.05
     noise: float = 0.0

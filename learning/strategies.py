@@ -2,6 +2,8 @@
 
 - ``info_gain`` (default): the candidates of largest information gain (paper 001).
 - ``random``: uniformly random candidates from a seeded generator.
+- ``learning_progress``: paper 002's intrinsic motivation: the affordance whose
+  prediction accuracy rises fastest, then the object farthest from those explored.
 - ``linear``: the paper's baseline, testing candidate models one by one: the first
   surviving hypothesis (in enumeration order, weight at least the listing floor of the
   heaviest; for two-role affordances the first such joint triple) is tested by the
@@ -11,7 +13,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -23,8 +26,9 @@ from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
 from learning.selection import RankedExperiment, candidate_table, select_experiments
 
-__all__ = ["Strategy", "InfoGain", "RandomStrategy", "Linear", "make_strategy", "STRATEGIES",
-           "REGISTRY"]
+__all__ = ["Strategy", "InfoGain", "RandomStrategy", "Linear", "LearningProgress", "Step",
+           "make_strategy", "learning_progress", "smoothed_accuracy", "STRATEGIES", "REGISTRY",
+           "NEEDS_HISTORY"]
 
 
 class Strategy(Protocol):
@@ -131,19 +135,124 @@ class Linear:
         return []
 
 
-#: Each strategy by name, built from a seed (only ``random`` uses it). A new strategy
-#: registers itself here; the service's schemas take their choices from this.
-REGISTRY: dict[str, Callable[[int], Strategy]] = {
-    "info_gain": lambda seed: InfoGain(),
-    "random": lambda seed: RandomStrategy(seed),
-    "linear": lambda seed: Linear(),
+@dataclass(frozen=True)
+class Step:
+    """One past experiment of an affordance, as learning progress needs it: whether the
+    predictor got it right before seeing the outcome, and the objects it explored."""
+
+    correct: bool
+    tool: np.ndarray
+    affected: np.ndarray | None = None
+
+
+def smoothed_accuracy(correct: Sequence[bool], t: int, theta: int) -> float:
+    """γ̄(t): the mean of the per-step accuracies γ(t - j), j = 0..θ (those that exist);
+    steps are numbered from 1.
+
+    >>> smoothed_accuracy([False, True, True], 3, 5)
+    0.6666666666666666
+    """
+    window = [float(c) for c in correct[max(0, t - theta - 1):t]]
+    return sum(window) / len(window) if window else 0.0
+
+
+def learning_progress(correct: Sequence[bool], tau: int = 2, theta: int = 5) -> float:
+    """LP(t) = γ̄(t) − γ̄(t − τ) after the t = len(correct) steps so far (paper 002); an
+    affordance with fewer than τ + 1 steps has not shown its progress yet: +∞, so it is
+    explored first.
+
+    >>> learning_progress([False, False, True, True], tau=2, theta=0)
+    1.0
+    """
+    t = len(correct)
+    if t < tau + 1:
+        return math.inf
+    return smoothed_accuracy(correct, t, theta) - smoothed_accuracy(correct, t - tau, theta)
+
+
+def _onehot(universe, codes: np.ndarray) -> np.ndarray:
+    offsets = np.cumsum((0,) + universe.sizes[:-1])
+    out = np.zeros((len(codes), universe.n_values))
+    out[np.arange(len(codes))[:, None], offsets + codes] = 1.0
+    return out
+
+
+@dataclass
+class LearningProgress:
+    """Intrinsically motivated exploration (paper 002): the affordance whose predictor's
+    accuracy rises fastest (LP, ε-greedy), then the object (pair) farthest in total
+    Euclidean distance (one-hot property values) from the objects it already explored.
+
+    ``history`` gives, per affordance, its experiments so far in order. A step's accuracy
+    γ(t) is whether the prediction made before the outcome (P(success) ≥ 0.5) was right:
+    the ratio of correct predictions on the objects explored at that step.
+    """
+
+    history: Mapping[str, Sequence[Step]] = field(default_factory=dict)
+    seed: int = 0
+    tau: int = 2
+    theta: int = 5
+    greedy: float = 0.05
+    name: str = "learning_progress"
+    rng: np.random.Generator = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+
+    def progress(self) -> dict[str, float]:
+        return {name: learning_progress([s.correct for s in steps], self.tau, self.theta)
+                for name, steps in self.history.items()}
+
+    def _affordance(self, names: list[str]) -> str:
+        if self.rng.random() < self.greedy:
+            return names[int(self.rng.integers(len(names)))]
+        lp = {name: learning_progress([s.correct for s in self.history.get(name, ())],
+                                      self.tau, self.theta) for name in names}
+        return max(names, key=lambda name: (lp[name], -names.index(name)))
+
+    def choose(self, beliefs, objects, k=1):
+        objects = np.asarray(objects, dtype=np.int64)
+        names = sorted(beliefs)
+        if not names or len(objects) == 0:
+            return []
+        name = self._affordance(names)
+        belief = beliefs[name]
+        tool, affected, vote = candidate_table(belief, objects)
+        if len(tool) == 0:
+            return []
+        explored = self.history.get(name, ())
+        features = _onehot(belief.universe, objects)
+        distance = np.zeros(len(tool))
+        if explored:
+            seen_tools = _onehot(belief.universe, np.stack([s.tool for s in explored]))
+            distance += np.linalg.norm(features[tool][:, None, :] - seen_tools[None],
+                                       axis=2).sum(axis=1)
+            if belief.two_role:
+                seen = _onehot(belief.universe, np.stack([s.affected for s in explored]))
+                distance += np.linalg.norm(features[affected][:, None, :] - seen[None],
+                                           axis=2).sum(axis=1)
+        order = np.lexsort((affected, tool, -np.round(distance, 9)))[:k]
+        return [_ranked(belief, tool[i], affected[i], vote[i]) for i in order]
+
+
+#: Each strategy by name, built from a seed (``random`` and ``learning_progress`` use it)
+#: and the history of experiments (``learning_progress``). A new strategy registers
+#: itself here; the service's schemas take their choices from this.
+REGISTRY: dict[str, Callable[[int, Mapping[str, Sequence[Step]]], Strategy]] = {
+    "info_gain": lambda seed, history: InfoGain(),
+    "random": lambda seed, history: RandomStrategy(seed),
+    "linear": lambda seed, history: Linear(),
+    "learning_progress": lambda seed, history: LearningProgress(history, seed),
 }
 STRATEGIES = tuple(REGISTRY)
+#: The strategies that choose from the history of experiments (the caller supplies it).
+NEEDS_HISTORY = frozenset({"learning_progress"})
 
 
-def make_strategy(name: str, *, seed: int = 0) -> Strategy:
+def make_strategy(name: str, *, seed: int = 0,
+                  history: Mapping[str, Sequence[Step]] | None = None) -> Strategy:
     factory = REGISTRY.get(name)
     if factory is None:
         raise InvalidParameter(f"strategy must be one of {', '.join(STRATEGIES)}, not {name!r}",
                                field="strategy")
-    return factory(seed)
+    return factory(seed, history or {})

@@ -32,7 +32,7 @@ from graph.repositories.events import emit
 from graph.types import utcnow
 from graph.repositories.objects import objects_of
 from learning.selection import ideal_experiment
-from learning.strategies import make_strategy
+from learning.strategies import NEEDS_HISTORY, Step, make_strategy
 
 __all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome",
            "snapshot_kinds", "snapshot_png"]
@@ -46,6 +46,18 @@ def experiment_read(e: Experiment) -> ExperimentRead:
         mode=e.mode, gain=e.gain, p_success=e.p_success, informs=e.informs, status=e.status,
         claimed_by=e.claimed_by.name if e.claimed_by else None,
         lease_expires_at=e.lease_expires_at, action_id=e.action_id, created_at=e.created_at)
+
+
+def _history(session: Session, environment: Environment, universe, run_id: int | None):
+    """Per affordance, the finished experiments (of the run, if any) as the learning-progress
+    strategy reads them: was the prediction made before the outcome right, and what was
+    explored (with the values it was observed with)."""
+    history: dict[str, list[Step]] = {}
+    for experiment, action in repo.done_with_actions(session, environment.id, run_id):
+        tool, affected = observed_codes(universe, action)
+        correct = (experiment.p_success >= 0.5) == action.success
+        history.setdefault(experiment.affordance.name, []).append(Step(correct, tool, affected))
+    return history
 
 
 def select_experiments(*, session: Session, data: SelectIn,
@@ -71,7 +83,9 @@ def select_experiments(*, session: Session, data: SelectIn,
             raise InvalidReference(f"Environment {environment.name!r} has no objects.",
                                    field="environment")
         codes = object_codes(universe, objects)
-        strategy = make_strategy(data.strategy, seed=data.seed)
+        history = (_history(session, environment, universe, run_id)
+                   if data.strategy in NEEDS_HISTORY else None)
+        strategy = make_strategy(data.strategy, seed=data.seed, history=history)
         for choice in strategy.choose(beliefs, codes, data.k):
             created.append(Experiment(
                 affordance=loaded[choice.affordance].row.affordance,

@@ -14,7 +14,7 @@ from typing import Any
 from sqlalchemy import ColumnElement, Select, and_, func, or_, select
 from sqlalchemy.orm import Session
 
-from graph.models import Experiment, Snapshot
+from graph.models import Action, Experiment, Snapshot
 
 __all__ = [
     "is_open",
@@ -27,6 +27,7 @@ __all__ = [
     "done_count",
     "experiment_of_action",
     "experiments_of_action",
+    "done_with_actions",
 ]
 
 
@@ -98,3 +99,15 @@ def experiments_of_action(action_id: int) -> Select[tuple[int]]:
     """The query counting the experiments an action is the outcome of (a reference for
     :func:`graph.repositories.common.ensure_unreferenced`)."""
     return select(func.count()).select_from(Experiment).where(Experiment.action_id == action_id)
+
+
+def done_with_actions(session: Session, environment_id: int, run_id: int | None = None
+                      ) -> Sequence[tuple[Experiment, Action]]:
+    """The finished experiments of an environment (of one run, if given) with the action
+    each resulted in, in the order they were proposed."""
+    stmt = (select(Experiment, Action).join(Action, Experiment.action_id == Action.id)
+            .where(Experiment.environment_id == environment_id, Experiment.status == "done")
+            .order_by(Experiment.id))
+    if run_id is not None:
+        stmt = stmt.where(Experiment.run_id == run_id)
+    return [(e, a) for e, a in session.execute(stmt).all()]

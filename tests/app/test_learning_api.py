@@ -455,3 +455,18 @@ def test_schema_changes_count_a_revision(client, session):
     assert client.patch(f"/property-categories/{made.json()['id']}",
                         json={"values": ["rough", "fine", "grainy"]}).status_code == 200
     assert revision() == start + 2
+
+
+def test_learning_progress_selects_from_the_recorded_experiments(client):
+    """The fourth strategy reads its history from the finished experiments: after one
+    outcome per affordance, the next choice names an object and an affordance."""
+    client.post("/hypotheses/generate", json={"affordances": ["carry", "place"]})
+    toy = _objects(client, "toy")
+    for seed in range(3):
+        [e] = client.post("/experiments/select", json={
+            "environment": "toy", "strategy": "learning_progress", "seed": seed}).json()
+        assert e["strategy"] == "learning_progress" and e["tool_id"] in toy
+        client.post(f"/experiments/{e['id']}/claim", json={"actor": "pr2"})
+        assert _run_outcome(client, e, toy).status_code == 200
+    assert_problem(client.post("/experiments/select", json={
+        "environment": "toy", "strategy": "curiosity"}), 422, "strategy")
