@@ -15,6 +15,7 @@ The result is plain data (``report.json``); :mod:`app.study_report` writes it up
 from __future__ import annotations
 
 import math
+import shutil
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -41,8 +42,10 @@ from graph.learning_store import object_codes
 from graph.models import Environment, Run
 from graph.repositories import pools as pool_repo
 from graph.repositories.common import get_node_by_name
+from graph.repositories.experiments import done_count
 from graph.repositories.ground_truth import labels_by_case
 from graph.repositories.objects import objects_of
+from learning.errors import LearningError
 from learning.metrics import Confusion, baselines, distinguishable_classes, lower_bound
 
 __all__ = ["StudyConfig", "run_study"]
@@ -64,6 +67,10 @@ class StudyConfig:
     max_experiments: int = 200
     checkpoints: tuple[int, ...] = (5, 10, 20)
     threshold: float = 0.33
+    #: Outcome flip rates of the noise study (besides the main runs' ``noise``).
+    noise_levels: tuple[float, ...] = (0.05, 0.1, 0.2)
+    #: Experiments in each target environment after toy learning (active transfer).
+    transfer_k: tuple[int, ...] = (5, 10, 20)
 
 
 @dataclass
@@ -129,48 +136,157 @@ def _curves(session: Session) -> dict[str, list[dict[str, Any]]]:
     return curves
 
 
+def _fresh(config: StudyConfig, path: Path, epsilon: float):
+    """A new database at ``path``: migrated, loaded, pools generated."""
+    engine = make_engine(f"sqlite:///{path}")
+    upgrade(engine)
+    sessions = make_sessionmaker(engine, immediate=True)
+    with sessions() as session:
+        load_bundled_data(session=session, data_dir=config.data_dir)
+        learning_service.generate(session=session, data=GenerateIn(epsilon=epsilon))
+    return engine, sessions
+
+
+def _learn(sessions, config: StudyConfig, *, environment: str, strategy: str, seed: int,
+           noise: float, caps: Sequence[int],
+           checkpoint: Callable[[Session, int], None]) -> tuple[int, str]:
+    """A learning run with the table executor through the worker's loop, in this process,
+    stopped at each of ``caps`` in turn (``checkpoint`` sees the database there) until the
+    stopping rule ends it. Returns (experiments, why it ended); a run whose outcomes
+    contradict every hypothesis (ε = 0) ends there."""
+    with sessions() as session:
+        run = run_service.create_run(session=session, max_active=1, data=RunIn(
+            environment=environment, strategy=strategy, executor="table", noise=noise,
+            seed=seed, min_gain=config.min_gain, max_experiments=max(caps)))
+        run_id = run.id
+    for cap in sorted(set(caps)):
+        with sessions() as session:
+            run = session.get(Run, run_id)
+            if run.status == "done" and not run.result["reason"] == "max experiments":
+                break
+            run.max_experiments, run.status = cap, "queued"
+            session.commit()
+        try:
+            execute_run(sessions, run_id)
+        except LearningError as error:  # every hypothesis ruled out: the run ends here
+            with sessions() as session:
+                return done_count(session, run_id), f"failed: {error.detail}"
+        with sessions() as session:
+            if session.get(Run, run_id).experiments_done >= cap:
+                checkpoint(session, cap)
+    with sessions() as session:
+        run = session.get(Run, run_id)
+        return run.experiments_done, run.result["reason"]
+
+
+def _top_models(session: Session) -> dict[str, int]:
+    """The heaviest model of each pool (its flat index)."""
+    out = {}
+    for name, loaded in load_all(session).items():
+        for role in loaded.belief.pool_names():
+            out[f"{name}/{role}"] = int(np.argmax(loaded.belief.model_weights(role)))
+    return out
+
+
+def _survival(session: Session, clean: dict[str, int]) -> dict[str, str]:
+    """Per pool: does the model the noise-free labels select still weigh most (kept), is
+    it outweighed (lost) or ruled out for good (pruned)?"""
+    out = {}
+    for name, loaded in load_all(session).items():
+        for role in loaded.belief.pool_names():
+            pool = f"{name}/{role}"
+            weights = loaded.belief.model_weights(role).reshape(-1)
+            weight = weights[clean[pool]]
+            out[pool] = ("pruned" if weight == 0 else
+                         "kept" if weight >= weights.max() * (1 - 1e-9) else "lost")
+    return out
+
+
 def _arm(config: StudyConfig, strategy: str, seed: int, folder: Path,
          shared: dict[str, Any]) -> Arm:
     arm = Arm(strategy, seed)
-    engine = make_engine(f"sqlite:///{folder / f'{strategy}-{seed}.db'}")
+    path = folder / f"{strategy}-{seed}.db"
+    engine, sessions = _fresh(config, path, config.epsilon)
     try:
-        upgrade(engine)
-        sessions = make_sessionmaker(engine, immediate=True)
         with sessions() as session:
-            load_bundled_data(session=session, data_dir=config.data_dir)
-            learning_service.generate(session=session, data=GenerateIn(epsilon=config.epsilon))
             if not shared:
                 shared["generated"] = _pools(session)
                 shared["lower_bounds"] = _lower_bounds(session, config.training)
             arm.scores["observational"] = _score(session, config)
-            run = run_service.create_run(session=session, max_active=1, data=RunIn(
-                environment=config.training, strategy=strategy, executor="table",
-                noise=config.noise, seed=seed, min_gain=config.min_gain,
-                max_experiments=config.max_experiments))
-            run_id = run.id
+
+        def checkpoint(session: Session, cap: int) -> None:
+            if cap in config.checkpoints:
+                arm.scores[f"after {cap}"] = _score(session, config)
+
         started = time.perf_counter()
-        for cap in sorted({*config.checkpoints, config.max_experiments}):
-            with sessions() as session:
-                run = session.get(Run, run_id)
-                if run.status == "done" and not run.result["reason"] == "max experiments":
-                    break
-                run.max_experiments, run.status = cap, "queued"
-                session.commit()
-            execute_run(sessions, run_id)
-            with sessions() as session:
-                run = session.get(Run, run_id)
-                if cap in config.checkpoints and run.experiments_done >= cap:
-                    arm.scores[f"after {cap}"] = _score(session, config)
+        arm.experiments, arm.stop_reason = _learn(
+            sessions, config, environment=config.training, strategy=strategy, seed=seed,
+            noise=config.noise, caps=[*config.checkpoints, config.max_experiments],
+            checkpoint=checkpoint)
         arm.seconds = time.perf_counter() - started
         with sessions() as session:
-            run = session.get(Run, run_id)
-            arm.experiments, arm.stop_reason = run.experiments_done, run.result["reason"]
             arm.scores["interventional"] = _score(session, config)
             arm.curves = _curves(session)
             shared.setdefault("final_pools", {})[f"{strategy}-{seed}"] = _pools(session)
+            if strategy == "info_gain" and "clean_models" not in shared:
+                shared["clean_models"] = _top_models(session)
+                shared["trained"] = path
     finally:
         engine.dispose()
     return arm
+
+
+def _noise_study(config: StudyConfig, folder: Path, clean: dict[str, int]) -> list[dict]:
+    """Information-gain runs on flipped outcomes, with the noise-aware posterior and with
+    the paper's hard pruning (ε = 0)."""
+    rows = []
+    for flip in config.noise_levels:
+        for epsilon in (config.epsilon, 0.0):
+            engine, sessions = _fresh(config, folder / f"noise-{flip}-{epsilon}.db", epsilon)
+            try:
+                experiments, reason = _learn(
+                    sessions, config, environment=config.training, strategy="info_gain",
+                    seed=0, noise=flip, caps=[config.max_experiments],
+                    checkpoint=lambda session, cap: None)
+                with sessions() as session:
+                    rows.append({"flip": flip, "epsilon": epsilon, "experiments": experiments,
+                                 "reason": reason, "scores": _score(session, config),
+                                 "survival": _survival(session, clean)})
+            finally:
+                engine.dispose()
+    return rows
+
+
+def _transfer(config: StudyConfig, folder: Path, trained: Path) -> dict[str, dict[str, Any]]:
+    """Active transfer: from the state toy learning left, k information-gain experiments
+    in each target environment itself (a copy of the trained database per target)."""
+    out: dict[str, dict[str, Any]] = {}
+    for env in config.targets:
+        if env == config.training:
+            continue
+        path = folder / f"transfer-{env}.db"
+        shutil.copyfile(trained, path)
+        engine = make_engine(f"sqlite:///{path}")
+        sessions = make_sessionmaker(engine, immediate=True)
+        scores: dict[str, Any] = {}
+        try:
+            with sessions() as session:
+                scores["0"] = _score_one(session, env, config)
+
+            def checkpoint(session: Session, cap: int) -> None:
+                scores[str(cap)] = _score_one(session, env, config)
+
+            experiments, reason = _learn(
+                sessions, config, environment=env, strategy="info_gain", seed=0,
+                noise=config.noise, caps=list(config.transfer_k), checkpoint=checkpoint)
+            out[env] = {"experiments": experiments, "reason": reason, "scores": scores}
+        finally:
+            engine.dispose()
+    return out
+
+
+def _score_one(session: Session, env: str, config: StudyConfig) -> dict[str, Any]:
+    return {name: c.as_dict() for name, c in _confusions(session, env, config.threshold).items()}
 
 
 def _baselines(config: StudyConfig, folder: Path) -> dict[str, dict[str, dict[str, Any]]]:
@@ -221,12 +337,19 @@ def run_study(config: StudyConfig, *,
             progress(f"{strategy} (seed {seed}): {arm.experiments} experiments, "
                      f"{arm.stop_reason}")
             arms.append(arm)
+        noise_rows = (_noise_study(config, Path(folder), shared["clean_models"])
+                      if config.noise_levels and "clean_models" in shared else [])
+        progress(f"noise study: {len(noise_rows)} runs")
+        transfer = (_transfer(config, Path(folder), shared["trained"])
+                    if config.transfer_k and "trained" in shared else {})
+        progress(f"active transfer: {len(transfer)} environments")
         trivial = _baselines(config, Path(folder))
     settings = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(config).items()}
     return {"config": settings, "seconds": time.perf_counter() - started,
             "pools": {"generated": shared["generated"], "final": shared["final_pools"],
                       "lower_bounds": shared["lower_bounds"]},
             "arms": [asdict(a) for a in arms], "baselines": trivial,
+            "noise_study": noise_rows, "transfer": transfer,
             "uncertainty_decrease": _uncertainty_decrease(shared, arms)}
 
 

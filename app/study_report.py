@@ -180,10 +180,50 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
                 f"{after['fn']} | {_pct(no.get('accuracy'))} / "
                 f"{_pct(no.get('balanced_accuracy'))} | "
                 f"{_pct(base.get('majority', {}).get('accuracy'))} |")
+    lines += _noise_lines(report) + _transfer_lines(report)
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name}.png)" for name in figures]
     lines += ["", "## Reading", "", *_reading(report, heads)]
     return "\n".join(lines) + "\n"
+
+
+def _noise_lines(report: dict[str, Any]) -> list[str]:
+    rows = report.get("noise_study") or []
+    if not rows:
+        return []
+    unseen = _unseen(report)
+    lines = ["", "## Noise study (information gain, outcomes flipped in training)", "",
+             "| flipped | ε | experiments | ended | accuracy % | balanced accuracy % | "
+             "the noise-free run's top model (kept / lost / pruned pools) |",
+             "|---|---|---|---|---|---|---|"]
+    for row in rows:
+        states = list(row["survival"].values())
+        lines.append(
+            f"| {row['flip']:.0%} | {row['epsilon']} | {row['experiments']} | "
+            f"{row['reason']} | {_pct(_phase_mean(row['scores'], unseen, 'accuracy'))} | "
+            f"{_pct(_phase_mean(row['scores'], unseen, 'balanced_accuracy'))} | "
+            f"{states.count('kept')} / {states.count('lost')} / {states.count('pruned')} |")
+    return lines
+
+
+def _transfer_lines(report: dict[str, Any]) -> list[str]:
+    transfer = report.get("transfer") or {}
+    if not transfer:
+        return []
+    ks = sorted({int(k) for t in transfer.values() for k in t["scores"]})
+    lines = ["", "## Active transfer (information-gain experiments in the target itself, "
+             "after toy learning)", "",
+             "| environment | " + " | ".join(f"k = {k} acc / bal %" for k in ks) + " |",
+             "|---|" + "---|" * len(ks)]
+    for env, t in transfer.items():
+        cells = []
+        for k in ks:
+            scores = t["scores"].get(str(k))
+            cells.append("—" if scores is None else
+                         f"{_pct(_mean(c['accuracy'] for c in scores.values()))} / "
+                         f"{_pct(_mean(c['balanced_accuracy'] for c in scores.values()))}")
+        lines.append(f"| {env} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _reading(report: dict[str, Any], heads: dict[str, Any]) -> list[str]:

@@ -62,7 +62,8 @@ def world(tmp_path):
 def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
     config = StudyConfig(name="tiny", data_dir=world, training="train",
                          targets=("target", "train"), strategies=("info_gain", "random"),
-                         random_seeds=2, checkpoints=(1, 2), max_experiments=40)
+                         random_seeds=2, checkpoints=(1, 2), max_experiments=40,
+                         noise_levels=(0.2,), transfer_k=(1, 2))
     report = run_study(config)
     pools = report["pools"]
     carry = pools["generated"]["carry/tool"]
@@ -105,3 +106,13 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
         assert f"![{figure}]({figure}.png)" in markdown
     assert "| target | carry | 3 | 66.7 / 50.0 | 100.0 / 100.0 |" in markdown
     assert json.loads((folder / "report.json").read_text())["summary"]["info_gain"]
+    # Noise study: each flip rate with the noise-aware posterior and with hard pruning.
+    assert [(r["flip"], r["epsilon"]) for r in report["noise_study"]] == [
+        (f, e) for f in config.noise_levels for e in (0.05, 0.0)]
+    assert all(set(r["survival"]) == {"carry/tool"} for r in report["noise_study"])
+    assert "## Noise study" in markdown
+    # Active transfer in the target: already right after toy learning, and it stays so.
+    transfer = report["transfer"]["target"]
+    assert transfer["scores"]["0"]["carry"]["accuracy"] == 1.0
+    assert all(s["carry"]["accuracy"] == 1.0 for s in transfer["scores"].values())
+    assert "## Active transfer" in markdown
