@@ -203,6 +203,8 @@ def evaluate(
     from app.study import StudyConfig, run_study
     from app.study_report import write_report
 
+    # The study migrates a dozen scratch databases: keep Alembic's notes off the terminal.
+    logging.getLogger("alembic.runtime.migration").setLevel(logging.WARNING)
     root = data_dir or get_settings().data_dir
     targets = tuple(sorted(p.stem for p in (root / "ground_truth").glob("*.json")))
     config = StudyConfig(name=name, data_dir=root, training=training,

@@ -279,6 +279,11 @@ def _transfer(config: StudyConfig, folder: Path, trained: Path) -> dict[str, dic
             experiments, reason = _learn(
                 sessions, config, environment=env, strategy="info_gain", seed=0,
                 noise=config.noise, caps=list(config.transfer_k), checkpoint=checkpoint)
+            with sessions() as session:
+                final = _score_one(session, env, config)
+            # A run that reached the stopping rule before k experiments stays as it ended.
+            for k in config.transfer_k:
+                scores.setdefault(str(k), final)
             out[env] = {"experiments": experiments, "reason": reason, "scores": scores}
         finally:
             engine.dispose()

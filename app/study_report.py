@@ -212,9 +212,11 @@ def _transfer_lines(report: dict[str, Any]) -> list[str]:
         return []
     ks = sorted({int(k) for t in transfer.values() for k in t["scores"]})
     lines = ["", "## Active transfer (information-gain experiments in the target itself, "
-             "after toy learning)", "",
-             "| environment | " + " | ".join(f"k = {k} acc / bal %" for k in ks) + " |",
-             "|---|" + "---|" * len(ks)]
+             "after toy learning; a run that reached the stopping rule earlier stays as it "
+             "ended)", "",
+             "| environment | experiments to the stopping rule | "
+             + " | ".join(f"k = {k} acc / bal %" for k in ks) + " |",
+             "|---|---|" + "---|" * len(ks)]
     for env, t in transfer.items():
         cells = []
         for k in ks:
@@ -222,7 +224,7 @@ def _transfer_lines(report: dict[str, Any]) -> list[str]:
             cells.append("—" if scores is None else
                          f"{_pct(_mean(c['accuracy'] for c in scores.values()))} / "
                          f"{_pct(_mean(c['balanced_accuracy'] for c in scores.values()))}")
-        lines.append(f"| {env} | " + " | ".join(cells) + " |")
+        lines.append(f"| {env} | {t['experiments']} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -262,8 +264,8 @@ def write_report(report: dict[str, Any], folder: Path) -> Path:
     Markdown file."""
     folder.mkdir(parents=True, exist_ok=True)
     heads = summary(report)
-    (folder / "report.json").write_text(json.dumps({**report, "summary": heads}, indent=1,
-                                                   default=float) + "\n")
+    (folder / "report.json").write_text(json.dumps({**report, "summary": heads},
+                                                   separators=(",", ":"), default=float) + "\n")
     figures = _figures(report, folder)
     path = folder / "report.md"
     path.write_text(_markdown(report, heads, figures))
