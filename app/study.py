@@ -38,15 +38,24 @@ from app.services.bundled_data import load_bundled_data
 from app.worker import execute_run
 from graph.beliefs import current_universe, load_all
 from graph.db import make_engine, make_sessionmaker
+from graph.evidence import evidence_of
 from graph.learning_store import object_codes
 from graph.models import Environment, Run
+from graph.repositories import agents as agent_repo
 from graph.repositories import pools as pool_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.experiments import done_count
 from graph.repositories.ground_truth import labels_by_case
 from graph.repositories.objects import objects_of
+from learning.baseline_svm import FeatureSVM, feature_names, features
 from learning.errors import LearningError
-from learning.metrics import Confusion, baselines, distinguishable_classes, lower_bound
+from learning.metrics import (
+    Confusion,
+    baselines,
+    confusion,
+    distinguishable_classes,
+    lower_bound,
+)
 
 __all__ = ["StudyConfig", "run_study"]
 
@@ -231,9 +240,48 @@ def _arm(config: StudyConfig, strategy: str, seed: int, folder: Path,
             if strategy == "info_gain" and "clean_models" not in shared:
                 shared["clean_models"] = _top_models(session)
                 shared["trained"] = path
+                shared["svm"] = _svm(session, config)
     finally:
         engine.dispose()
     return arm
+
+
+def _svm(session: Session, config: StudyConfig) -> dict[str, Any]:
+    """Paper 002's baseline on the same evidence (the demonstrations and the information-
+    gain run's outcomes): per affordance, an RBF SVM on forward-selected one-hot features,
+    scored on every target; with its distinctive features."""
+    universe = current_universe(session)
+    out: dict[str, Any] = {"features": {}, "scores": {env: {} for env in config.targets}}
+    codes_of = {}
+    for env in config.targets:
+        environment = get_node_by_name(session, Environment, env, field="targets")
+        objects = session.scalars(objects_of(environment)).all()
+        codes_of[env] = (environment, dict(zip((o.id for o in objects),
+                                               object_codes(universe, objects))))
+    for affordance in agent_repo.all_affordances(session):
+        demos, outcomes = evidence_of(session, affordance, universe)
+        if not demos:
+            continue
+        two = len(affordance.roles) == 2
+        cases = [(d.tool, d.affected, True) for d in demos] + [
+            (o.tool, o.affected, o.success) for o in outcomes]
+        x = features(universe, np.stack([c[0] for c in cases]),
+                     np.stack([c[1] for c in cases]) if two else None)
+        svm = FeatureSVM().fit(x, np.array([c[2] for c in cases]),
+                               feature_names(universe, two))
+        out["features"][affordance.name] = svm.selected
+        for env, (environment, codes) in codes_of.items():
+            labelled = [(t, a, label) for (name, t, a), label
+                        in labels_by_case(session, environment).items()
+                        if name == affordance.name]
+            if not labelled:
+                continue
+            tools = np.stack([codes[t] for t, _, _ in labelled])
+            affected = np.stack([codes[a] for _, a, _ in labelled]) if two else None
+            predicted = svm.predict(features(universe, tools, affected))
+            out["scores"][env][affordance.name] = confusion(
+                np.array([label for _, _, label in labelled]), predicted).as_dict()
+    return out
 
 
 def _noise_study(config: StudyConfig, folder: Path, clean: dict[str, int]) -> list[dict]:
@@ -354,7 +402,7 @@ def run_study(config: StudyConfig, *,
             "pools": {"generated": shared["generated"], "final": shared["final_pools"],
                       "lower_bounds": shared["lower_bounds"]},
             "arms": [asdict(a) for a in arms], "baselines": trivial,
-            "noise_study": noise_rows, "transfer": transfer,
+            "noise_study": noise_rows, "transfer": transfer, "svm": shared.get("svm"),
             "uncertainty_decrease": _uncertainty_decrease(shared, arms)}
 
 

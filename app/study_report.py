@@ -180,11 +180,32 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
                 f"{after['fn']} | {_pct(no.get('accuracy'))} / "
                 f"{_pct(no.get('balanced_accuracy'))} | "
                 f"{_pct(base.get('majority', {}).get('accuracy'))} |")
-    lines += _noise_lines(report) + _transfer_lines(report)
+    lines += _svm_lines(report) + _noise_lines(report) + _transfer_lines(report)
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name}.png)" for name in figures]
     lines += ["", "## Reading", "", *_reading(report, heads)]
     return "\n".join(lines) + "\n"
+
+
+def _svm_lines(report: dict[str, Any]) -> list[str]:
+    svm = report.get("svm")
+    if not svm:
+        return []
+    arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
+    lines = ["", "## The SVM baseline (paper 002) on the same evidence", "",
+             "| environment | affordance | SVM acc / bal % | causal models acc / bal % |",
+             "|---|---|---|---|"]
+    for env in report["config"]["targets"]:
+        for affordance, c in sorted(svm["scores"].get(env, {}).items()):
+            ours = arm["scores"]["interventional"][env].get(affordance)
+            lines.append(f"| {env} | {affordance} | {_pct(c['accuracy'])} / "
+                         f"{_pct(c['balanced_accuracy'])} | "
+                         + (f"{_pct(ours['accuracy'])} / {_pct(ours['balanced_accuracy'])}"
+                            if ours else "—") + " |")
+    lines += ["", "Distinctive features the SVM selected (forward selection, at most 10):", ""]
+    for affordance, names in sorted(svm["features"].items()):
+        lines.append(f"- {affordance}: {', '.join(names) or 'none (too few examples of a label)'}")
+    return lines
 
 
 def _noise_lines(report: dict[str, Any]) -> list[str]:

@@ -116,3 +116,6 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
     assert transfer["scores"]["0"]["carry"]["accuracy"] == 1.0
     assert all(s["carry"]["accuracy"] == 1.0 for s in transfer["scores"].values())
     assert "## Active transfer" in markdown
+    # The SVM baseline on the same evidence: weight decides carry, and it is right.
+    assert report["svm"]["scores"]["target"]["carry"]["accuracy"] == 1.0
+    assert "## The SVM baseline" in markdown
