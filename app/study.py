@@ -42,6 +42,7 @@ from graph.evidence import evidence_of
 from graph.learning_store import object_codes
 from graph.models import Environment, Run
 from graph.repositories import agents as agent_repo
+from graph.repositories import experiments as experiment_repo
 from graph.repositories import pools as pool_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.experiments import done_count
@@ -80,6 +81,9 @@ class StudyConfig:
     noise_levels: tuple[float, ...] = (0.05, 0.1, 0.2)
     #: Experiments in each target environment after toy learning (active transfer).
     transfer_k: tuple[int, ...] = (5, 10, 20)
+    #: The headline run again with the ``sim`` executor (the simulated PR2), this pose
+    #: noise (m); None leaves it out.
+    sim_noise: float | None = 0.005
 
 
 @dataclass
@@ -157,15 +161,15 @@ def _fresh(config: StudyConfig, path: Path, epsilon: float):
 
 
 def _learn(sessions, config: StudyConfig, *, environment: str, strategy: str, seed: int,
-           noise: float, caps: Sequence[int],
-           checkpoint: Callable[[Session, int], None]) -> tuple[int, str]:
-    """A learning run with the table executor through the worker's loop, in this process,
+           noise: float, caps: Sequence[int], checkpoint: Callable[[Session, int], None],
+           executor: str = "table") -> tuple[int, str]:
+    """A learning run (the table executor unless told) through the worker's loop, in this process,
     stopped at each of ``caps`` in turn (``checkpoint`` sees the database there) until the
     stopping rule ends it. Returns (experiments, why it ended); a run whose outcomes
     contradict every hypothesis (ε = 0) ends there."""
     with sessions() as session:
         run = run_service.create_run(session=session, max_active=1, data=RunIn(
-            environment=environment, strategy=strategy, executor="table", noise=noise,
+            environment=environment, strategy=strategy, executor=executor, noise=noise,
             seed=seed, min_gain=config.min_gain, max_experiments=max(caps)))
         run_id = run.id
     for cap in sorted(set(caps)):
@@ -284,6 +288,36 @@ def _svm(session: Session, config: StudyConfig) -> dict[str, Any]:
     return out
 
 
+def _sim_run(config: StudyConfig, folder: Path) -> dict[str, Any]:
+    """The information-gain run with the simulated PR2 as executor: its experiments, wall
+    time per experiment, and how often its outcomes agree with the stored ground truth."""
+    engine, sessions = _fresh(config, folder / "sim.db", config.epsilon)
+    try:
+        started = time.perf_counter()
+        experiments, reason = _learn(
+            sessions, config, environment=config.training, strategy="info_gain", seed=0,
+            noise=config.sim_noise or 0.0, caps=[config.max_experiments],
+            checkpoint=lambda session, cap: None, executor="sim")
+        seconds = time.perf_counter() - started
+        with sessions() as session:
+            environment = get_node_by_name(session, Environment, config.training,
+                                           field="training")
+            truth = labels_by_case(session, environment)
+            pairs = [(truth.get((e.affordance.name, a.tool_id, a.affected_id)), a.success,
+                      a.effects.get("wall_seconds"))
+                     for e, a in experiment_repo.done_with_actions(session, environment.id)]
+            scores = _score(session, config)
+    finally:
+        engine.dispose()
+    labelled = [(t, s) for t, s, _ in pairs if t is not None]
+    walls = [w for _, _, w in pairs if w is not None]
+    return {"experiments": experiments, "reason": reason, "seconds": seconds,
+            "wall_per_experiment": float(np.median(walls)) if walls else float("nan"),
+            "agreement": (sum(t == s for t, s in labelled) / len(labelled)
+                          if labelled else float("nan")), "compared": len(labelled),
+            "scores": scores}
+
+
 def _noise_study(config: StudyConfig, folder: Path, clean: dict[str, int]) -> list[dict]:
     """Information-gain runs on flipped outcomes, with the noise-aware posterior and with
     the paper's hard pruning (ε = 0)."""
@@ -396,6 +430,9 @@ def run_study(config: StudyConfig, *,
         transfer = (_transfer(config, Path(folder), shared["trained"])
                     if config.transfer_k and "trained" in shared else {})
         progress(f"active transfer: {len(transfer)} environments")
+        sim = _sim_run(config, Path(folder)) if config.sim_noise is not None else None
+        if sim is not None:
+            progress(f"sim executor: {sim['experiments']} experiments, {sim['reason']}")
         trivial = _baselines(config, Path(folder))
     settings = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(config).items()}
     return {"config": settings, "seconds": time.perf_counter() - started,
@@ -403,6 +440,7 @@ def run_study(config: StudyConfig, *,
                       "lower_bounds": shared["lower_bounds"]},
             "arms": [asdict(a) for a in arms], "baselines": trivial,
             "noise_study": noise_rows, "transfer": transfer, "svm": shared.get("svm"),
+            "sim": sim,
             "uncertainty_decrease": _uncertainty_decrease(shared, arms)}
 
 

@@ -180,11 +180,31 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
                 f"{after['fn']} | {_pct(no.get('accuracy'))} / "
                 f"{_pct(no.get('balanced_accuracy'))} | "
                 f"{_pct(base.get('majority', {}).get('accuracy'))} |")
-    lines += _svm_lines(report) + _noise_lines(report) + _transfer_lines(report)
+    lines += (_sim_lines(report) + _svm_lines(report) + _noise_lines(report)
+              + _transfer_lines(report))
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name}.png)" for name in figures]
     lines += ["", "## Reading", "", *_reading(report, heads)]
     return "\n".join(lines) + "\n"
+
+
+def _sim_lines(report: dict[str, Any]) -> list[str]:
+    sim = report.get("sim")
+    if not sim:
+        return []
+    unseen = _unseen(report)
+    arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
+    return ["", "## The headline run on the simulated PR2 (`sim` executor)", "",
+            "| executor | experiments | ended | median wall time per experiment | outcomes "
+            "agreeing with the table | accuracy % (unseen) | balanced accuracy % |",
+            "|---|---|---|---|---|---|---|",
+            f"| table | {arm['experiments']} | {arm['stop_reason']} | — | — | "
+            f"{_pct(_phase_mean(arm['scores']['interventional'], unseen, 'accuracy'))} | "
+            f"{_pct(_phase_mean(arm['scores']['interventional'], unseen, 'balanced_accuracy'))} |",
+            f"| sim | {sim['experiments']} | {sim['reason']} | "
+            f"{sim['wall_per_experiment']:.2f} s | {_pct(sim['agreement'])}% of "
+            f"{sim['compared']} | {_pct(_phase_mean(sim['scores'], unseen, 'accuracy'))} | "
+            f"{_pct(_phase_mean(sim['scores'], unseen, 'balanced_accuracy'))} |"]
 
 
 def _svm_lines(report: dict[str, Any]) -> list[str]:

@@ -63,7 +63,7 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
     config = StudyConfig(name="tiny", data_dir=world, training="train",
                          targets=("target", "train"), strategies=("info_gain", "random"),
                          random_seeds=2, checkpoints=(1, 2), max_experiments=40,
-                         noise_levels=(0.2,), transfer_k=(1, 2))
+                         noise_levels=(0.2,), transfer_k=(1, 2), sim_noise=None)
     report = run_study(config)
     pools = report["pools"]
     carry = pools["generated"]["carry/tool"]
@@ -119,3 +119,18 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
     # The SVM baseline on the same evidence: weight decides carry, and it is right.
     assert report["svm"]["scores"]["target"]["carry"]["accuracy"] == 1.0
     assert "## The SVM baseline" in markdown
+
+
+@pytest.mark.slow
+def test_the_headline_run_on_the_simulated_pr2_is_compared_with_the_table(tmp_path):
+    """The study's sim run on the bundled toy world (a few experiments): each outcome is a
+    physical attempt, compared with the calibrated table."""
+    config = StudyConfig(name="sim", strategies=("info_gain",), targets=("breakfast", "toy"),
+                         max_experiments=4, checkpoints=(), noise_levels=(), transfer_k=())
+    report = run_study(config)
+    sim = report["sim"]
+    assert sim["experiments"] == 4 and sim["compared"] == 4
+    assert 0 <= sim["agreement"] <= 1 and sim["wall_per_experiment"] > 0
+    assert set(sim["scores"]) == {"breakfast", "toy"}
+    markdown = write_report(report, tmp_path / "sim").read_text()
+    assert "## The headline run on the simulated PR2" in markdown
