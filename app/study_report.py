@@ -77,13 +77,24 @@ def _figures(report: dict[str, Any], folder: Path) -> list[str]:
 
     names = []
     arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(9, 5))
+    generated = report["pools"]["generated"]
     for pool, points in sorted(arm["curves"].items()):
-        ax.plot([p["step"] for p in points], [p["effective"] for p in points], marker=".",
-                label=pool)
+        # The paper's phases first (power set, salient super-set), then the consistent
+        # pool at generation (0) and the effective models after each experiment.
+        phases = [generated[pool]["power_set"], generated[pool]["salient_super_set"]]
+        line, = ax.plot([-8, -4] + [p["step"] for p in points],
+                        phases + [p["effective"] for p in points], marker=".", label=pool)
+        ax.plot([p["step"] for p in points], [p["size"] for p in points], linestyle=":",
+                color=line.get_color(), linewidth=1)
     ax.set_yscale("log")
-    ax.set_xlabel("generation (0), then the experiments on the pool's affordance")
-    ax.set_ylabel("effective candidate models (2^entropy)")
+    steps = max((p["step"] for points in arm["curves"].values() for p in points), default=0)
+    ticks = [t for t in range(5, steps + 1, 5)]
+    ax.set_xticks([-8, -4, 0, *ticks], ["power\nset", "salient\nsuper-set", "consistent",
+                                         *map(str, ticks)])
+    ax.set_xlabel("phases, then the experiments on the pool's affordance "
+                  "(dotted: models above the listing floor)")
+    ax.set_ylabel("candidate models (solid: effective, 2^entropy)")
     ax.set_title(f"Pools during the {arm['strategy']} run in {report['config']['training']}")
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
@@ -130,8 +141,9 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
              f"Run time {report['seconds']:.0f} s.", "",
              "## Pools", "",
              "| pool | power set | salient super-set | consistent (observation) | "
-             "effective after observation | effective after interventions | classes on "
-             "training objects | lower bound (experiments) | decrease in uncertainty |",
+             "effective after observation | models after interventions (listed / "
+             "effective) | classes on training objects | lower bound (experiments) | "
+             "decrease in uncertainty |",
              "|---|---|---|---|---|---|---|---|---|"]
     final = next(iter(report["pools"]["final"].values()), {})
     for pool, p in report["pools"]["generated"].items():
@@ -139,7 +151,8 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
         lines.append(
             f"| {pool} | {p['power_set']:.3g} | {p['salient_super_set']:,} | "
             f"{p['consistent']:,} | {p['effective']:.1f} | "
-            f"{final.get(pool, p)['effective']:.2f} | {bound.get('classes', '—')} | "
+            f"{final.get(pool, p)['size']:,} / {final.get(pool, p)['effective']:.2f} | "
+            f"{bound.get('classes', '—')} | "
             f"{bound.get('lower_bound', '—')} | "
             f"{_pct(report['uncertainty_decrease'].get(pool, float('nan')))}% |")
     lines += ["", "## Strategies (mean over " + ", ".join(unseen) + ")", "",
