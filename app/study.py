@@ -192,6 +192,18 @@ def _learn(sessions, config: StudyConfig, *, environment: str, strategy: str, se
         return run.experiments_done, run.result["reason"]
 
 
+def _top_logic(session: Session) -> dict[str, str]:
+    """The heaviest model of each pool in logic form, with its posterior weight."""
+    out = {}
+    for name, loaded in load_all(session).items():
+        for role in loaded.belief.pool_names():
+            weights = loaded.belief.model_weights(role).reshape(-1)
+            top = int(np.argmax(weights))
+            out[f"{name}/{role}"] = (f"{loaded.belief.space(role).model(top).logic(name)} "
+                                     f"({weights[top]:.0%})")
+    return out
+
+
 def _top_models(session: Session) -> dict[str, int]:
     """The heaviest model of each pool (its flat index)."""
     out = {}
@@ -245,6 +257,7 @@ def _arm(config: StudyConfig, strategy: str, seed: int, folder: Path,
                 shared["clean_models"] = _top_models(session)
                 shared["trained"] = path
                 shared["svm"] = _svm(session, config)
+                shared["svm"]["causal_models"] = _top_logic(session)
     finally:
         engine.dispose()
     return arm

@@ -235,9 +235,14 @@ def _svm_lines(report: dict[str, Any]) -> list[str]:
                          f"{_pct(c['balanced_accuracy'])} | "
                          + (f"{_pct(ours['accuracy'])} / {_pct(ours['balanced_accuracy'])}"
                             if ours else "—") + " |")
-    lines += ["", "Distinctive features the SVM selected (forward selection, at most 10):", ""]
+    lines += ["", "Distinctive features the SVM selected (forward selection, at most 10), "
+              "beside the heaviest causal model of each pool:", ""]
+    causal = svm.get("causal_models", {})
     for affordance, names in sorted(svm["features"].items()):
-        lines.append(f"- {affordance}: {', '.join(names) or 'none (too few examples of a label)'}")
+        lines.append(f"- {affordance}: SVM {', '.join(names) or 'none (too few examples of a label)'}")
+        for pool, logic in sorted(causal.items()):
+            if pool.startswith(f"{affordance}/"):
+                lines.append(f"  - causal {pool.split('/')[1]}: `{logic}`")
     return lines
 
 

@@ -119,6 +119,7 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
     # The SVM baseline on the same evidence: weight decides carry, and it is right.
     assert report["svm"]["scores"]["target"]["carry"]["accuracy"] == 1.0
     assert "## The SVM baseline" in markdown
+    assert "causal tool: `weight=light ⇒ carry" in markdown
 
 
 @pytest.mark.slow
