@@ -80,6 +80,13 @@ def relative_weights(mistakes: np.ndarray, epsilon: float) -> np.ndarray:
     return table[excess]
 
 
+def _derived(mistakes: np.ndarray, epsilon: float) -> np.ndarray:
+    """The read-only weights a belief caches: derived from its counts, never edited."""
+    weights = relative_weights(mistakes, epsilon)
+    weights.flags.writeable = False
+    return weights
+
+
 def visible(weights: np.ndarray, floor: float) -> np.ndarray:
     """Hypotheses a listing shows: weight at least ``floor`` times the heaviest."""
     if weights.size == 0:
@@ -113,9 +120,7 @@ class RoleBelief:
     def weights(self) -> np.ndarray:
         """Each model's weight relative to the heaviest (read-only, derived from the counts)."""
         if self._weights is None:
-            weights = relative_weights(self.mistakes, self.epsilon)
-            weights.flags.writeable = False
-            self._weights = weights
+            self._weights = _derived(self.mistakes, self.epsilon)
         return self._weights
 
     @property
@@ -252,9 +257,7 @@ class PairBelief:
     def joint(self) -> np.ndarray:
         """Weight of each group triple relative to the heaviest (read-only, derived)."""
         if self._joint is None:
-            joint = relative_weights(self.mistakes, self.epsilon)
-            joint.flags.writeable = False
-            self._joint = joint
+            self._joint = _derived(self.mistakes, self.epsilon)
         return self._joint
 
     def roles(self) -> dict[str, RoleGroups]:

@@ -102,3 +102,13 @@ def vote(weights: list[float], predictions: list[bool]) -> float:
 def relate(universe: Universe, tool, affected) -> tuple[int, ...]:
     return tuple(int(np.sign(int(t) - int(a)) + 1)
                  for c, t, a in zip(universe.categories, tool, affected) if c.ordinal)
+
+
+def marginal(weights: Sequence, triples: Sequence[tuple[int, ...]], axis: int,
+             size: int) -> np.ndarray:
+    """The normalised posterior of one role's models, summed over the other roles."""
+    total = sum(weights)
+    out = np.zeros(size)
+    for triple, w in zip(triples, weights):
+        out[triple[axis]] += float(w / total)
+    return out

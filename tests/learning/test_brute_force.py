@@ -140,9 +140,7 @@ def test_joint_pair_posterior_equals_brute_force(case, data, epsilon):
         assert abs(mine - float(w / total)) < TOL
     # Marginals and entropies per role.
     for role, axis in (("tool", 0), ("affected", 1), ("relation", 2)):
-        marginal = np.zeros(len(models[axis]))
-        for triple, w in zip(triples, weights):
-            marginal[triple[axis]] += float(w / total)
+        marginal = ref.marginal(weights, triples, axis, len(models[axis]))
         np.testing.assert_allclose(belief.model_weights(role).reshape(-1), marginal,
                                    atol=TOL, rtol=0)
         assert abs(pair.entropy(role) - entropy_bits(marginal)) < TOL

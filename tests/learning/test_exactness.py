@@ -119,11 +119,8 @@ def test_long_random_pair_sequences_equal_exact_bayes(seed, epsilon):
         success = bool(rng.random() < 0.3)
         weights = ref.bayes(weights, predictions, success, epsilon)
         belief.update(tool, affected, success)
-    total = sum(weights)
     for role, axis in (("tool", 0), ("affected", 1), ("relation", 2)):
-        marginal = np.zeros(len(models[axis]))
-        for triple, w in zip(triples, weights):
-            marginal[triple[axis]] += float(w / total)
+        marginal = ref.marginal(weights, triples, axis, len(models[axis]))
         np.testing.assert_allclose(belief.model_weights(role).reshape(-1), marginal,
                                    atol=TOL, rtol=0)
     # Nothing was dropped: every model keeps its group.
