@@ -10,6 +10,7 @@ __all__ = [
     "InvalidParameter",
     "EmptyPool",
     "UnknownAffordance",
+    "PoolTooLarge",
 ]
 
 
@@ -44,3 +45,11 @@ class EmptyPool(LearningError):
 
 class UnknownAffordance(LearningError):
     """An experiment or query names an affordance the belief does not hold."""
+
+
+class PoolTooLarge(LearningError):
+    """A pool has more models than an enumeration over it may visit; ``size`` says how many."""
+
+    def __init__(self, detail: str, *, size: int, field: str | None = None) -> None:
+        super().__init__(detail, field=field)
+        self.size = size
