@@ -38,7 +38,10 @@ from learning.perception import (
     Thresholds,
     segment,
 )
+from sim import limits
 from sim.bodies import BodySpec
+from sim.grasps import FITS, MIN_PINCH, Grasp, candidates
+from sim.judge import PLACE_TOLERANCE, judge
 from sim.robot import DOWN
 from sim.scene import TABLE_TOP, Scene
 
@@ -46,7 +49,6 @@ __all__ = ["Attempt", "attempt", "TOOL_XY", "TARGET_XY", "PLACE_TOLERANCE", "AFF
 
 TOOL_XY = (0.62, -0.22)
 TARGET_XY = (0.62, 0.08)
-PLACE_TOLERANCE = 0.05
 LIFT = 0.15
 #: How far the held object's bottom clears the tallest object on the way to the target (m).
 CLEARANCE = 0.04
@@ -70,49 +72,139 @@ class Attempt:
     sim_seconds: float = 0.0
 
 
-def _orientation(spec: BodySpec):
-    """Down, closing across the narrower horizontal side (DOWN closes along world y)."""
-    if spec.dimensions[1] <= spec.dimensions[0]:
-        return DOWN
-    turn = pb.getQuaternionFromEuler([0, 0, math.pi / 2])
-    return pb.multiplyTransforms([0, 0, 0], turn, [0, 0, 0], DOWN)[1]
+#: Joint seeds for IK, tried before random restarts: the hand pointing down above the
+#: tool's place (solved once from the start posture), and the forearm rolled so the hand
+#: points forward, level (side grasps).
+DOWN_SEED = (-0.473, 0.184, -1.125, -1.269, 4.386, -1.929, -2.446)
+SIDE_SEED = (-0.3, 0.8, -1.5, -1.2, 1.5, -0.6, 0.0)
+#: Joint-space motions end this far above the pre-grasp; the rest is a straight line down,
+#: so a change of posture never sweeps through the objects on the table.
+ABOVE = 0.15
+#: Lift this far, hold still and read the load before lifting on (m, s).
+TEST_LIFT, TEST_HOLD = 0.03, 0.25
+#: The lateral push a gripper gives what it lets go of: speed drawn uniformly from this
+#: range (m/s) in a uniformly random horizontal direction (the fingers never part quite
+#: evenly); seeded with the scene.
+RELEASE_PUSH = (0.05, 0.10)
+#: IK position error (m) above which a pose is out of the arm's reach.
+REACH = 0.01
 
 
-def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> tuple[bool, float, object]:
-    """Approach from above, descend, close, lift by ``LIFT`` and at least until the held
-    object's bottom is at ``clearance``; (grasped, tool frame height above the object's
-    bottom at the grasp, orientation)."""
-    robot, spec = scene.robot, scene.specs[name]
+@dataclass
+class Hold:
+    """How a grasp went: ``failure`` is None while the object is held."""
+
+    grasp: Grasp | None
+    grasped: bool
+    offset: float = 0.0        # tool frame height above the object's bottom at the grasp
+    load_kg: float = 0.0
+    failure: str | None = None
+
+
+def _reach(robot, grasp: Grasp):
+    """Arm joints at the pre-grasp from which the grasp is reached too, or None."""
+    seeds = (SIDE_SEED, DOWN_SEED) if grasp.kind == "side" else (DOWN_SEED, SIDE_SEED)
+    pre = grasp.pre()
+    above = (pre[0], pre[1], pre[2] + ABOVE)
+    q, error = robot.solve(above, grasp.orientation, seeds)
+    if error > REACH:
+        return None
+    q_pre, error = robot.solve(pre, grasp.orientation, (q,), restarts=0)
+    if error > REACH or robot.ik(grasp.position, grasp.orientation, 300, seed=q_pre)[1] > REACH:
+        return None
+    return q
+
+
+def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
+    """Choose a grasp (:mod:`sim.grasps`), approach, close, lift a little and read the load
+    (an object over the payload is put down again), then lift by ``LIFT`` and at least until
+    the held object's bottom is at ``clearance``."""
+    robot, spec, body = scene.robot, scene.specs[name], scene.bodies[name]
     position, _ = scene.pose(name)
-    orientation = _orientation(spec)
-    top = scene.top(name)
-    z = max(top - 0.025, TABLE_TOP + 0.015)
-    robot.move([position[0], position[1], top + 0.12], orientation, 0.8, joint_space=True)
-    robot.move([position[0], position[1], z], orientation, 0.5, guard=scene.bodies[name])
-    grasped = robot.close(scene.bodies[name])
+    options = candidates(spec, position, TABLE_TOP)
+    if not options:
+        x, y, z = spec.dimensions
+        thin = min(x, y) <= FITS and z < MIN_PINCH
+        return Hold(None, False, failure="too_thin" if thin else "too_wide")
+    grasp, seed = None, None
+    for option in options:
+        seed = _reach(robot, option)
+        if seed is not None:
+            grasp = option
+            break
+    if grasp is None:
+        return Hold(options[0], False, failure="unreachable")
+    pre = grasp.pre()
+    robot.move([pre[0], pre[1], pre[2] + ABOVE], grasp.orientation, 0.8, joint_space=True,
+               seed=seed)
+    robot.move(pre, grasp.orientation, 0.4)
+    robot.move(grasp.position, grasp.orientation, 0.5, guard=body)
+    grasped = robot.close(body)
     held_z = robot.tool_pose()[0][2]
     offset = held_z - scene.bottom(name)
-    robot.move([position[0], position[1], max(held_z + LIFT, clearance + offset)], orientation,
-               0.5)
-    return grasped, offset, orientation
+    hold = Hold(grasp, grasped, offset)
+    now = robot.tool_pose()[0]
+    robot.move([now[0], now[1], now[2] + TEST_LIFT], grasp.orientation, 0.3)
+    loads = []
+    for _ in range(int(TEST_HOLD * 240)):
+        scene.step()
+        loads.append(robot.load(body))
+    hold.load_kg = float(np.mean(loads)) / limits.GRAVITY
+    if hold.load_kg > limits.PAYLOAD_KG:
+        robot.move(now, grasp.orientation, 0.3)   # the arm cannot lift it: put it down
+        robot.release()
+        robot.move([now[0], now[1], now[2] + 0.10], grasp.orientation, 0.3)
+        hold.failure = "too_heavy"
+        return hold
+    robot.move([now[0], now[1], max(now[2] + LIFT, clearance + offset)], grasp.orientation, 0.5)
+    return hold
 
 
-def _lower_and_release(scene: Scene, name: str, xy, surface: float, offset: float,
-                       orientation, drop: float, settle: float) -> None:
+def _push(scene: Scene, name: str) -> None:
+    """The push of the opening fingers (``RELEASE_PUSH``)."""
+    speed = float(scene.rng.uniform(*RELEASE_PUSH))
+    angle = float(scene.rng.uniform(0, 2 * math.pi))
+    body = scene.bodies[name]
+    linear, angular = pb.getBaseVelocity(body, physicsClientId=scene.client)
+    pb.resetBaseVelocity(body, [linear[0] + speed * math.cos(angle),
+                                linear[1] + speed * math.sin(angle), linear[2]], angular,
+                         physicsClientId=scene.client)
+
+
+def _lower_and_release(scene: Scene, name: str, xy, surface: float, hold: Hold,
+                       drop: float, settle: float) -> tuple[bool, np.ndarray]:
     """Bring the held object above ``xy`` with its bottom ``drop`` above ``surface``,
     open, retreat and wait ``settle`` seconds. Where the object's bottom is below the
     hand is seen again above the target (it may have slid or tilted in the grasp since)."""
     robot = scene.robot
+    orientation = hold.grasp.orientation if hold.grasp else DOWN
+    offset = hold.offset
     now, _ = robot.tool_pose()
-    robot.move([xy[0], xy[1], now[2]], orientation, 0.8, joint_space=True)
+    # The held object's centre, not the hand, goes over ``xy`` (a rim grasp holds it off
+    # centre).
+    shift = scene.pose(name)[0][:2] - now[:2]
+    xy = (float(xy[0] - shift[0]), float(xy[1] - shift[1]))
+    robot.move([xy[0], xy[1], now[2]], orientation, 1.0)   # a straight line: no swing
     if robot.grip_force() > 1.0:
         offset = robot.tool_pose()[0][2] - scene.bottom(name)
     robot.move([xy[0], xy[1], surface + drop + offset], orientation, 0.4)
+    body = scene.bodies[name]
+    held = any(c[3] in robot.pads for c in pb.getContactPoints(robot.id, body,
+                                                                 physicsClientId=scene.client))
+    at_release = scene.pose(name)[1]
     robot.release()
+    parted = False
     for _ in range(36):
         scene.step()
-    robot.move([xy[0], xy[1], surface + drop + offset + 0.12], orientation, 0.3)
+        if not parted and not pb.getContactPoints(robot.id, body, physicsClientId=scene.client):
+            _push(scene, name)   # the pads have let go
+            parted = True
+    back = hold.grasp.approach if hold.grasp else (0.0, 0.0, -1.0)
+    here, _ = robot.tool_pose()
+    robot.move([here[0] - 0.10 * back[0], here[1] - 0.10 * back[1],
+                here[2] - 0.10 * back[2] + 0.04], orientation, 0.3)
     scene.settle(settle)
+    return held, at_release
 
 
 def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *,
@@ -137,30 +229,38 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
         start_positions = {n: scene.pose(n)[0] for n in scene.bodies}
         scene.start_recording()
         tallest = max(scene.top(n) for n in scene.bodies)
-        grasped, offset, orientation = _grasp_and_lift(scene, tool.name, tallest + CLEARANCE)
-        if affordance == "carry":
+        hold = _grasp_and_lift(scene, tool.name, tallest + CLEARANCE)
+        released = None
+        if hold.failure is not None:
+            scene.settle(0.5)
+        elif affordance == "carry":
             now, _ = scene.robot.tool_pose()
-            scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)
+            scene.robot.move([now[0], now[1] + 0.30, now[2]], hold.grasp.orientation, 0.8)
             scene.settle(1.0)
         elif affordance == "place":
-            _lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, offset, orientation,
-                               0.01, 1.0)
+            released = _lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, hold, 0.01,
+                                          1.0)
         else:
             assert affected is not None
             target = scene.pose(affected.name)[0]
             drop = 0.01 if affordance == "stack" else 0.02
-            _lower_and_release(scene, tool.name, target[:2], scene.top(affected.name), offset,
-                               orientation, drop, 2.0)
+            released = _lower_and_release(scene, tool.name, target[:2],
+                                          scene.top(affected.name), hold, drop, 2.0)
         stream = scene.stream()
         after = scene.snapshot() if snapshots else None
         final = {n: scene.pose(n) for n in scene.bodies}
         contacts = scene.contacts()
         sim_seconds = scene.t
     segments = segment(stream, PERCEPTION)
-    success, reason = _judge(affordance, tool.name, affected.name if affected else None,
-                             segments, final, contacts)
+    success, reason, failure = judge(affordance, tool.name, affected.name if affected else None,
+                                     segments, final, contacts, TARGET_XY,
+                                     hold_failure=hold.failure, grasped=hold.grasped,
+                                     released=released)
     effects = {
-        "grasped": grasped,
+        "grasped": hold.grasped,
+        "grasp": hold.grasp.kind if hold.grasp else None,
+        "load_kg": round(hold.load_kg, 3),
+        "failure": failure,
         "displacement_m": {n: round(float(np.linalg.norm(final[n][0] - start_positions[n])), 4)
                            for n in final},
         "final_poses": {n: [round(float(v), 4) for v in (*final[n][0], *final[n][1])]
@@ -172,31 +272,3 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
     return Attempt(affordance, tool.name, affected.name if affected else None, success, reason,
                    segments, stream, effects, before, after, time.perf_counter() - started,
                    sim_seconds)
-
-
-def _judge(affordance: str, tool: str, affected: str | None, segments: list[Segment],
-           final, contacts: list[list[str]]) -> tuple[bool, str]:
-    mine = [s for s in segments if s.tool == tool]
-    if not mine:
-        return False, "the tool never moved with the gripper"
-    last = mine[-1]
-    if last.action != affordance:
-        why = last.evidence.get("failed") if last.evidence else None
-        return False, f"perceived {last.action or 'no action'}" + (f" ({why})" if why else "")
-    if affected is not None and last.affected != affected:
-        return False, f"perceived {affordance} with {last.affected}, not {affected}"
-    if affordance == "place":
-        miss = float(np.linalg.norm(final[tool][0][:2] - np.array(TARGET_XY)))
-        if miss > PLACE_TOLERANCE:
-            return False, f"settled {miss:.3f} m from the target"
-    if affected is not None:
-        # Perception reads bounding boxes: a tool that fell beside a ball can sit inside the
-        # ball's box, under its bulge. Resting on or in the affected object means touching
-        # it and nothing below it.
-        touching = {b for pair in contacts if tool in pair for b in pair if b != tool}
-        if affected not in touching:
-            return False, f"perceived {affordance} but not touching {affected}"
-        below = sorted(touching & {"table", "floor"})
-        if below:
-            return False, f"perceived {affordance} but touching the {below[0]}"
-    return True, f"perceived {affordance}"

@@ -139,11 +139,12 @@ class PR2:
         return np.array(state[4]), state[5]
 
     def ik(self, position: Sequence[float], orientation: Sequence[float],
-           iterations: int = 100) -> tuple[np.ndarray, float]:
-        """Arm joints that put the tool frame at the pose (and the remaining position error)."""
+           iterations: int = 100, seed: Sequence[float] | None = None) -> tuple[np.ndarray, float]:
+        """Arm joints that put the tool frame at the pose (and the remaining position error),
+        solved from ``seed`` (default: the current joint targets)."""
         c = self.client
         saved = [pb.getJointState(self.id, i, physicsClientId=c)[:2] for i in self.arm]
-        q = self.q.copy()
+        q = np.array(seed, dtype=np.float64) if seed is not None else self.q.copy()
         everything = [pb.getJointState(self.id, i, physicsClientId=c)[0] for i in self.movable]
         columns = [self.movable.index(i) for i in self.arm]
         zeros = [0.0] * len(self.movable)
@@ -175,6 +176,26 @@ class PR2:
             pb.resetJointState(self.id, i, position_, velocity, physicsClientId=c)
         return q, error
 
+    def solve(self, position: Sequence[float], orientation: Sequence[float],
+              seeds: Sequence[Sequence[float]] = (), restarts: int = 4
+              ) -> tuple[np.ndarray, float]:
+        """:meth:`ik` from the current targets, then from each of ``seeds``, then from
+        ``restarts`` joint vectors drawn within the limits (a fixed generator, so the same
+        call gives the same answer): the first solution within 1 mm, else the best.
+        Damped least squares alone stalls at joint limits from an unlucky start."""
+        rng = np.random.default_rng(7)
+        starts = [None, *seeds, *(rng.uniform(np.maximum(self.lower, -math.pi),
+                                              np.minimum(self.upper, math.pi))
+                                  for _ in range(restarts))]
+        best = (self.q.copy(), math.inf)
+        for start in starts:
+            q, error = self.ik(position, orientation, 300, seed=start)
+            if error < best[1]:
+                best = (q, error)
+            if error < 1e-3:
+                break
+        return best
+
     def _away_from_limits(self, q: np.ndarray) -> np.ndarray:
         """A joint motion away from the limits a joint is within ``LIMIT_MARGIN`` of, taken
         in the Jacobian's null space: without it the solver pins the wrist at its flex limit
@@ -193,13 +214,14 @@ class PR2:
                                      positionGains=[0.5] * 7, physicsClientId=self.client)
 
     def move(self, position: Sequence[float], orientation: Sequence[float] = DOWN,
-             seconds: float = 1.0, guard: int | None = None, joint_space: bool = False) -> bool:
+             seconds: float = 1.0, guard: int | None = None, joint_space: bool = False,
+             seed: Sequence[float] | None = None) -> bool:
         """Move the tool frame to the pose: a straight line in Cartesian space (or one IK
         solve and a joint-space path); ``guard``: stop early when the gripper touches that
         body with anything but its pads. False if stopped by the guard."""
         steps = max(1, int(seconds * 10))
         if joint_space:
-            goal, _ = self.ik(position, orientation, iterations=300)
+            goal, _ = self.ik(position, orientation, iterations=300, seed=seed)
             start = self._arm_positions()
             path = [start + (goal - start) * k / steps for k in range(1, steps + 1)]
             self.q = goal
@@ -288,7 +310,16 @@ class PR2:
             link, normal, force = contact[3], np.array(contact[7]), contact[9]
             if link in self.pads and force > 0.2 and abs(normal @ axis) > 0.6:
                 sides.add(0 if link in (self.fingers[0], self.tips[0]) else 1)
-        return sides == {0, 1} and self.opening() > 0.004
+        return sides == {0, 1} and self.opening() > 0.001
+
+    def load(self, body: int) -> float:
+        """The vertical force (N) the gripper bears from ``body``: the sum of the pads'
+        normal and friction forces on it, upward (what the arm's effort reading gives)."""
+        total = np.zeros(3)
+        for contact in pb.getContactPoints(self.id, body, physicsClientId=self.client):
+            total += (contact[9] * np.array(contact[7]) + contact[10] * np.array(contact[11])
+                      + contact[12] * np.array(contact[13]))
+        return -float(total[2])
 
     def release(self) -> None:
         self._fingers(OPEN, 5.0)

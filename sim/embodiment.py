@@ -1,0 +1,50 @@
+"""The qualitative values that depend on the robot's embodiment, from an object's
+physical attributes (paper 001, Fig. 6: values are "relative to the robot embodiment").
+
+| category | value | rule (PR2: 9 cm gripper opening, 1.8 kg payload per arm) |
+|---|---|---|
+| size | small | fits inside the open hand: largest extent <= 0.08 m |
+| size | medium | larger, but a grasp of :mod:`sim.grasps` fits: narrower horizontal side <= 0.085 m (the opening less 5 mm), or an open container whose walls rise at least half its height (held by the rim) |
+| size | large | no grasp fits: wider than the hand every way and no rim to hold |
+| weight | light | mass < 0.15 kg |
+| weight | medium | 0.15 kg <= mass <= 1.8 kg: within the arm's payload |
+| weight | heavy | mass > 1.8 kg: over the payload |
+| concavity | none / low / medium / high | the opening's depth, none or 20 / 50 / 85 % of the height (how :mod:`sim.bodies` builds it) |
+
+``size`` is thus what the hand makes of the object, not its extent in metres: a 30 cm
+cereal box 7 cm thick is ``medium`` (held across its thickness), a 12 cm honey-wheat
+drum is ``large``. The four objects of the paper's Fig. 6(e) keep the paper's values
+under these rules. Not every cause of an outcome has a category: an object lying flat and
+lower than ``sim.grasps.MIN_PINCH`` cannot be pinched (``too_thin``), and whether a
+rim grasp holds depends on the torque of the weight about the rim; both are reported by
+the expressibility ceiling rather than given a category of their own (the schema stays
+the paper's 8 categories and 52 values).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from sim import limits
+from sim.bodies import DEPTH
+from sim.grasps import FITS, WALL_GRASP_DEPTH
+
+__all__ = ["size_of", "weight_of", "SMALL", "LIGHT"]
+
+SMALL = 0.08
+LIGHT = 0.15
+
+
+def size_of(dimensions: Sequence[float], concavity: str = "none") -> str:
+    x, y, z = (float(v) for v in dimensions)
+    if max(x, y, z) <= SMALL:
+        return "small"
+    if min(x, y) <= FITS or DEPTH.get(concavity, 0.0) >= WALL_GRASP_DEPTH:
+        return "medium"
+    return "large"
+
+
+def weight_of(mass_kg: float) -> str:
+    if mass_kg < LIGHT:
+        return "light"
+    return "medium" if mass_kg <= limits.PAYLOAD_KG else "heavy"
