@@ -26,12 +26,15 @@ mixed-integer programme (scipy's HiGHS):
 
 Factoring by role keeps the branching on the few object-level variables (13 + 13 + at
 most 27 for 13 objects), which solves 156 pairs in well under a second where the flat
-form over 21 groups takes seconds. The model found is then simplified without changing
-its score (groups unconstrained where that costs nothing, the many-valued categories
-first; allowed values dropped where that costs nothing), so it is one optimal model, not
-the only one. Colour, material and shape have a dozen values each and nearly name single
-objects, so on a dozen objects they can fit much of any labelling: the ceiling says what
-the language can express on these objects, not what would generalise.
+form over 21 groups takes seconds.
+
+Colour, material and shape have a dozen values each and nearly name single objects, so
+on a dozen objects they can fit much of any labelling: the ceiling says what the language
+can express on these objects, not what would generalise. Among the optimal models the one
+reported does without those nominal categories where an equally good one does (each is
+held open in turn and its role's model solved again, the other roles kept), and is then
+simplified (groups unconstrained, allowed values dropped, where that costs nothing). The
+score never changes: it is one optimal model, not the only one.
 
 A group in which every value of the category occurs must allow one of them: a model never
 allows the empty set (that would be "no constraint"). So "no" everywhere is expressible
@@ -241,7 +244,8 @@ class _Rows:
 
 
 def _solve(codes: np.ndarray, weights: np.ndarray, parts: list[np.ndarray],
-           sizes: list[int]) -> list[np.ndarray]:
+           sizes: list[int], opened: frozenset[int] = frozenset()
+           ) -> tuple[list[np.ndarray], int]:
     """Allowed occurring values per group of a model maximising ``sum w * accepted``.
 
     The programme is factored by role (``parts``: the group columns of each role): a
@@ -288,51 +292,89 @@ def _solve(codes: np.ndarray, weights: np.ndarray, parts: list[np.ndarray],
         rows.at_least_one(full)
     integrality = np.zeros(width)
     integrality[:start] = 1
-    result = milp(cost, integrality=integrality, bounds=Bounds(0, 1),
+    lower = np.zeros(width)
+    for g in opened:  # groups held unconstrained
+        lower[offsets[g]:offsets[g + 1]] = 1
+    result = milp(cost, integrality=integrality, bounds=Bounds(lower, 1),
                   constraints=rows.constraint(width), options={"mip_rel_gap": 0.0})
     if result.status != 0 or result.x is None:
         raise LearningError(f"the ceiling's programme was not solved: {result.message}")
     x = result.x[:nx] > 0.5
-    allowed = [x[offsets[g]:offsets[g + 1]].copy() for g in range(n_groups)]
-    return _simplify(codes, weights, values, allowed, sizes)
+    masks = [x[offsets[g]:offsets[g + 1]].copy() for g in range(n_groups)]
+    return masks, _score(codes, weights, values, masks)
+
+
+def _score(codes: np.ndarray, weights: np.ndarray, values: list[np.ndarray],
+           masks: list[np.ndarray]) -> int:
+    """``sum w * accepted`` of the model allowing ``values[g][masks[g]]`` in each group."""
+    accepted = np.ones(len(codes), dtype=bool)
+    for g, (seen, mask) in enumerate(zip(values, masks)):
+        accepted &= mask[np.searchsorted(seen, codes[:, g])]
+    return int(weights[accepted].sum())
 
 
 def _simplify(codes: np.ndarray, weights: np.ndarray, values: list[np.ndarray],
-              allowed: list[np.ndarray], sizes: list[int]) -> list[np.ndarray]:
+              masks: list[np.ndarray], sizes: list[int]) -> list[np.ndarray]:
     """Among models as good, a simpler one: each group unconstrained where that costs
     nothing (the categories with most values first), then each allowed value dropped where
     that costs nothing (a group keeps at least one). The score never changes, so the model
     stays optimal; the order is fixed, so the answer is the same on every run."""
-    n_groups = codes.shape[1]
-    position = [np.searchsorted(values[g], codes[:, g]) for g in range(n_groups)]
-
-    def score() -> int:
-        accepted = np.ones(len(codes), dtype=bool)
-        for g in range(n_groups):
-            accepted &= allowed[g][position[g]]
-        return int(weights[accepted].sum())
-
-    best = score()
-    # Many-valued categories first: colour, material and shape nearly name single objects,
-    # so an equally good model without them says more about the physics.
-    order = sorted(range(n_groups), key=lambda g: -sizes[g])
-    for g in order:
-        if allowed[g].all():
+    masks = [m.copy() for m in masks]
+    best = _score(codes, weights, values, masks)
+    for g in sorted(range(len(masks)), key=lambda g: -sizes[g]):
+        if masks[g].all():
             continue
-        kept = allowed[g].copy()
-        allowed[g][:] = True
-        if score() < best:
-            allowed[g] = kept
-    for g in range(n_groups):
-        if allowed[g].all():
+        kept = masks[g].copy()
+        masks[g][:] = True
+        if _score(codes, weights, values, masks) < best:
+            masks[g] = kept
+    for g, mask in enumerate(masks):
+        if mask.all():
             continue
-        for v in np.flatnonzero(allowed[g]):
-            if allowed[g].sum() == 1:
+        for v in np.flatnonzero(mask):
+            if mask.sum() == 1:
                 break
-            allowed[g][v] = False
-            if score() < best:
-                allowed[g][v] = True
-    return [values[g][allowed[g]] for g in range(n_groups)]
+            mask[v] = False
+            if _score(codes, weights, values, masks) < best:
+                mask[v] = True
+    return masks
+
+
+def _open_nominal(groups: list[tuple[str, Category]], codes: np.ndarray,
+                  weights: np.ndarray, parts: list[np.ndarray], sizes: list[int],
+                  values: list[np.ndarray], masks: list[np.ndarray], best: int
+                  ) -> list[np.ndarray]:
+    """An equally good model without a nominal category, where one is found: colour,
+    material and shape nearly name single objects, so a model that does without them
+    says more about the physics. Each constrained nominal group is held open in turn and
+    its role's model solved again with the other roles' models kept (a programme over
+    that role's objects alone, so it is fast); the new model is kept when the optimum
+    stays. This picks among optimal models; it never changes the score."""
+    masks = [m.copy() for m in masks]
+    opened: set[int] = set()
+    for part in parts:
+        for local, g in enumerate(part):
+            if groups[g][1].ordinal or masks[g].all():
+                continue
+            others = np.ones(len(codes), dtype=bool)
+            for h, (seen, mask) in enumerate(zip(values, masks)):
+                if h not in part:
+                    others &= mask[np.searchsorted(seen, codes[:, h])]
+            if not others.any():
+                return masks
+            sub = codes[others][:, part]
+            hold = frozenset(i for i, h in enumerate(part) if h in opened or h == g)
+            trial, _ = _solve(sub, weights[others], [np.arange(len(part))],
+                              [sizes[h] for h in part], hold)
+            candidate = [m.copy() for m in masks]
+            for i, h in enumerate(part):  # values only other roles' rejections see: allowed
+                seen = np.unique(sub[:, i])
+                candidate[h] = np.ones(len(values[h]), dtype=bool)
+                candidate[h][np.searchsorted(values[h], seen)] = trial[i]
+            if _score(codes, weights, values, candidate) == best:
+                masks = candidate
+                opened.add(g)
+    return masks
 
 
 def _models(groups: list[tuple[str, Category]], allowed: list[np.ndarray],
@@ -382,8 +424,13 @@ def ceiling(universe: Universe, tools: np.ndarray, labels: np.ndarray,
     occurring = [np.unique(codes[:, g]) for g in range(codes.shape[1])]
     roles = ("tool",) if affected is None else PAIR_ROLES
     parts = [np.array([g for g, (r, _) in enumerate(groups) if r == role]) for role in roles]
-    allowed = _solve(codes, _weights(labels, objective), [p for p in parts if len(p)],
-                     [len(c.values) for _, c in groups])
+    parts = [p for p in parts if len(p)]
+    weights = _weights(labels, objective)
+    sizes = [len(c.values) for _, c in groups]
+    masks, best = _solve(codes, weights, parts, sizes)
+    masks = _open_nominal(groups, codes, weights, parts, sizes, occurring, masks, best)
+    masks = _simplify(codes, weights, occurring, masks, sizes)
+    allowed = [seen[mask] for seen, mask in zip(occurring, masks)]
     models = _models(groups, allowed, occurring, roles)
     return Ceiling(objective, confusion(labels, _accepted(groups, models, codes)), models)
 

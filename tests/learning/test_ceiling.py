@@ -323,3 +323,14 @@ def test_the_pair_pool_ceiling_is_the_best_triple_of_the_pools(instance, data):
         assert getattr(found, objective) == pytest.approx(expected[objective])
         assert found.confusion == confusion(labels,
                                             accepted_by(found, universe, tools, affected))
+
+
+def test_an_equally_good_model_without_colour_is_the_one_shown():
+    # Weight and colour each say carry exactly (light objects are red or green); the
+    # ceiling is 1 either way, and the model shown is the physical one.
+    tools = np.stack([enc("small", "light", "red"), enc("small", "heavy", "blue"),
+                      enc("large", "light", "red"), enc("medium", "heavy", "blue")])
+    for objective in OBJECTIVES:
+        best = ceiling(U, tools, np.array([T, F, T, F]), objective=objective)
+        assert best.accuracy == 1.0
+        assert best.logic("carry") == "weight=light ⇒ carry"
