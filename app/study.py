@@ -7,7 +7,10 @@ environment are scored against the stored ground truth (observational learning);
 learning run with the ``table`` executor experiments in the training environment until
 the stopping rule (``app.worker.execute_run``, in this process), and the predictions are
 scored again after 5, 10, 20 experiments and at the end (interventional learning).
-Baselines, lower bounds and effective model counts come from :mod:`learning.metrics`.
+Baselines, lower bounds and effective model counts come from :mod:`learning.metrics`; the
+expressibility ceiling of every environment and affordance (the best any single model of
+the hypothesis language reaches on that environment's own labels, and the best of the
+pools the training demonstrations generate) from :mod:`learning.ceiling`.
 
 The result is plain data (``report.json``); :mod:`app.study_report` writes it up.
 """
@@ -49,7 +52,8 @@ from graph.repositories.experiments import done_count
 from graph.repositories.ground_truth import labels_by_case
 from graph.repositories.objects import objects_of
 from learning.baseline_svm import FeatureSVM, feature_names, features
-from learning.errors import LearningError
+from learning.ceiling import OBJECTIVES, ceilings, pool_ceiling
+from learning.errors import LearningError, PoolTooLarge
 from learning.metrics import (
     Confusion,
     baselines,
@@ -57,6 +61,8 @@ from learning.metrics import (
     distinguishable_classes,
     lower_bound,
 )
+from learning.space import OptionSpace
+from learning.universe import Universe
 
 __all__ = ["StudyConfig", "run_study"]
 
@@ -417,6 +423,72 @@ def _baselines(config: StudyConfig, folder: Path) -> dict[str, dict[str, dict[st
         engine.dispose()
 
 
+def _labelled_cases(session: Session, environment: Environment, universe: Universe
+                    ) -> dict[str, tuple[np.ndarray, np.ndarray | None, np.ndarray]]:
+    """Per affordance, the stored labels of ``environment`` as (tool codes, affected codes
+    or None, labels): the cases the evaluation scores."""
+    objects = session.scalars(objects_of(environment)).all()
+    codes = dict(zip((o.id for o in objects), object_codes(universe, objects)))
+    cases: dict[str, list[tuple[int, int | None, bool]]] = {}
+    for (affordance, tool, affected), label in labels_by_case(session, environment).items():
+        cases.setdefault(affordance, []).append((tool, affected, label))
+    out = {}
+    for affordance, items in sorted(cases.items()):
+        two = items[0][1] is not None
+        out[affordance] = (np.stack([codes[t] for t, _, _ in items]),
+                           np.stack([codes[a] for _, a, _ in items]) if two else None,
+                           np.array([label for _, _, label in items], dtype=bool))
+    return out
+
+
+def _ceilings(config: StudyConfig, folder: Path) -> dict[str, dict[str, Any]]:
+    """Per target environment and affordance: the expressibility ceiling on its own stored
+    labels (accuracy and balanced accuracy, each with its best model), the share of its
+    majority label, and the ceiling of the pools the training demonstrations generate
+    (every model of the pool enumerated)."""
+    engine, sessions = _fresh(config, folder / "ceilings.db", config.epsilon)
+    try:
+        with sessions() as session:
+            universe = current_universe(session)
+            pools = {name: {role: loaded.belief.space(role)
+                            for role in loaded.belief.pool_names()}
+                     for name, loaded in load_all(session).items()}
+            out: dict[str, dict[str, Any]] = {}
+            for env in config.targets:
+                environment = get_node_by_name(session, Environment, env, field="targets")
+                out[env] = {}
+                for affordance, (tools, affected, labels) in _labelled_cases(
+                        session, environment, universe).items():
+                    best = ceilings(universe, tools, labels, affected)
+                    positives = int(labels.sum())
+                    entry: dict[str, Any] = {
+                        "cases": len(labels), "positives": positives,
+                        "majority_share": max(positives, len(labels) - positives) / len(labels),
+                        "accuracy": best["accuracy"].accuracy,
+                        "balanced_accuracy": best["balanced_accuracy"].balanced_accuracy,
+                        "best": {o: best[o].as_dict(affordance) for o in OBJECTIVES}}
+                    if affordance in pools:
+                        entry["pool"] = _pool_ceiling(pools[affordance], tools, labels,
+                                                      affected, affordance)
+                    out[env][affordance] = entry
+            return out
+    finally:
+        engine.dispose()
+
+
+def _pool_ceiling(spaces: dict[str, OptionSpace], tools: np.ndarray, labels: np.ndarray,
+                  affected: np.ndarray | None, affordance: str) -> dict[str, Any]:
+    try:
+        best = {o: pool_ceiling(spaces, tools, labels, affected, objective=o)
+                for o in OBJECTIVES}
+    except PoolTooLarge as error:
+        return {"models": error.size, "too_large": True}
+    return {"models": best["accuracy"].searched, "too_large": False,
+            "accuracy": best["accuracy"].accuracy,
+            "balanced_accuracy": best["balanced_accuracy"].balanced_accuracy,
+            "best": {o: best[o].as_dict(affordance) for o in OBJECTIVES}}
+
+
 def _arms(config: StudyConfig) -> list[tuple[str, int]]:
     arms = []
     for strategy in config.strategies:
@@ -447,11 +519,14 @@ def run_study(config: StudyConfig, *,
         if sim is not None:
             progress(f"sim executor: {sim['experiments']} experiments, {sim['reason']}")
         trivial = _baselines(config, Path(folder))
+        ceiling = _ceilings(config, Path(folder))
+        progress(f"expressibility ceiling: {sum(map(len, ceiling.values()))} "
+                 "environment-affordances")
     settings = {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(config).items()}
     return {"config": settings, "seconds": time.perf_counter() - started,
             "pools": {"generated": shared["generated"], "final": shared["final_pools"],
                       "lower_bounds": shared["lower_bounds"]},
-            "arms": [asdict(a) for a in arms], "baselines": trivial,
+            "arms": [asdict(a) for a in arms], "baselines": trivial, "ceilings": ceiling,
             "noise_study": noise_rows, "transfer": transfer, "svm": shared.get("svm"),
             "sim": sim,
             "uncertainty_decrease": _uncertainty_decrease(shared, arms)}

@@ -4,7 +4,13 @@ and a plain reading against the paper) and the figures, PNG and SVG (matplotlib,
 - ``fig7_pools``: effective candidate models per pool (2^entropy, log scale) across
   generation and every experiment of the information-gain run (the paper's Fig. 7);
 - ``fig8_accuracy``: accuracy and balanced accuracy per environment, observational vs
-  interventional, with the trivial baselines drawn in (the paper's Fig. 8).
+  interventional, with the trivial baselines and the expressibility ceiling drawn in (the
+  paper's Fig. 8).
+
+Every accuracy stands beside the expressibility ceiling of its environment and affordance
+(:mod:`learning.ceiling`: the best any single model of the hypothesis language reaches on
+that environment's own labels) and, for the learner, its share of it ("of ceiling": the
+mean over environments of the mean over affordances of accuracy / ceiling).
 """
 
 from __future__ import annotations
@@ -42,6 +48,42 @@ def _phase_mean(scores: dict, environments: list[str], metric: str) -> float:
                  for env in environments if env in scores)
 
 
+def _ceiling(report: dict[str, Any], env: str, affordance: str, metric: str) -> float:
+    """The expressibility ceiling of ``metric`` (NaN where the report has none)."""
+    entry = (report.get("ceilings") or {}).get(env, {}).get(affordance)
+    return entry[metric] if entry else float("nan")
+
+
+def _ratio(value: float, ceiling: float) -> float:
+    return value / ceiling if ceiling and not math.isnan(ceiling) else float("nan")
+
+
+def _of_ceiling(report: dict[str, Any], scores: dict, environments: list[str],
+                metric: str) -> float:
+    """Mean over environments of the mean over affordances of score / ceiling."""
+    return _mean(_mean(_ratio(c[metric], _ceiling(report, env, affordance, metric))
+                       for affordance, c in scores[env].items())
+                 for env in environments if env in scores)
+
+
+def _ceiling_mean(report: dict[str, Any], environments: list[str], metric: str) -> float:
+    """Mean over environments of the mean over affordances of the ceiling."""
+    return _mean(_mean(c[metric] for c in (report.get("ceilings") or {}).get(env, {}).values())
+                 for env in environments)
+
+
+def _pair(report: dict[str, Any], env: str, affordance: str) -> str:
+    """``acc / bal`` of the ceiling, in percent."""
+    return (f"{_pct(_ceiling(report, env, affordance, 'accuracy'))} / "
+            f"{_pct(_ceiling(report, env, affordance, 'balanced_accuracy'))}")
+
+
+def _pair_of(report: dict[str, Any], scores: dict, environments: list[str]) -> str:
+    """``acc / bal`` shares of the ceiling, in percent."""
+    return (f"{_pct(_of_ceiling(report, scores, environments, 'accuracy'))} / "
+            f"{_pct(_of_ceiling(report, scores, environments, 'balanced_accuracy'))}")
+
+
 def summary(report: dict[str, Any]) -> dict[str, Any]:
     """The headline numbers: per strategy and phase, mean accuracy and balanced accuracy
     over the unseen environments (random: mean and spread over its seeds)."""
@@ -58,6 +100,10 @@ def summary(report: dict[str, Any]) -> dict[str, Any]:
                           for a in arms if phase in a["scores"]]
                 row[f"{phase} {metric}"] = (_mean(values), float(np.std(values))
                                             if len(values) > 1 else 0.0)
+                shares = [_of_ceiling(report, a["scores"][phase], unseen, metric)
+                          for a in arms if phase in a["scores"]]
+                row[f"{phase} {metric} of ceiling"] = (
+                    _mean(shares), float(np.std(shares)) if len(shares) > 1 else 0.0)
         out[strategy] = row
     base = {}
     for name in ("all_no", "all_yes", "majority"):
@@ -65,6 +111,8 @@ def summary(report: dict[str, Any]) -> dict[str, Any]:
             base[f"{name} {metric}"] = _mean(
                 _mean(b[name][metric] for b in report["baselines"][env].values())
                 for env in unseen)
+    for metric in ("accuracy", "balanced_accuracy"):
+        base[f"ceiling {metric}"] = _ceiling_mean(report, unseen, metric)
     out["baselines"] = base
     return out
 
@@ -117,8 +165,12 @@ def _figures(report: dict[str, Any], folder: Path) -> list[str]:
                       for e in envs]
             ax.scatter(x, values, marker="_", s=900, color="black" if name == "all_no"
                        else "grey", label=f"baseline: {name.replace('_', ' ')}")
+        ceiling = [_mean(c[metric] for c in (report.get("ceilings") or {}).get(e, {}).values())
+                   for e in envs]
+        ax.scatter(x, ceiling, marker="v", s=60, color="tab:red",
+                   label="expressibility ceiling")
         ax.set_xticks(x, envs)
-        ax.set_ylim(0, 1)
+        ax.set_ylim(0, 1.05)
         ax.set_title(metric.replace("_", " "))
     axes[0].set_ylabel("mean over affordances")
     axes[1].legend(fontsize=7, loc="lower right")
@@ -156,8 +208,12 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
             f"{bound.get('lower_bound', '—')} | "
             f"{_pct(report['uncertainty_decrease'].get(pool, float('nan')))}% |")
     lines += ["", "## Strategies (mean over " + ", ".join(unseen) + ")", "",
-              "| strategy | experiments | phase | accuracy % | balanced accuracy % |",
-              "|---|---|---|---|---|"]
+              "\"Of ceiling\": the share of the expressibility ceiling reached (mean over "
+              "environments and affordances of accuracy / ceiling; see *Expressibility "
+              "ceiling*).", "",
+              "| strategy | experiments | phase | accuracy % | of ceiling % | "
+              "balanced accuracy % | of ceiling % |",
+              "|---|---|---|---|---|---|---|"]
     for strategy in config["strategies"]:
         row = heads[strategy]
         experiments = row["experiments"]
@@ -165,21 +221,29 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
                  if len(experiments) > 1 else str(experiments[0]))
         for phase in ["observational"] + [f"after {k}" for k in config["checkpoints"]] + [
                 "interventional"]:
-            acc, acc_sd = row[f"{phase} accuracy"]
-            bal, bal_sd = row[f"{phase} balanced_accuracy"]
             spread = (lambda sd: f" ± {100 * sd:.1f}" if sd else "")
-            lines.append(f"| {strategy} | {shown} | {phase} | {_pct(acc)}{spread(acc_sd)} | "
-                         f"{_pct(bal)}{spread(bal_sd)} |")
+            cells = []
+            for metric in ("accuracy", "balanced_accuracy"):
+                (value, sd), (share, share_sd) = (row[f"{phase} {metric}"],
+                                                  row.get(f"{phase} {metric} of ceiling",
+                                                          (float("nan"), 0.0)))
+                cells += [f"{_pct(value)}{spread(sd)}", f"{_pct(share)}{spread(share_sd)}"]
+            lines.append(f"| {strategy} | {shown} | {phase} | " + " | ".join(cells) + " |")
     base = heads["baselines"]
     lines += ["", "| baseline | accuracy % | balanced accuracy % |", "|---|---|---|"]
     for name in ("all_no", "all_yes", "majority"):
         lines.append(f"| {name.replace('_', ' ')} | {_pct(base[f'{name} accuracy'])} | "
                      f"{_pct(base[f'{name} balanced_accuracy'])} |")
+    lines.append(f"| expressibility ceiling (best single model on each environment's own "
+                 f"labels) | {_pct(base.get('ceiling accuracy', float('nan')))} | "
+                 f"{_pct(base.get('ceiling balanced_accuracy', float('nan')))} |")
     arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
     lines += ["", f"## Per environment and affordance ({arm['strategy']} run)", "",
               "| environment | affordance | cases | observational acc / bal % | "
-              "interventional acc / bal % | precision / recall % | tp fp tn fn | "
-              "all no acc / bal % | majority acc % |", "|---|---|---|---|---|---|---|---|---|"]
+              "interventional acc / bal % | ceiling acc / bal % | interventional of "
+              "ceiling acc / bal % | precision / recall % | tp fp tn fn | "
+              "all no acc / bal % | majority acc % |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for env in config["targets"]:
         for affordance, after in sorted(arm["scores"]["interventional"][env].items()):
             before = arm["scores"]["observational"][env][affordance]
@@ -188,17 +252,67 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
             lines.append(
                 f"| {env} | {affordance} | {after['cases']} | {_pct(before['accuracy'])} / "
                 f"{_pct(before['balanced_accuracy'])} | {_pct(after['accuracy'])} / "
-                f"{_pct(after['balanced_accuracy'])} | {_pct(after['precision'])} / "
+                f"{_pct(after['balanced_accuracy'])} | {_pair(report, env, affordance)} | "
+                f"{_pair_of(report, {env: {affordance: after}}, [env])} | "
+                f"{_pct(after['precision'])} / "
                 f"{_pct(after['recall'])} | {after['tp']} {after['fp']} {after['tn']} "
                 f"{after['fn']} | {_pct(no.get('accuracy'))} / "
                 f"{_pct(no.get('balanced_accuracy'))} | "
                 f"{_pct(base.get('majority', {}).get('accuracy'))} |")
-    lines += (_sim_lines(report) + _svm_lines(report) + _noise_lines(report)
-              + _transfer_lines(report))
+    lines += (_ceiling_lines(report) + _sim_lines(report) + _svm_lines(report)
+              + _noise_lines(report) + _transfer_lines(report))
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name}.png)" for name in figures]
     lines += ["", "## Reading", "", *_reading(report, heads)]
     return "\n".join(lines) + "\n"
+
+
+def _ceiling_lines(report: dict[str, Any]) -> list[str]:
+    ceilings = report.get("ceilings") or {}
+    if not ceilings:
+        return []
+    training = report["config"]["training"]
+    lines = ["", "## Expressibility ceiling", "",
+             "The best accuracy (and, separately, balanced accuracy) that any single model "
+             "of the hypothesis language reaches on each environment's own labels: per "
+             "category a set of allowed values, categories AND-ed; for stack and insert "
+             "the tool's, the affected object's and the relations of their ordinal values "
+             "(`learning/ceiling.py`, exact by a mixed-integer programme). Below it, no "
+             "property can say what the labels say; between the learner and it, the "
+             "learner did not find the model. The learner votes over many models, so it "
+             "can in principle exceed it. Colour, material and shape have a dozen values "
+             "each and nearly name single objects, so the ceiling says what can be "
+             "expressed on these objects, not what would generalise. The pool ceiling is the "
+             f"best model among the pools the `{training}` demonstrations generate (every "
+             "model enumerated): below the ceiling, the demonstrations' hard constraints "
+             "left the best model out.", "",
+             "| environment | affordance | cases | affording % | majority share % | "
+             "ceiling acc % | ceiling bal % | best model's tp fp tn fn | "
+             f"pool ceiling ({training}'s pools) acc / bal % | models in the pool |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    logic = []
+    for env in report["config"]["targets"]:
+        for affordance, c in sorted(ceilings.get(env, {}).items()):
+            best = c["best"]["accuracy"]
+            pool = c.get("pool") or {}
+            shown = ("too many to enumerate" if pool.get("too_large") else
+                     f"{_pct(pool['accuracy'])} / {_pct(pool['balanced_accuracy'])}"
+                     if pool else "—")
+            lines.append(
+                f"| {env} | {affordance} | {c['cases']} | "
+                f"{_pct(c['positives'] / c['cases'])} | {_pct(c['majority_share'])} | "
+                f"{_pct(c['accuracy'])} | {_pct(c['balanced_accuracy'])} | "
+                f"{best['tp']} {best['fp']} {best['tn']} {best['fn']} | {shown} | "
+                f"{pool['models']:,} |" if pool else "— |")
+            logic.append(f"- {env} / {affordance}: `{best['logic']}`")
+            balanced = c["best"]["balanced_accuracy"]
+            if balanced["logic"] != best["logic"]:
+                logic.append(f"  - best balanced ({_pct(balanced['balanced_accuracy'])}%): "
+                             f"`{balanced['logic']}`")
+    return lines + ["", "A best model per environment and affordance (accuracy, and balanced "
+                    "accuracy where another model is best for it): one of the optimal "
+                    "models, without colour, material and shape where an equally good one "
+                    "does without them:", "", *logic]
 
 
 def _sim_lines(report: dict[str, Any]) -> list[str]:
@@ -209,15 +323,18 @@ def _sim_lines(report: dict[str, Any]) -> list[str]:
     arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
     return ["", "## The headline run on the simulated PR2 (`sim` executor)", "",
             "| executor | experiments | ended | median wall time per experiment | outcomes "
-            "agreeing with the table | accuracy % (unseen) | balanced accuracy % |",
-            "|---|---|---|---|---|---|---|",
+            "agreeing with the table | accuracy % (unseen) | balanced accuracy % | "
+            "of ceiling acc / bal % |",
+            "|---|---|---|---|---|---|---|---|",
             f"| table | {arm['experiments']} | {arm['stop_reason']} | — | — | "
             f"{_pct(_phase_mean(arm['scores']['interventional'], unseen, 'accuracy'))} | "
-            f"{_pct(_phase_mean(arm['scores']['interventional'], unseen, 'balanced_accuracy'))} |",
+            f"{_pct(_phase_mean(arm['scores']['interventional'], unseen, 'balanced_accuracy'))} | "
+            f"{_pair_of(report, arm['scores']['interventional'], unseen)} |",
             f"| sim | {sim['experiments']} | {sim['reason']} | "
             f"{sim['wall_per_experiment']:.2f} s | {_pct(sim['agreement'])}% of "
             f"{sim['compared']} | {_pct(_phase_mean(sim['scores'], unseen, 'accuracy'))} | "
-            f"{_pct(_phase_mean(sim['scores'], unseen, 'balanced_accuracy'))} |"]
+            f"{_pct(_phase_mean(sim['scores'], unseen, 'balanced_accuracy'))} | "
+            f"{_pair_of(report, sim['scores'], unseen)} |"]
 
 
 def _svm_lines(report: dict[str, Any]) -> list[str]:
@@ -226,15 +343,16 @@ def _svm_lines(report: dict[str, Any]) -> list[str]:
         return []
     arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
     lines = ["", "## The SVM baseline (paper 002) on the same evidence", "",
-             "| environment | affordance | SVM acc / bal % | causal models acc / bal % |",
-             "|---|---|---|---|"]
+             "| environment | affordance | SVM acc / bal % | causal models acc / bal % | "
+             "ceiling acc / bal % |",
+             "|---|---|---|---|---|"]
     for env in report["config"]["targets"]:
         for affordance, c in sorted(svm["scores"].get(env, {}).items()):
             ours = arm["scores"]["interventional"][env].get(affordance)
             lines.append(f"| {env} | {affordance} | {_pct(c['accuracy'])} / "
                          f"{_pct(c['balanced_accuracy'])} | "
                          + (f"{_pct(ours['accuracy'])} / {_pct(ours['balanced_accuracy'])}"
-                            if ours else "—") + " |")
+                            if ours else "—") + f" | {_pair(report, env, affordance)} |")
     lines += ["", "Distinctive features the SVM selected (forward selection, at most 10), "
               "beside the heaviest causal model of each pool:", ""]
     causal = svm.get("causal_models", {})
@@ -253,14 +371,16 @@ def _noise_lines(report: dict[str, Any]) -> list[str]:
     unseen = _unseen(report)
     lines = ["", "## Noise study (information gain, outcomes flipped in training)", "",
              "| flipped | ε | experiments | ended | accuracy % | balanced accuracy % | "
+             "of ceiling acc / bal % | "
              "the noise-free run's top model (kept / lost / pruned pools) |",
-             "|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|"]
     for row in rows:
         states = list(row["survival"].values())
         lines.append(
             f"| {row['flip']:.0%} | {row['epsilon']} | {row['experiments']} | "
             f"{row['reason']} | {_pct(_phase_mean(row['scores'], unseen, 'accuracy'))} | "
             f"{_pct(_phase_mean(row['scores'], unseen, 'balanced_accuracy'))} | "
+            f"{_pair_of(report, row['scores'], unseen)} | "
             f"{states.count('kept')} / {states.count('lost')} / {states.count('pruned')} |")
     return lines
 
@@ -273,17 +393,22 @@ def _transfer_lines(report: dict[str, Any]) -> list[str]:
     lines = ["", "## Active transfer (information-gain experiments in the target itself, "
              "after toy learning; a run that reached the stopping rule earlier stays as it "
              "ended)", "",
-             "| environment | experiments to the stopping rule | "
-             + " | ".join(f"k = {k} acc / bal %" for k in ks) + " |",
-             "|---|---|" + "---|" * len(ks)]
+             "Each cell: accuracy / balanced accuracy %, then (of ceiling acc / bal %): the "
+             "share of the environment's expressibility ceiling reached.", "",
+             "| environment | experiments to the stopping rule | ceiling acc / bal % | "
+             + " | ".join(f"k = {k} acc / bal % (of ceiling)" for k in ks) + " |",
+             "|---|---|---|" + "---|" * len(ks)]
     for env, t in transfer.items():
+        ceiling = (f"{_pct(_ceiling_mean(report, [env], 'accuracy'))} / "
+                   f"{_pct(_ceiling_mean(report, [env], 'balanced_accuracy'))}")
         cells = []
         for k in ks:
             scores = t["scores"].get(str(k))
             cells.append("—" if scores is None else
                          f"{_pct(_mean(c['accuracy'] for c in scores.values()))} / "
-                         f"{_pct(_mean(c['balanced_accuracy'] for c in scores.values()))}")
-        lines.append(f"| {env} | {t['experiments']} | " + " | ".join(cells) + " |")
+                         f"{_pct(_mean(c['balanced_accuracy'] for c in scores.values()))} "
+                         f"({_pair_of(report, {env: scores}, [env])})")
+        lines.append(f"| {env} | {t['experiments']} | {ceiling} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -312,9 +437,41 @@ def _reading(report: dict[str, Any], heads: dict[str, Any]) -> list[str]:
                    "unseen environments.")
     if worse:
         out.append("- Below \"no\" everywhere after interventions: " + "; ".join(worse) + ".")
+    out += _ceiling_reading(report, arm)
     decrease = _mean(report["uncertainty_decrease"].values())
     out.append(f"- Mean decrease in uncertainty (effective models) over the pools: "
                f"{_pct(decrease)}% (paper: {_pct(PAPER['uncertainty_decrease'])}%).")
+    return out
+
+
+def _ceiling_reading(report: dict[str, Any], arm: dict[str, Any]) -> list[str]:
+    ceilings = report.get("ceilings") or {}
+    if not ceilings:
+        return []
+    unseen = _unseen(report)
+    scores = arm["scores"]["interventional"]
+    out = [f"- Of the expressibility ceiling, after interventions on {', '.join(unseen)}: "
+           f"{_pct(_of_ceiling(report, scores, unseen, 'accuracy'))}% of the accuracy "
+           f"ceiling, {_pct(_of_ceiling(report, scores, unseen, 'balanced_accuracy'))}% of "
+           f"the balanced one (mean over environments and affordances; ceiling "
+           f"{_pct(_ceiling_mean(report, unseen, 'accuracy'))}% / "
+           f"{_pct(_ceiling_mean(report, unseen, 'balanced_accuracy'))}%)."]
+    short, above = [], []
+    for env in report["config"]["targets"]:
+        for affordance, c in sorted(ceilings.get(env, {}).items()):
+            pool = c.get("pool") or {}
+            if pool and not pool.get("too_large") and pool["accuracy"] < c["accuracy"]:
+                short.append(f"{affordance} in {env} ({_pct(pool['accuracy'])}% vs "
+                             f"{_pct(c['accuracy'])}%)")
+            after = scores.get(env, {}).get(affordance)
+            if after and after["accuracy"] > c["accuracy"] + 1e-9:
+                above.append(f"{affordance} in {env}")
+    if short:
+        out.append(f"- The {report['config']['training']} pools hold no model at the ceiling "
+                   "(the demonstrations' constraints left it out): " + "; ".join(short) + ".")
+    if above:
+        out.append("- Above the single-model ceiling by voting over models: "
+                   + "; ".join(above) + ".")
     return out
 
 

@@ -106,6 +106,22 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
         assert f"![{figure}]({figure}.png)" in markdown
     assert "| target | carry | 3 | 66.7 / 50.0 | 100.0 / 100.0 |" in markdown
     assert json.loads((folder / "report.json").read_text())["summary"]["info_gain"]
+    # The expressibility ceiling: "light" says carry exactly in both environments, and the
+    # pool (⊤, light, small, light ∧ small) holds it.
+    ceiling = report["ceilings"]["target"]["carry"]
+    assert (ceiling["cases"], ceiling["positives"]) == (3, 2)
+    assert ceiling["majority_share"] == pytest.approx(2 / 3)
+    assert ceiling["accuracy"] == 1.0 and ceiling["balanced_accuracy"] == 1.0
+    assert ceiling["best"]["accuracy"]["logic"] == "weight=light ⇒ carry"
+    assert ceiling["pool"]["models"] == 4 and ceiling["pool"]["accuracy"] == 1.0
+    assert set(report["ceilings"]) == {"target", "train"}
+    _assert_ceilings_bound(report)
+    assert heads["info_gain"]["observational accuracy of ceiling"][0] == pytest.approx(2 / 3)
+    assert heads["baselines"]["ceiling accuracy"] == 1.0
+    assert "| target | carry | 3 | 66.7 / 50.0 | 100.0 / 100.0 | 100.0 / 100.0 | " \
+           "100.0 / 100.0 |" in markdown
+    assert "## Expressibility ceiling" in markdown
+    assert "- target / carry: `weight=light ⇒ carry`" in markdown
     # Noise study: each flip rate with the noise-aware posterior and with hard pruning.
     assert [(r["flip"], r["epsilon"]) for r in report["noise_study"]] == [
         (f, e) for f in config.noise_levels for e in (0.05, 0.0)]
@@ -122,6 +138,34 @@ def test_the_study_of_a_tiny_world_equals_the_hand_computation(world, tmp_path):
     assert "causal tool: `weight=light ⇒ carry" in markdown
 
 
+def _assert_ceilings_bound(report):
+    """Every ceiling is a share in [0, 1], at least the trivial baselines that a single
+    model can express here, and at least every score of the causal learner on the same
+    labels. (A vote over models can in principle exceed it; in this world the ceiling is
+    reached, so nothing can.)"""
+    for env, by_affordance in report["ceilings"].items():
+        for affordance, c in by_affordance.items():
+            assert 0 < c["accuracy"] <= 1 and 0 < c["balanced_accuracy"] <= 1
+            assert 0.5 <= c["majority_share"] <= 1
+            base = report["baselines"][env][affordance]
+            for name in ("all_yes", "majority"):
+                assert c["accuracy"] >= base[name]["accuracy"] - 1e-12
+                assert c["balanced_accuracy"] >= base[name]["balanced_accuracy"] - 1e-12
+            pool = c["pool"]
+            assert pool["accuracy"] <= c["accuracy"] + 1e-12
+            assert pool["balanced_accuracy"] <= c["balanced_accuracy"] + 1e-12
+    scored = [phase for arm in report["arms"] for phase in arm["scores"].values()]
+    scored += [row["scores"] for row in report["noise_study"]]
+    scored += [{env: s} for env, t in report["transfer"].items() for s in t["scores"].values()]
+    for scores in scored:
+        for env, by_affordance in scores.items():
+            for affordance, score in by_affordance.items():
+                c = report["ceilings"][env][affordance]
+                assert score["cases"] == c["cases"]
+                assert score["accuracy"] <= c["accuracy"] + 1e-12
+                assert score["balanced_accuracy"] <= c["balanced_accuracy"] + 1e-12
+
+
 @pytest.mark.slow
 def test_the_headline_run_on_the_simulated_pr2_is_compared_with_the_table(tmp_path):
     """The study's sim run on the bundled toy world (a few experiments): each outcome is a
@@ -133,5 +177,6 @@ def test_the_headline_run_on_the_simulated_pr2_is_compared_with_the_table(tmp_pa
     assert sim["experiments"] == 4 and sim["compared"] == 4
     assert 0 <= sim["agreement"] <= 1 and sim["wall_per_experiment"] > 0
     assert set(sim["scores"]) == {"breakfast", "toy"}
+    assert set(report["ceilings"]) == {"breakfast", "toy"}
     markdown = write_report(report, tmp_path / "sim").read_text()
     assert "## The headline run on the simulated PR2" in markdown
