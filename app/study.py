@@ -275,12 +275,8 @@ def _svm(session: Session, config: StudyConfig) -> dict[str, Any]:
     scored on every target; with its distinctive features."""
     universe = current_universe(session)
     out: dict[str, Any] = {"features": {}, "scores": {env: {} for env in config.targets}}
-    codes_of = {}
-    for env in config.targets:
-        environment = get_node_by_name(session, Environment, env, field="targets")
-        objects = session.scalars(objects_of(environment)).all()
-        codes_of[env] = (environment, dict(zip((o.id for o in objects),
-                                               object_codes(universe, objects))))
+    cases_of = {env: _labelled_cases(session, get_node_by_name(
+        session, Environment, env, field="targets"), universe) for env in config.targets}
     for affordance in agent_repo.all_affordances(session):
         demos, outcomes = evidence_of(session, affordance, universe)
         if not demos:
@@ -293,17 +289,12 @@ def _svm(session: Session, config: StudyConfig) -> dict[str, Any]:
         svm = FeatureSVM().fit(x, np.array([c[2] for c in cases]),
                                feature_names(universe, two))
         out["features"][affordance.name] = svm.selected
-        for env, (environment, codes) in codes_of.items():
-            labelled = [(t, a, label) for (name, t, a), label
-                        in labels_by_case(session, environment).items()
-                        if name == affordance.name]
-            if not labelled:
+        for env, cases in cases_of.items():
+            if affordance.name not in cases:
                 continue
-            tools = np.stack([codes[t] for t, _, _ in labelled])
-            affected = np.stack([codes[a] for _, a, _ in labelled]) if two else None
-            predicted = svm.predict(features(universe, tools, affected))
-            out["scores"][env][affordance.name] = confusion(
-                np.array([label for _, _, label in labelled]), predicted).as_dict()
+            tools, affected, labels = cases[affordance.name]
+            predicted = svm.predict(features(universe, tools, affected if two else None))
+            out["scores"][env][affordance.name] = confusion(labels, predicted).as_dict()
     return out
 
 
