@@ -173,8 +173,9 @@ def _figures(report: dict[str, Any], folder: Path) -> list[str]:
         ax.set_ylim(0, 1.05)
         ax.set_title(metric.replace("_", " "))
     axes[0].set_ylabel("mean over affordances")
-    axes[1].legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
+    # Below the axes: inside, five entries would cover the bars.
+    fig.legend(*axes[0].get_legend_handles_labels(), fontsize=7, loc="lower center", ncol=5)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     for ext in ("png", "svg"):
         fig.savefig(folder / f"fig8_accuracy.{ext}")
     plt.close(fig)
