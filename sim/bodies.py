@@ -12,7 +12,8 @@ The mapping (each rule is tested in ``tests/sim/test_bodies.py``):
 | rigidity | contact stiffness and damping: ``soft`` 4,000 N/m (it gives about 1 cm under the gripper's 40 N squeeze), ``medium`` 20,000 N/m (about 2 mm), ``hard`` Bullet's rigid contact |
 | color | the visual colour only (``transparent`` is drawn at 30 % opacity) |
 
-Material is not read: mass and friction already carry what it would change. Missing
+Material sets only the wall thickness of hollow bodies (ceramic 5 mm, stone 8 mm, else
+2 mm); mass and friction already carry the rest of what it would change. Missing
 dimensions or mass fall back to the middle of the object's size and weight ranges (the
 ranges of ``data/README.md``). No rule reads an affordance label, and colour reaches only
 the renderer.
@@ -42,7 +43,10 @@ COLOURS = {"red": (0.85, 0.1, 0.1), "orange": (1.0, 0.55, 0.0), "yellow": (0.95,
 _DEFAULT_EXTENT = {"small": 0.06, "medium": 0.15, "large": 0.3}
 _DEFAULT_MASS = {"light": 0.08, "medium": 0.4, "heavy": 2.5}
 _ROUND = {"cylinder", "sphere", "cone", "disc", "ellipsoid", "torus", "pole"}
-_WALL = 0.002  # thin walls, as on cups and boxes
+#: Wall thickness of hollow bodies by material: ceramic and stone vessels are thick-walled
+#: (a mug's rim is about 5 mm), everything else thin (plastic, glass, metal, cardboard).
+WALLS = {"ceramic": 0.005, "stone": 0.008}
+_THIN_WALL = 0.002
 
 
 @dataclass(frozen=True)
@@ -54,6 +58,7 @@ class BodySpec:
     mass: float
     shape: str
     depth: float              # depth of the opening (m); 0 for a solid
+    wall: float               # wall thickness of a hollow body (m)
     friction: float
     contact: tuple[float, float] | None
     rgba: tuple[float, float, float, float]
@@ -77,6 +82,7 @@ def spec_of(name: str, properties: Mapping[str, str], attributes: Mapping[str, o
         mass=float(mass),
         shape=properties.get("shape", "cuboid"),
         depth=DEPTH.get(properties.get("concavity", "none"), 0.0) * height,
+        wall=WALLS.get(properties.get("material", ""), _THIN_WALL),
         friction=FRICTION.get(properties.get("surface", "medium"), 0.7),
         contact=CONTACT.get(properties.get("rigidity", "hard")),
         rgba=(*COLOURS.get(colour, (0.5, 0.5, 0.5)), alpha),
@@ -196,19 +202,21 @@ def _container(spec: BodySpec, client: int) -> tuple[int, int, list[tuple[float,
     wall_half_z = z / 2
     if spec.shape in _ROUND:
         n = 12  # PyBullet takes at most 16 shapes in one visual shape array
-        radius = min(x, y) / 2 - _WALL / 2
-        chord = 2 * radius * math.tan(math.pi / n) + _WALL
+        wall = spec.wall
+        radius = min(x, y) / 2 - wall / 2
+        chord = 2 * radius * math.tan(math.pi / n) + wall
         for k in range(n):
             a = 2 * math.pi * k / n
             shapes.append(pb.GEOM_BOX)
             frames.append((radius * math.cos(a), radius * math.sin(a), 0.0))
-            halves.append((_WALL / 2, chord / 2, wall_half_z))
+            halves.append((wall / 2, chord / 2, wall_half_z))
             orientations.append(pb.getQuaternionFromEuler([0, 0, a]))
     else:
-        for sx, sy, hx, hy in ((1, 0, _WALL / 2, y / 2), (-1, 0, _WALL / 2, y / 2),
-                               (0, 1, x / 2, _WALL / 2), (0, -1, x / 2, _WALL / 2)):
+        wall = spec.wall
+        for sx, sy, hx, hy in ((1, 0, wall / 2, y / 2), (-1, 0, wall / 2, y / 2),
+                               (0, 1, x / 2, wall / 2), (0, -1, x / 2, wall / 2)):
             shapes.append(pb.GEOM_BOX)
-            frames.append((sx * (x / 2 - _WALL / 2), sy * (y / 2 - _WALL / 2), 0.0))
+            frames.append((sx * (x / 2 - wall / 2), sy * (y / 2 - wall / 2), 0.0))
             halves.append((hx, hy, wall_half_z))
             orientations.append((0.0, 0.0, 0.0, 1.0))
     collision = pb.createCollisionShapeArray(

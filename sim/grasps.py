@@ -7,7 +7,7 @@ candidates, in the order they are tried (the first one the arm can reach is used
 | kind | when | how |
 |---|---|---|
 | ``pinch`` | lying flat (under 3 cm high) and at most ``FITS`` across | from above, low enough that the closed fingertips pass 2 mm over the table, across the narrower horizontal side |
-| ``top`` | at most ``FITS`` across | from above, the pads 2.5 cm below the top, across the narrower horizontal side |
+| ``top`` | at most ``FITS`` across | from above, the pads 2.5 cm below the top (a ball or an ellipsoid: at its middle, its widest section), across the narrower horizontal side |
 | ``side`` | tall (at least 12 cm and twice as high as wide) and at most ``FITS`` across | horizontally from the robot at 55 % of the height, across the object's width: first for tall things at most 3 cm across (tubes, standing rods), else where the top is out of reach |
 | ``rim`` | an open container wider than ``FITS`` whose walls rise at least half its height (concavity medium or high) | from above, across the wall nearest the robot, the pads 2 cm below the rim |
 
@@ -109,6 +109,8 @@ def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
             out.append(Grasp("pinch", (cx, cy, height), turn, (0.0, 0.0, -1.0), narrow))
         else:
             height = max(top - TOP_DEPTH, _lowest(table_top, narrow))
+            if spec.shape in ("sphere", "ellipsoid") and spec.depth <= 0:
+                height = max(cz, _lowest(table_top, narrow))   # across the widest section
             top_grasp = Grasp("top", (cx, cy, height), turn, (0.0, 0.0, -1.0),
                               _width_at(spec, height - bottom, narrow))
             side = None
@@ -125,9 +127,9 @@ def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
                 out += [top_grasp] + ([side] if side is not None else [])
     elif spec.depth >= WALL_GRASP_DEPTH * z - 1e-9 and spec.depth > 0:
         # The wall nearest the robot (which stands at the origin, facing +x).
-        wall = cx - x / 2 + 0.001
+        wall = cx - x / 2 + spec.wall / 2
         inside = top - spec.depth               # the opening's floor
-        height = max(top - RIM_DEPTH, inside + tip_drop(0.002) + TABLE_CLEARANCE)
+        height = max(top - RIM_DEPTH, inside + tip_drop(spec.wall) + TABLE_CLEARANCE)
         if height < top - 0.005:                # else the pads would barely hold the rim
-            out.append(Grasp("rim", (wall, cy, height), _DOWN_X, (0.0, 0.0, -1.0), 0.002))
+            out.append(Grasp("rim", (wall, cy, height), _DOWN_X, (0.0, 0.0, -1.0), spec.wall))
     return out

@@ -11,9 +11,10 @@
   (:mod:`sim.bodies`); Bullet multiplies the two.
 
 The opening and the squeeze are enforced by the gripper's joint limit and motor torque;
-a grasp is held by friction alone (:mod:`sim.robot`). The payload is not enforced apart
-from that friction: Bullet's contact friction holds less than the Coulomb bound
-2 x mu x squeeze, and the 1.95 kg Metal Block (smooth) slips.
+a grasp is held by friction alone (:mod:`sim.robot`). The payload is enforced by the
+load the arm reads: after a 3 cm test lift the vertical force of the pads on the object
+(:meth:`sim.robot.PR2.load`) is averaged over 0.25 s, and above ``PAYLOAD_KG`` the
+object is put down again (failure ``too_heavy``, :mod:`sim.primitives`).
 """
 
 from __future__ import annotations

@@ -102,17 +102,20 @@ class Hold:
 
 
 def _reach(robot, grasp: Grasp):
-    """Arm joints at the pre-grasp from which the grasp is reached too, or None."""
+    """(arm joints, height) of a point ``height`` above the pre-grasp from which the arm
+    reaches the pre-grasp and the grasp in straight lines, or None."""
     seeds = (SIDE_SEED, DOWN_SEED) if grasp.kind == "side" else (DOWN_SEED, SIDE_SEED)
     pre = grasp.pre()
-    above = (pre[0], pre[1], pre[2] + ABOVE)
-    q, error = robot.solve(above, grasp.orientation, seeds)
-    if error > REACH:
-        return None
-    q_pre, error = robot.solve(pre, grasp.orientation, (q,), restarts=0)
-    if error > REACH or robot.ik(grasp.position, grasp.orientation, 300, seed=q_pre)[1] > REACH:
-        return None
-    return q
+    for lift in (ABOVE, 0.0):   # from above the pre-grasp, or from it where that is too high
+        above = (pre[0], pre[1], pre[2] + lift)
+        q, error = robot.solve(above, grasp.orientation, seeds)
+        if error > REACH:
+            continue
+        q_pre, error = robot.solve(pre, grasp.orientation, (q,), restarts=0)
+        if error < REACH and robot.ik(grasp.position, grasp.orientation, 300,
+                                      seed=q_pre)[1] < REACH:
+            return q, lift
+    return None
 
 
 def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
@@ -126,16 +129,16 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
         x, y, z = spec.dimensions
         thin = min(x, y) <= FITS and z < MIN_PINCH
         return Hold(None, False, failure="too_thin" if thin else "too_wide")
-    grasp, seed = None, None
+    grasp, seed, lift = None, None, ABOVE
     for option in options:
-        seed = _reach(robot, option)
-        if seed is not None:
-            grasp = option
+        found = _reach(robot, option)
+        if found is not None:
+            grasp, (seed, lift) = option, found
             break
     if grasp is None:
         return Hold(options[0], False, failure="unreachable")
     pre = grasp.pre()
-    robot.move([pre[0], pre[1], pre[2] + ABOVE], grasp.orientation, 0.8, joint_space=True,
+    robot.move([pre[0], pre[1], pre[2] + lift], grasp.orientation, 0.8, joint_space=True,
                seed=seed)
     robot.move(pre, grasp.orientation, 0.4)
     robot.move(grasp.position, grasp.orientation, 0.5, guard=body)

@@ -64,6 +64,10 @@ LANDED = 0.8
 LIMIT_MARGIN = 0.3
 
 
+def _minimum_jerk(s: float) -> float:
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
 class PR2:
     def __init__(self, client: int, step) -> None:
         self.client, self._step = client, step
@@ -218,19 +222,23 @@ class PR2:
              seed: Sequence[float] | None = None) -> bool:
         """Move the tool frame to the pose: a straight line in Cartesian space (or one IK
         solve and a joint-space path); ``guard``: stop early when the gripper touches that
-        body with anything but its pads. False if stopped by the guard."""
+        body with anything but its pads. False if stopped by the guard.
+
+        Waypoints follow a minimum-jerk profile (10 s^3 - 15 s^4 + 6 s^5): the hand speeds
+        up and slows down smoothly, as arm controllers move, so what it holds is not jerked
+        at the start and the end of a motion."""
         steps = max(1, int(seconds * 10))
+        timing = [_minimum_jerk(k / steps) for k in range(1, steps + 1)]
         if joint_space:
             goal, _ = self.ik(position, orientation, iterations=300, seed=seed)
             start = self._arm_positions()
-            path = [start + (goal - start) * k / steps for k in range(1, steps + 1)]
+            path = [start + (goal - start) * s for s in timing]
             self.q = goal
         else:
             begin, _ = self.tool_pose()
             path = []
-            for k in range(1, steps + 1):
-                self.q, _ = self.ik(begin + (np.asarray(position) - begin) * k / steps,
-                                    orientation)
+            for s in timing:
+                self.q, _ = self.ik(begin + (np.asarray(position) - begin) * s, orientation)
                 path.append(self.q)
         previous = self._arm_positions()
         for q in path:

@@ -11,10 +11,10 @@ from sim.primitives import attempt
 
 CASES = [
     ("carry", "Red Cube", None, True),          # small and light
-    ("carry", "Metal Block", None, False),      # 1.95 kg: above the arm's payload, it slips
+    ("carry", "Metal Block", None, False),      # 1.95 kg: above the arm's payload
     ("carry", "Beach Ball", None, False),       # 0.3 m: does not fit the 0.09 m gripper
-    ("carry", "Honey Wheat", None, False),      # 0.12 m across: the fingertips land on top
-    ("carry", "Spoon", None, True),             # 2 cm high: the fingertips reach below 1 cm
+    ("carry", "Honey Wheat", None, False),      # 0.12 m across and no rim to hold
+    ("carry", "Drumstick", None, True),         # 3 cm high, lying on the table
     ("carry", "Sponge", None, True),            # soft: gives under the squeeze, not through
     ("place", "Red Cube", None, True),
     ("place", "Beach Ball", None, False),
@@ -75,4 +75,6 @@ def test_a_tool_beside_a_ball_is_not_inserted_into_it(spec):
     assert [(s.action, s.affected) for s in result.segments if s.tool == "Red Cube"][-1] == (
         "insert", "Beach Ball")
     assert not result.success and result.reason.startswith("perceived insert but")
-    assert ["Red Cube", "table"] in result.effects["contacts"]
+    assert (["Red Cube", "table"] in result.effects["contacts"]
+            or ["Red Cube", "floor"] in result.effects["contacts"])
+    assert result.effects["failure"] in ("fell_off", "rolled_off")
