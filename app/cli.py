@@ -155,7 +155,8 @@ def calibrate(
     ] = None,
 ) -> None:
     """Measure ground truth on the simulated PR2: every single-role affordance on every
-    object and every ordered pair for stack and insert; writes data/ground_truth/NAME.json."""
+    object and every ordered pair for stack and insert; writes data/ground_truth/NAME.json
+    and the physical reasons of the failed trials to data/failures/NAME.json."""
     import json
     import time
 
@@ -169,14 +170,22 @@ def calibrate(
         if done % 20 == 0 or done == total:
             typer.echo(f"{done}/{total} cases, {time.perf_counter() - started:.0f} s", err=True)
 
-    labels = measure(bodies, trials=trials, noise=noise, seed=seed, workers=workers,
-                     progress=progress)
+    measured = measure(bodies, trials=trials, noise=noise, seed=seed, workers=workers,
+                       progress=progress)
+    labels = [{k: v for k, v in m.items() if k != "failures"} for m in measured]
     folder = root / "ground_truth"
     folder.mkdir(exist_ok=True)
     document = {"environment": environment, "source": "akg calibrate", "trials": trials,
                 "pose_noise_m": noise, "seed": seed, "labels": labels}
     path = folder / f"{environment}.json"
     path.write_text(json.dumps(document, indent=1) + "\n")
+    # The physical reasons of the failed trials, beside the labels (not loaded).
+    reasons = root / "failures"
+    reasons.mkdir(exist_ok=True)
+    (reasons / f"{environment}.json").write_text(json.dumps(
+        {"environment": environment, "cases": [
+            {k: m[k] for k in ("affordance", "tool", "affected", "failures")}
+            for m in measured if m["failures"]]}, indent=1) + "\n")
     positive = sum(label["label"] for label in labels)
     typer.echo(f"{path}: {len(labels)} cases, {positive} afford, "
                f"{time.perf_counter() - started:.0f} s")

@@ -1,7 +1,8 @@
 """Ground truth by calibration: every single-role affordance on every object and stack and
 insert on every ordered pair, several seeded trials each with small pose perturbations.
 
-A case's label is its success rate ≥ 0.5. Trial ``k`` of a case runs with seed
+A case's label is its success rate ≥ 0.5; ``failures`` lists the physical reason of each
+failed trial (:mod:`sim.judge`), written apart from the labels (``data/failures/``). Trial ``k`` of a case runs with seed
 ``seed + k`` whatever else is calibrated, so any case can be re-run alone and gives the
 same outcomes (the reproduction test relies on it).
 """
@@ -33,13 +34,12 @@ def cases_of(names: Sequence[str]) -> list[Case]:
 def run_case(bodies: Mapping[str, BodySpec], case: Case, trials: int, noise: float,
              seed: int) -> dict:
     affordance, tool, affected = case
-    successes = sum(
-        attempt(affordance, bodies[tool], bodies[affected] if affected else None,
-                seed=seed + k, noise=noise).success
-        for k in range(trials))
-    rate = successes / trials
+    results = [attempt(affordance, bodies[tool], bodies[affected] if affected else None,
+                       seed=seed + k, noise=noise) for k in range(trials)]
+    rate = sum(r.success for r in results) / trials
     return {"affordance": affordance, "tool": tool, "affected": affected,
-            "label": rate >= 0.5, "rate": round(rate, 4)}
+            "label": rate >= 0.5, "rate": round(rate, 4),
+            "failures": [r.effects["failure"] for r in results if not r.success]}
 
 
 def _work(job):

@@ -11,6 +11,7 @@ import pytest
 
 from sim.bodies import bodies_of
 from sim.calibration import cases_of, run_case
+from sim.judge import REASONS
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 FILES = sorted((DATA / "ground_truth").glob("*.json"))
@@ -47,4 +48,7 @@ def test_a_sample_of_cases_is_reproduced_by_the_simulator(path):
     for label in sample:
         case = (label["affordance"], label["tool"], label["affected"])
         again = run_case(bodies, case, truth["trials"], truth["pose_noise_m"], truth["seed"])
+        failures = again.pop("failures")
         assert again == label, case
+        assert len(failures) == round(truth["trials"] * (1 - label["rate"]))
+        assert set(failures) <= set(REASONS), failures
