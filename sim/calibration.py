@@ -17,7 +17,7 @@ from sim.bodies import BodySpec
 from learning.perception import SINGLE_OBJECT_ACTIONS
 from sim.primitives import attempt
 
-__all__ = ["cases_of", "run_case", "calibrate", "SINGLE", "PAIRED"]
+__all__ = ["cases_of", "run_case", "calibrate", "reason_table", "SINGLE", "PAIRED"]
 
 SINGLE = SINGLE_OBJECT_ACTIONS
 PAIRED = ("stack", "insert")
@@ -64,3 +64,22 @@ def calibrate(bodies: Mapping[str, BodySpec], *, trials: int = 3, noise: float =
             if progress:
                 progress(len(out), len(jobs))
     return out
+
+
+def reason_table(documents: Sequence[Mapping]) -> str:
+    """A Markdown table of failed trials by physical reason (rows) and environment
+    (columns), from ``data/failures/*.json`` documents."""
+    from collections import Counter
+
+    from sim.judge import REASONS
+
+    counts = {d["environment"]: Counter(r for case in d["cases"] for r in case["failures"])
+              for d in documents}
+    environments = sorted(counts)
+    lines = ["| reason | " + " | ".join(environments) + " |",
+             "|---|" + "---|" * len(environments)]
+    for reason in REASONS:
+        if any(counts[e][reason] for e in environments):
+            lines.append(f"| `{reason}` | " + " | ".join(str(counts[e][reason])
+                                                       for e in environments) + " |")
+    return "\n".join(lines)

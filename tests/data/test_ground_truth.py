@@ -52,3 +52,12 @@ def test_a_sample_of_cases_is_reproduced_by_the_simulator(path):
         assert again == label, case
         assert len(failures) == round(truth["trials"] * (1 - label["rate"]))
         assert set(failures) <= set(REASONS), failures
+
+
+def test_data_readme_lists_the_failure_reasons_of_every_environment():
+    from sim.calibration import reason_table
+
+    documents = [json.loads(p.read_text()) for p in sorted((DATA / "failures").glob("*.json"))]
+    assert sorted(d["environment"] for d in documents) == [p.stem for p in FILES]
+    readme = (DATA / "README.md").read_text()
+    assert reason_table(documents) in readme, "regenerate the table: see data/README.md"
