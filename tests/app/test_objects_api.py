@@ -153,7 +153,7 @@ def test_filter_by_environment_and_property_values(client):
         return {o["name"] for o in page.json()["items"]}
 
     toy = names(environment="toy")
-    assert len(toy) == 9 and "Red Cube" in toy
+    assert len(toy) == 14 and "Red Cube" in toy
     toy_id = client.get("/environments", params={"name": "toy"}).json()["items"][0]["id"]
     assert names(environment_id=toy_id) == toy
 

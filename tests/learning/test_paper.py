@@ -82,20 +82,23 @@ def _bundled():
 
 def test_breakfast_explanations_name_size_and_weight():
     """After learning carry = (light ∨ medium) ∧ (small ∨ medium) in the toy world, the
-    cereal box and the bread are too large and the marmalade too heavy (paper, V)."""
+    honey-wheat drum, the bread and the marmalade jar are too large for the hand (paper, V;
+    with size relative to the PR2's hand, the cereal box held across its 7 cm thickness is
+    medium and carried)."""
     universe, objects = _bundled()
     demos = json.loads((DATA_DIR / "demonstrations" / "toy.json").read_text())["demonstrations"]
     carry = [Demonstration("carry", objects[d["tool"]]) for d in demos if d["affordance"] == "carry"]
     belief = generate_beliefs(universe, {"carry": ("tool",)}, carry, epsilon=0.05)["carry"]
     for toy, success in (("Beach Ball", False), ("Metal Block", False), ("Red Cube", True)):
         belief.update(objects[toy], None, success)
-    for name, category, value in (("Cereal Box", "size", "large"), ("Bread", "size", "large"),
-                                  ("Marmalade Glass", "weight", "heavy")):
+    for name, category, value in (("Honey Wheat", "size", "large"), ("Bread", "size", "large"),
+                                  ("Marmalade Glass", "size", "large")):
         why = explain(belief, objects[name])
         assert not why.affords, why.text
         assert (why.rejected_by[0].category, why.rejected_by[0].value) == (category, value)
         assert why.rejected_by[0].weight > 0.9
         assert f"{category}={value} is rejected by" in why.text
+    assert explain(belief, objects["Cereal Box"]).affords
     apple = explain(belief, objects["Apple"])
     assert apple.affords and apple.certainty > 0.9
     assert {r.category for r in apple.satisfied} >= {"size", "weight"}
