@@ -21,6 +21,7 @@ poses, never from a label:
 | ``fell_off`` | let go on the affected object, ended beside it without rolling |
 | ``fell_in`` | stacked onto an opening, ended inside it |
 | ``did_not_fit`` | inserted, came to rest on the opening instead of in it |
+| ``no_opening`` | inserted into a solid body: it rests on it (inside its bounding box only because the solid is round or lumpy) |
 | ``tipped`` | let go, ended tilted (not upright) |
 | ``off_target`` | placed upright, settled too far from the target |
 | ``not_done`` | anything else perception did not see as the action |
@@ -41,7 +42,7 @@ PLACE_TOLERANCE = 0.05
 #: Turned more than this (rad) between the release and the end: it rolled.
 ROLLED = 1.0
 REASONS = ("too_wide", "too_thin", "unreachable", "missed", "too_heavy", "slipped", "rolled_off",
-           "fell_off", "fell_in", "did_not_fit", "tipped", "off_target", "not_done")
+           "fell_off", "fell_in", "did_not_fit", "no_opening", "tipped", "off_target", "not_done")
 
 
 def turned(q0: Sequence[float], q1: Sequence[float]) -> float:
@@ -53,11 +54,13 @@ def turned(q0: Sequence[float], q1: Sequence[float]) -> float:
 def judge(affordance: str, tool: str, affected: str | None, segments: list[Segment],
           final: Mapping[str, tuple[np.ndarray, np.ndarray]], contacts: list[list[str]],
           target_xy: Sequence[float], *, hold_failure: str | None, grasped: bool,
-          released: tuple[bool, np.ndarray] | None) -> tuple[bool, str, str | None]:
+          released: tuple[bool, np.ndarray] | None, hollow: bool = True
+          ) -> tuple[bool, str, str | None]:
     """(success, reason in words, physical failure reason or None).
 
     ``released``: whether the tool was still held when the gripper opened, and its
-    orientation then (None for a carry, or when it was never let go)."""
+    orientation then (None for a carry, or when it was never let go). ``hollow``: the
+    affected body was built with an opening (the simulator's geometry, not a label)."""
     if hold_failure is not None:
         return False, {"too_wide": "no grasp fits the gripper's opening",
                        "too_thin": "too thin for the fingertips to pinch",
@@ -99,6 +102,8 @@ def judge(affordance: str, tool: str, affected: str | None, segments: list[Segme
         elif touching & {"table", "floor"}:
             words = f"perceived {affordance} but touching the " \
                     f"{sorted(touching & {'table', 'floor'})[0]}"
+        elif affordance == "insert" and not hollow:
+            return False, "perceived insert, but it rests on a solid body", "no_opening"
         else:
             return True, f"perceived {affordance}", None
     down = bool(touching & {"table", "floor"}) or affected not in touching

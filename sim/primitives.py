@@ -12,7 +12,8 @@ decides success from it alone:
   on it 2 s after the release, touching it and not the table;
 - insert: release the tool above the affected object's opening; succeeds iff perceived
   as an insert into it, touching it and not the table (a tool that fell beside a ball
-  can sit inside the ball's bounding box).
+  can sit inside the ball's bounding box), and the affected body is hollow (a tool resting
+  on a lumpy solid such as a towel is inside its bounding box too).
 
 Grasps come from the approach's geometry: the gripper points down and closes across the
 object's narrower horizontal side, the tool frame 2.5 cm below the top (at least 1.5 cm
@@ -258,7 +259,8 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
     success, reason, failure = judge(affordance, tool.name, affected.name if affected else None,
                                      segments, final, contacts, TARGET_XY,
                                      hold_failure=hold.failure, grasped=hold.grasped,
-                                     released=released)
+                                     released=released,
+                                     hollow=affected is None or affected.depth > 0)
     effects = {
         "grasped": hold.grasped,
         "grasp": hold.grasp.kind if hold.grasp else None,

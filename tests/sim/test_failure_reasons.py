@@ -93,3 +93,11 @@ def test_a_grasp_out_of_reach_is_unreachable(spec):
 def test_reasons_are_from_the_documented_list(spec):
     for result in _run("insert", spec("Red Cube"), spec("Petri Dish"), seeds=(0,)):
         assert result.effects["failure"] in REASONS
+
+
+def test_resting_on_a_lumpy_solid_is_not_an_insert(spec):
+    """A sponge let go over the towel ends inside the towel's bounding box (its outline is
+    lumpy), touching only the towel: perception alone calls it an insert; a solid has no
+    opening to be inside."""
+    result = attempt("insert", spec("Sponge"), spec("Towel"), seed=0, noise=0.01)
+    assert not result.success and result.effects["failure"] == "no_opening", result.reason
