@@ -1,4 +1,4 @@
-"""Benchmark of the learning core on the bundled property schema (8 categories, 52 values).
+"""Benchmark of the learning core on the bundled property schema (9 categories, 54 values: the paper's 8 and 52 and akg's height).
 
 Prints, for single-role pools of about 1e3..1e6 models and 10/100/1,000 candidate
 objects: time to build the pool, select the best experiment, update after one outcome,
@@ -9,8 +9,8 @@ before and after failed experiments couple them: best experiment over all ordere
 of 100 objects.
 
 Pools of a given size are salient super-sets (every subset of chosen salient values per
-category), since pools consistent with demonstrations over 8 categories hold at most
-2^8 models. Run: ``.venv/bin/python bench/learning_core.py [--quick]``; ``--quick`` times
+category), since pools consistent with demonstrations over 9 categories hold at most
+2^9 models. Run: ``.venv/bin/python bench/learning_core.py [--quick]``; ``--quick`` times
 the two smaller pools, 10 and 100 candidates and smaller two-role pools with fewer repeats
 (a check that the bench runs, in seconds; not figures to quote).
 """
@@ -82,7 +82,7 @@ def timed(fn, repeat: int = 5) -> float:
 
 
 def naive_votes(belief: RoleBelief, objects: np.ndarray) -> np.ndarray:
-    """The reference: per candidate, one numpy scan of every model's 52-bit accept mask."""
+    """The reference: per candidate, one numpy scan of every model's 54-bit accept mask."""
     space = belief.space
     offsets = np.cumsum((0,) + U.sizes[:-1])
     index = np.unravel_index(np.arange(space.size), space.shape)

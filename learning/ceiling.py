@@ -4,7 +4,7 @@ reaches on an environment's own labels.
 A learner scored on an environment can fall short for two reasons: it did not find the
 right model, or no model of its language says what the labels say. The ceiling separates
 the two. A case (an object, or an ordered pair for stack and insert) is a vector of group
-values: the 8 categories of the tool, for pairs also the 8 of the affected object and the
+values: the categories of the tool, for pairs also those of the affected object and the
 relations (0 smaller, 1 equal, 2 larger) of the ordinal categories. A model allows a set of
 values per group (an unconstrained group allows them all) and accepts a case iff every
 group's value is allowed: the model class of :mod:`learning.space` and of the two-role

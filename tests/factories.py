@@ -11,7 +11,8 @@ PROBLEM_JSON = "application/problem+json"
 
 #: Every category of the bundled schema, with one valid value each.
 RED_CUBE = {"size": "small", "weight": "light", "color": "red", "material": "organic",
-            "rigidity": "hard", "concavity": "none", "surface": "medium", "shape": "cube"}
+            "rigidity": "hard", "concavity": "none", "surface": "medium", "shape": "cube",
+            "height": "raised"}
 
 _names = itertools.count(1)
 

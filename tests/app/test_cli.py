@@ -41,7 +41,7 @@ def test_serve_answers_over_http(tmp_path):
     with servers(url, count=1) as [base]:
         assert httpx.get(f"{base}/ready").json()["status"] == "ready"
         toy = httpx.get(f"{base}/objects", params={"environment": "toy"}).json()
-        assert toy["total"] == 14
+        assert toy["total"] == 15
         missing = httpx.get(f"{base}/objects/424242")
         assert missing.status_code == 404
         assert missing.headers["content-type"].startswith("application/problem+json")

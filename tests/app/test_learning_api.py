@@ -39,14 +39,15 @@ def test_generate_reports_counts_per_pool(client):
                           ("stack", "affected"), ("stack", "relation"), ("insert", "tool"),
                           ("insert", "affected"), ("insert", "relation")}
     carry = pools[("carry", "tool")]
-    assert carry["power_set"] == 2 ** 52 and carry["consistent"] == carry["size"] == 4
+    assert carry["power_set"] == 2 ** 54 and carry["consistent"] == carry["size"] == 8
     assert carry["salient_super_set"] > carry["consistent"]
     assert client.get("/pools").json() == response.json()["pools"]
     models = client.get("/pools/carry/tool/models").json()
-    assert models["total"] == 4
-    assert all(m["weight"] == pytest.approx(0.25) for m in models["items"])
+    assert models["total"] == 8
+    assert all(m["weight"] == pytest.approx(0.125) for m in models["items"])
     logic = {m["logic"] for m in models["items"]}
-    assert "(size=small ∨ size=medium) ∧ (weight=light ∨ weight=medium) ⇒ carry" in logic
+    assert ("(size=small ∨ size=medium) ∧ (weight=light ∨ weight=medium) ∧ height=raised ⇒ carry"
+            in logic)
     assert client.get("/pools/carry/tool/history").json()[0]["event"] == "generated"
 
 
@@ -75,9 +76,9 @@ def test_select_claim_outcome_updates_the_posterior(client):
     assert history[1]["experiment_id"] == experiment["id"]
     models = client.get("/pools/carry/tool/models", params={"history": True}).json()["items"]
     for model in models:
-        assert model["weight_history"][0] == pytest.approx(0.25)
+        assert model["weight_history"][0] == pytest.approx(0.125)
         assert model["weight_history"][-1] == pytest.approx(model["weight"], abs=1e-12)
-    assert models[0]["weight_history"][1] > 0.25 > models[-1]["weight_history"][1]
+    assert models[0]["weight_history"][1] > 0.125 > models[-1]["weight_history"][1]
 
 
 def test_idempotent_outcome(client):
@@ -151,9 +152,9 @@ def test_end_to_end_learning_then_transfer(client, session):
     prediction = client.post("/predictions", json={"environment": "breakfast"}).json()
     carry = next(a for a in prediction["affordances"] if a["affordance"] == "carry")
     verdict = {o["name"]: o for o in carry["objects"]}
-    assert not verdict["Cereal Box"]["affords"] and "size=large" in verdict["Cereal Box"]["explanation"]
+    assert not verdict["Honey Wheat"]["affords"] and "size=large" in verdict["Honey Wheat"]["explanation"]
     assert not verdict["Marmalade Glass"]["affords"]
-    assert "weight=heavy" in verdict["Marmalade Glass"]["explanation"]
+    assert "size=large" in verdict["Marmalade Glass"]["explanation"]
     assert verdict["Apple"]["affords"]
     stack = next(a for a in prediction["affordances"] if a["affordance"] == "stack")
     assert stack["pairs"] and stack["pairs"][0]["certainty"] >= stack["pairs"][-1]["certainty"]
@@ -162,7 +163,8 @@ def test_end_to_end_learning_then_transfer(client, session):
 def test_predictions_for_ad_hoc_objects_and_bad_input(client):
     client.post("/hypotheses/generate", json={"affordances": ["carry"]})
     mug = {"size": "medium", "weight": "medium", "color": "white", "material": "ceramic",
-           "rigidity": "hard", "concavity": "high", "surface": "smooth", "shape": "cylinder"}
+           "rigidity": "hard", "concavity": "high", "surface": "smooth", "shape": "cylinder",
+           "height": "raised"}
     response = client.post("/predictions", json={"objects": [{"name": "mug", "properties": mug}]})
     assert response.status_code == 200, response.text
     [carry] = response.json()["affordances"]
@@ -416,7 +418,8 @@ def test_cached_environment_predictions_follow_every_change_to_its_objects(clien
     env = client.post("/environments", json={"name": "shelf"}).json()
     other = client.post("/environments", json={"name": "bin"}).json()
     mug = {"size": "medium", "weight": "medium", "color": "white", "material": "ceramic",
-           "rigidity": "hard", "concavity": "high", "surface": "smooth", "shape": "cylinder"}
+           "rigidity": "hard", "concavity": "high", "surface": "smooth", "shape": "cylinder",
+           "height": "raised"}
 
     def names():
         body = client.post("/predictions", json={"environment": "shelf"}).json()

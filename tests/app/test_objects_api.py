@@ -153,16 +153,17 @@ def test_filter_by_environment_and_property_values(client):
         return {o["name"] for o in page.json()["items"]}
 
     toy = names(environment="toy")
-    assert len(toy) == 14 and "Red Cube" in toy
+    assert len(toy) == 15 and "Red Cube" in toy
     toy_id = client.get("/environments", params={"name": "toy"}).json()["items"][0]["id"]
     assert names(environment_id=toy_id) == toy
 
     small_light = names(environment="toy", property=["size:small", "weight:light"])
-    assert small_light == {"Red Cube", "Blue Cube", "Stacking Cup", "Tennis Ball"}
+    assert small_light == {"Red Cube", "Blue Cube", "Stacking Cup", "Tennis Ball", "Plush Toy"}
     # Values of one category are OR-ed, categories AND-ed.
     small_or_medium_light = names(environment="toy",
                                   property=["size:small", "size:medium", "weight:light"])
-    assert small_or_medium_light == small_light
+    assert small_or_medium_light == small_light | {"Toy Bowl", "Toy Cone", "Drumstick",
+                                                   "Toy Ruler"}
     spheres = names(property=["shape:sphere"])
     assert {"Tennis Ball", "Beach Ball", "Apple"} <= spheres
     assert names(environment="toy", property=["shape:sphere", "size:large"]) == {"Beach Ball"}

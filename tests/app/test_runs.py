@@ -106,7 +106,7 @@ def test_a_run_reaches_the_stopping_rule(database):
             accuracy = http.post("/evaluations", json={"environment": "toy"}).json()["results"]
             assert {a["affordance"] for a in accuracy} == {"carry", "place", "stack", "insert"}
             carry = next(a for a in accuracy if a["affordance"] == "carry")
-            assert carry["accuracy"] == 1.0 and carry["cases"] == 14
+            assert carry["accuracy"] == 1.0 and carry["cases"] == 15
 
 
 @pytest.mark.slow

@@ -25,7 +25,9 @@ FIG_6E = {
     ("chemistry", "Pipette"): ["medium", "medium", "white", "plastic", "hard", "none", "smooth",
                                "pole"],
 }
-CATEGORIES = ["size", "weight", "color", "material", "rigidity", "concavity", "surface", "shape"]
+#: The paper's 8 categories, then akg's one extension (data/README.md).
+PAPER = ["size", "weight", "color", "material", "rigidity", "concavity", "surface", "shape"]
+CATEGORIES = [*PAPER, "height"]
 
 
 def _environments():
@@ -38,13 +40,17 @@ def _counts(session) -> dict[str, int]:
                           Affordance, Actor, Action)}
 
 
-def test_schema_has_8_categories_and_52_values(client):
+def test_schema_is_the_papers_8_categories_and_52_values_and_height(client):
     schema = client.get("/property-categories").json()
     assert [c["name"] for c in schema] == CATEGORIES
-    assert sum(len(c["values"]) for c in schema) == 52
+    paper = [c for c in schema if c["name"] in PAPER]
+    assert sum(len(c["values"]) for c in paper) == 52
     assert 2 ** 52 == pytest.approx(4.5e15, rel=0.01)  # the paper's power-set size
+    # akg's one documented extension: height, flat or raised
+    assert [c["name"] for c in schema][8:] == ["height"]
+    assert sum(len(c["values"]) for c in schema) == 54
     ordinal = {c["name"] for c in schema if c["ordinal"]}
-    assert ordinal == {"size", "weight", "rigidity", "concavity", "surface"}
+    assert ordinal == {"size", "weight", "rigidity", "concavity", "surface", "height"}
     by_name = {c["name"]: [v["name"] for v in c["values"]] for c in schema}
     assert by_name["size"] == ["small", "medium", "large"]
     assert by_name["weight"] == ["light", "medium", "heavy"]
@@ -54,13 +60,15 @@ def test_fig_6e_objects_have_exactly_the_papers_values(client):
     for (environment, name), values in FIG_6E.items():
         page = client.get("/objects", params={"environment": environment, "name": name}).json()
         assert page["total"] == 1, (environment, name)
-        assert page["items"][0]["properties"] == dict(zip(CATEGORIES, values))
+        properties = page["items"][0]["properties"]
+        assert {c: properties[c] for c in PAPER} == dict(zip(PAPER, values))
+        assert properties["height"] == "raised"
 
 
 def test_environments_and_their_sizes(client):
     sizes = {name: client.get("/objects", params={"environment": name}).json()["total"]
              for name in ("toy", "breakfast", "bathroom", "chemistry")}
-    assert sizes["toy"] == 14 <= 15   # at most 15 toys (the added ones justified in data/README.md)
+    assert sizes["toy"] == 15   # at most 15 toys (the added ones justified in data/README.md)
     assert all(sizes[name] >= 10 for name in ("breakfast", "bathroom", "chemistry")), sizes
     breakfast = {o["name"] for o in
                  client.get("/objects", params={"environment": "breakfast"}).json()["items"]}
@@ -77,6 +85,7 @@ def test_toy_objects_cover_the_property_variations():
     assert seen["rigidity"] == {"soft", "medium", "hard"}
     assert seen["surface"] == {"smooth", "medium", "rough"}
     assert seen["concavity"] == {"none", "low", "medium", "high"}
+    assert seen["height"] == {"flat", "raised"}
     assert {"cube", "cuboid", "cylinder", "sphere", "cone", "pole", "disc", "irregular"} <= \
         seen["shape"]
     assert len(seen["shape"]) >= 4 and len(seen["color"]) >= 6 and len(seen["material"]) >= 4
@@ -86,7 +95,7 @@ def test_toy_objects_cover_the_property_variations():
 def test_physical_attributes_agree_with_the_qualitative_values(environment):
     """size and weight follow from the attributes relative to the PR2 (sim/embodiment.py):
     what the hand makes of the object and the arm's payload."""
-    from sim.embodiment import size_of, weight_of
+    from sim.embodiment import height_of, size_of, weight_of
 
     for obj in _environments()[environment]["objects"]:
         dims, mass = obj["attributes"]["dimensions_m"], obj["attributes"]["mass_kg"]
@@ -94,6 +103,7 @@ def test_physical_attributes_agree_with_the_qualitative_values(environment):
         values = obj["properties"]
         assert values["size"] == size_of(dims, values["concavity"]), (obj["name"], dims)
         assert values["weight"] == weight_of(mass), (obj["name"], mass)
+        assert values["height"] == height_of(dims), (obj["name"], dims)
 
 
 def test_demonstrations_cover_all_four_affordances_in_a_small_set(client):
@@ -126,8 +136,8 @@ def test_loading_twice_leaves_the_same_counts(backend, tmp_path):
         assert all(c["created"] == 0 and c["updated"] == 0 for c in second.values())
         assert {k: c["kept"] for k, c in second.items()} == {
             k: c["created"] for k, c in first.items()}
-        assert after_first["property_category"] == 8 and after_first["property_value"] == 52
-        assert after_first["has_value"] == 8 * after_first["object"]
+        assert after_first["property_category"] == 9 and after_first["property_value"] == 54
+        assert after_first["has_value"] == 9 * after_first["object"]
 
 
 def test_a_bad_file_writes_nothing(tmp_path, session):
