@@ -67,6 +67,9 @@ QUICK = Sizes(pools=(1_024, 8_192), candidates=(10, 100), repeat=1,
 
 
 def space_of(counts) -> "OptionSpace":  # noqa: F821
+    """Salient super-set with ``counts`` salient values of the paper's 8 categories (no
+    category after them, such as akg's height, is salient)."""
+    counts = tuple(counts) + (0,) * (len(U.categories) - len(counts))
     return superset_space(U, [(1 << k) - 1 for k in counts])
 
 
