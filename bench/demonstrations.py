@@ -10,7 +10,8 @@ the whole language (the ceiling), in the soft pool and in the hard pool, all fro
 bundled training demonstrations. Where soft and hard agree, excluding models that reject
 a demonstration costs nothing.
 
-Run: ``.venv/bin/python bench/demonstrations.py [--training toy]`` (reads ``data/``).
+Run: ``.venv/bin/python bench/demonstrations.py [--training toy] [--quick]`` (reads
+``data/``; ``--quick``: carry and place only).
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ sys.path.insert(0, str(ROOT))
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--training", default="toy", help="environment demonstrated in")
+    parser.add_argument("--quick", action="store_true", help="carry and place only")
     args = parser.parse_args(argv)
+    measured = ("carry", "place") if args.quick else ("carry", "place", "stack", "insert")
 
     import numpy as np
 
@@ -67,7 +70,7 @@ def main(argv: list[str] | None = None) -> None:
     for path in sorted((data / "ground_truth").glob("*.json")):
         truth = json.loads(path.read_text())
         codes = objects(truth["environment"])
-        for affordance in ("carry", "place", "stack", "insert"):
+        for affordance in measured:
             labels = [x for x in truth["labels"] if x["affordance"] == affordance]
             tools = np.stack([codes[x["tool"]] for x in labels])
             affected = (np.stack([codes[x["affected"]] for x in labels])

@@ -19,7 +19,7 @@ def test_migrate_then_load_data_twice(backend, tmp_path):
         assert f"revision {migration_head()}" in migrated.stdout
         first = akg("load-data", url=url)
         assert first.returncode == 0, first.stderr
-        assert "objects" in first.stdout and "created  47" in first.stdout
+        assert "objects" in first.stdout and "created  53" in first.stdout
         second = akg("load-data", url=url)
         assert second.returncode == 0, second.stderr
         lines = [line.split() for line in second.stdout.splitlines() if "created" in line]

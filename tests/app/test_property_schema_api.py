@@ -8,7 +8,7 @@ from tests.factories import assert_problem, counts, created, environment, obj, u
 def test_schema_is_listed_in_order(client):
     schema = client.get("/property-categories").json()
     assert [c["name"] for c in schema] == ["size", "weight", "color", "material", "rigidity",
-                                           "concavity", "surface", "shape"]
+                                           "concavity", "surface", "shape", "height"]
     size = schema[0]
     assert size["ordinal"] is True
     assert [v["name"] for v in size["values"]] == ["small", "medium", "large"]
@@ -116,9 +116,10 @@ def test_objects_follow_schema_changes(client):
         "name": "Cube", "environment_id": env["id"],
         "properties": {"size": "small", "weight": "light", "color": "red",
                        "material": "organic", "rigidity": "hard", "concavity": "none",
-                       "surface": "medium", "shape": "cube"}}), 422, "properties.odour")
+                       "surface": "medium", "shape": "cube", "height": "raised"}}), 422,
+                   "properties.odour")
     made = obj(client, env["id"], properties={
         "size": "small", "weight": "light", "color": "red", "material": "organic",
         "rigidity": "hard", "concavity": "none", "surface": "medium", "shape": "cube",
-        "odour": "strong"})
+        "height": "raised", "odour": "strong"})
     assert made["properties"]["odour"] == "strong"
