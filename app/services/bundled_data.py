@@ -52,6 +52,9 @@ class _Category(_File):
     ordinal: bool = False
     description: str = ""
     values: list[str] = Field(min_length=1)
+    #: The value objects already in a database get when this category is added to it
+    #: (a bundled object then gets its own value from its file).
+    default_value: str | None = None
 
 
 class _Schema(_File):
@@ -116,8 +119,10 @@ def _read(path: Path, model: type[F]) -> F:
         raise BundledDataError(f"{path}: {error}") from error
 
 
-def _load_schema(session: Session, doc: _Schema, report: LoadReport) -> None:
+def _load_schema(session: Session, doc: _Schema, report: LoadReport) -> set[str]:
+    """Create the categories that are missing; the names of those created."""
     existing = {c.name_key for c in schema_repo.list_categories(session)}
+    created = set()
     for position, category in enumerate(doc.categories):
         if name_key(category.name) in existing:
             report["property categories"]["kept"] += 1
@@ -125,8 +130,11 @@ def _load_schema(session: Session, doc: _Schema, report: LoadReport) -> None:
         schema_repo.create_category(
             session, name=category.name, ordinal=category.ordinal,
             description=category.description, position=position, values=category.values,
+            default_value=category.default_value,
         )
+        created.add(category.name)
         report["property categories"]["created"] += 1
+    return created
 
 
 def _exists(session: Session, model: type, **where: Any) -> bool:
@@ -134,7 +142,11 @@ def _exists(session: Session, model: type, **where: Any) -> bool:
     return session.scalars(stmt).first() is not None
 
 
-def _load_environment(session: Session, doc: _Environment, report: LoadReport) -> None:
+def _load_environment(session: Session, doc: _Environment, report: LoadReport,
+                      new_categories: set[str] = frozenset()) -> None:
+    """Create the environment and its objects that are missing. A kept object gets its
+    file's value of each category this load added (it held the category's default, which
+    nobody can have edited yet); nothing else of a kept object changes."""
     environment = session.scalars(
         select(Environment).filter_by(name_key=name_key(doc.name))).one_or_none()
     if environment is None:
@@ -145,8 +157,17 @@ def _load_environment(session: Session, doc: _Environment, report: LoadReport) -
         report["environments"]["kept"] += 1
     index = schema_repo.load_schema_index(session)
     for i, obj in enumerate(doc.objects):
-        if _exists(session, Object, environment_id=environment.id, name_key=name_key(obj.name)):
+        kept = session.scalars(select(Object).filter_by(
+            environment_id=environment.id, name_key=name_key(obj.name))).one_or_none()
+        if kept is not None:
             report["objects"]["kept"] += 1
+            added = {c: v for c, v in obj.properties.items() if c in new_categories}
+            if added:
+                try:
+                    values = index.resolve(added, complete=False)
+                except InvalidReference as error:
+                    raise error.at(f"objects.{i}")
+                object_repo.update_object(session, kept, values=values)
             continue
         try:
             values = index.resolve(obj.properties, complete=True)
@@ -195,7 +216,8 @@ def _load_named(session: Session, model: type, items: list[Any], counts: Counter
 
 
 def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
-    _load_schema(session, _read(data_dir / "property_schema.json", _Schema), report)
+    new_categories = _load_schema(session, _read(data_dir / "property_schema.json", _Schema),
+                                  report)
     _load_named(
         session, Affordance, _read(data_dir / "affordances.json", _Affordances).affordances,
         report["affordances"],
@@ -208,7 +230,8 @@ def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
             session, name=a.name, kind=a.kind, embodiment=a.embodiment),
     )
     for path in sorted((data_dir / "environments").glob("*.json")):
-        _with_file(path, lambda: _load_environment(session, _read(path, _Environment), report))
+        _with_file(path, lambda: _load_environment(session, _read(path, _Environment), report,
+                                                   new_categories))
     for path in sorted((data_dir / "demonstrations").glob("*.json")):
         _with_file(path, lambda: _load_demonstrations(
             session, _read(path, _Demonstrations), report))

@@ -13,6 +13,7 @@ from sqlalchemy.orm import sessionmaker
 from app.migrate import upgrade
 from app.services.bundled_data import BundledDataError, load_bundled_data
 from graph.models import Action, Actor, Affordance, Environment, HasValue, Object, PropertyCategory, PropertyValue
+from graph.repositories.objects import properties_of
 from tests.backends import BACKENDS, fresh_database
 from tests.conftest import DATA_DIR
 
@@ -138,6 +139,43 @@ def test_loading_twice_leaves_the_same_counts(backend, tmp_path):
             k: c["created"] for k, c in first.items()}
         assert after_first["property_category"] == 9 and after_first["property_value"] == 54
         assert after_first["has_value"] == 9 * after_first["object"]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_database_loaded_before_height_gains_it_with_each_objects_own_value(backend, tmp_path):
+    """A database loaded with the paper's 8 categories (before akg added height) gets the
+    category from the next load: objects a user added hold its default, bundled objects
+    their own value; nothing else of a kept object changes."""
+    import shutil
+
+    old = tmp_path / "old"
+    shutil.copytree(DATA_DIR, old)
+    schema = json.loads((old / "property_schema.json").read_text())
+    schema["categories"] = [c for c in schema["categories"] if c["name"] != "height"]
+    (old / "property_schema.json").write_text(json.dumps(schema))
+    for path in (old / "environments").glob("*.json"):
+        env = json.loads(path.read_text())
+        for o in env["objects"]:
+            o["properties"].pop("height")
+        path.write_text(json.dumps(env))
+    with fresh_database(backend, tmp_path) as (engine, _):
+        upgrade(engine)
+        sessions = sessionmaker(bind=engine)
+        with sessions() as session:
+            load_bundled_data(session=session, data_dir=old)
+            session.commit()
+        client_objects = {}
+        with sessions() as session:
+            report = load_bundled_data(session=session, data_dir=DATA_DIR)
+            assert report["property categories"]["created"] == 1
+            assert _counts(session)["has_value"] == 9 * _counts(session)["object"]
+            for obj in session.scalars(select(Object)).all():
+                client_objects[obj.name] = properties_of(obj)
+        files = {o["name"]: o["properties"] for p in (DATA_DIR / "environments").glob("*.json")
+                 for o in json.loads(p.read_text())["objects"]}
+        assert client_objects == files
+        assert client_objects["Spoon"]["height"] == "flat"
+        assert client_objects["Red Cube"]["height"] == "raised"
 
 
 def test_a_bad_file_writes_nothing(tmp_path, session):
