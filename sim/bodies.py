@@ -188,7 +188,10 @@ def _outline(shape: str, half: np.ndarray) -> np.ndarray | None:
     if shape == "irregular":  # a lumpy convex outline that touches its bounding box
         rng = np.random.default_rng(int(1e4 * float(half.sum())))  # same dimensions, same lump
         axes = np.vstack([np.eye(3), -np.eye(3)])
-        return np.vstack([axes, rng.uniform(-0.8, 0.8, (18, 3))]) * half
+        # ... resting on a base, as everyday irregular things do (a duck, a banana, a
+        # towel): without one the hull stands on the single lowest lump and rolls away.
+        base = np.array([[sx * 0.7, sy * 0.7, -1.0] for sx in (-1, 1) for sy in (-1, 1)])
+        return np.vstack([axes, base, rng.uniform(-0.8, 0.8, (18, 3))]) * half
     return None
 
 

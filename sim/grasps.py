@@ -7,7 +7,7 @@ candidates, in the order they are tried (the first one the arm can reach is used
 | kind | when | how |
 |---|---|---|
 | ``pinch`` | lying flat (under 3 cm high) and at most ``FITS`` across | from above, low enough that the closed fingertips pass 2 mm over the table, across the narrower horizontal side |
-| ``top`` | at most ``FITS`` across | from above, the pads 2.5 cm below the top (a ball or an ellipsoid: at its middle, its widest section), across the narrower horizontal side |
+| ``top`` | at most ``FITS`` across | from above, the pads 2.5 cm below the top (a ball, an ellipsoid or an irregular outline: at its middle, where its sides stop sloping away), across the narrower horizontal side |
 | ``side`` | tall (at least 12 cm and twice as high as wide) and at most ``FITS`` across | horizontally from the robot at 55 % of the height, across the object's width: first for tall things at most 3 cm across (tubes, standing rods), else where the top is out of reach |
 | ``rim`` | an open container wider than ``FITS`` whose walls rise at least half its height (concavity medium or high) | from above, across the wall nearest the robot, the pads 2 cm below the rim |
 
@@ -47,6 +47,8 @@ FLAT, TALL, TALL_RATIO, THIN_TALL = 0.03, 0.12, 2.0, 0.03
 #: above its middle and squeeze it down out of the grasp (measured: a 2 cm high bar slips
 #: in every trial, a 2.5 cm one is carried in every trial).
 MIN_PINCH = 0.022
+#: Shapes whose sides slope away above their middle: held across the middle.
+ROUNDED = ("sphere", "ellipsoid", "irregular")
 _DOWN = pb.getQuaternionFromEuler([0, math.pi / 2, 0])            # closes along world y
 _DOWN_X = pb.multiplyTransforms([0, 0, 0], pb.getQuaternionFromEuler([0, 0, math.pi / 2]),
                                 [0, 0, 0], _DOWN)[1]               # closes along world x
@@ -109,7 +111,7 @@ def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
             out.append(Grasp("pinch", (cx, cy, height), turn, (0.0, 0.0, -1.0), narrow))
         else:
             height = max(top - TOP_DEPTH, _lowest(table_top, narrow))
-            if spec.shape in ("sphere", "ellipsoid") and spec.depth <= 0:
+            if spec.shape in ROUNDED and spec.depth <= 0:
                 height = max(cz, _lowest(table_top, narrow))   # across the widest section
             top_grasp = Grasp("top", (cx, cy, height), turn, (0.0, 0.0, -1.0),
                               _width_at(spec, height - bottom, narrow))

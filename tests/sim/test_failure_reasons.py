@@ -16,7 +16,8 @@ def _run(affordance, tool, affected=None, seeds=(0, 1)):
 
 
 @pytest.mark.parametrize("name, grasp", [("Drumstick", "top"), ("Toy Bowl", "rim"),
-                                         ("Test Tube", "side"), ("Cereal Box", "top")])
+                                         ("Test Tube", "side"), ("Cereal Box", "top"),
+                                         ("Rubber Duck", "top")])
 def test_what_a_pr2_picks_up_is_carried(spec, name, grasp):
     for result in _run("carry", spec(name)):
         assert result.success, result.reason
@@ -95,9 +96,16 @@ def test_reasons_are_from_the_documented_list(spec):
         assert result.effects["failure"] in REASONS
 
 
-def test_resting_on_a_lumpy_solid_is_not_an_insert(spec):
-    """A sponge let go over the towel ends inside the towel's bounding box (its outline is
-    lumpy), touching only the towel: perception alone calls it an insert; a solid has no
-    opening to be inside."""
-    result = attempt("insert", spec("Sponge"), spec("Towel"), seed=0, noise=0.01)
+def test_resting_on_a_solid_is_not_an_insert(spec):
+    """A tennis ball let go over a block can end touching only the block in a way
+    perception, reading bounding boxes, calls an insert; a solid has no opening to be
+    inside."""
+    result = attempt("insert", spec("Tennis Ball"), spec("Green Block"), seed=1, noise=0.01)
     assert not result.success and result.effects["failure"] == "no_opening", result.reason
+
+
+def test_an_irregular_thing_rests_on_its_base_and_is_placed(spec):
+    """A rubber duck (an irregular convex outline with a base) is held across its middle
+    and stays where it is put instead of rolling away on its lowest lump."""
+    for result in _run("place", spec("Rubber Duck")):
+        assert result.success, result.reason
