@@ -32,7 +32,7 @@ from collections.abc import Sequence
 
 from sim import limits
 from sim.bodies import DEPTH
-from sim.grasps import FITS, MIN_PINCH, WALL_GRASP_DEPTH
+from sim.grasps import FITS, MIN_PINCH, rim_holds
 
 __all__ = ["size_of", "weight_of", "height_of", "SMALL", "LIGHT"]
 
@@ -44,7 +44,7 @@ def size_of(dimensions: Sequence[float], concavity: str = "none") -> str:
     x, y, z = (float(v) for v in dimensions)
     if max(x, y, z) <= SMALL:
         return "small"
-    if min(x, y) <= FITS or DEPTH.get(concavity, 0.0) >= WALL_GRASP_DEPTH:
+    if min(x, y) <= FITS or rim_holds(DEPTH.get(concavity, 0.0)):
         return "medium"
     return "large"
 

@@ -28,7 +28,8 @@ import pybullet as pb
 from sim import limits
 from sim.bodies import BodySpec
 
-__all__ = ["Grasp", "candidates", "FITS", "WALL_GRASP_DEPTH"]
+__all__ = ["Grasp", "candidates", "no_grasp", "rim_holds", "FITS", "MIN_PINCH",
+           "WALL_GRASP_DEPTH"]
 
 FITS = limits.GRIPPER_OPENING - 0.005
 #: An opening at least this share of the height deep has walls a rim grasp can pinch.
@@ -94,6 +95,18 @@ def _width_at(spec: BodySpec, height: float, across: float) -> float:
     return across
 
 
+def rim_holds(depth_share: float) -> bool:
+    """An opening this share of the height deep has walls a rim grasp can pinch."""
+    return depth_share > 0 and depth_share >= WALL_GRASP_DEPTH - 1e-9
+
+
+def no_grasp(spec: BodySpec) -> str:
+    """Why :func:`candidates` gives ``spec`` no grasp: ``too_thin`` (it fits across but
+    lies lower than ``MIN_PINCH``) or ``too_wide``."""
+    x, y, z = spec.dimensions
+    return "too_thin" if min(x, y) <= FITS and z < MIN_PINCH else "too_wide"
+
+
 def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
     """The grasps to try on ``spec`` standing with its bounding box centred at
     ``position`` (axis-aligned, as :mod:`sim.scene` places bodies)."""
@@ -127,7 +140,7 @@ def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
                 out += [side, top_grasp]
             else:
                 out += [top_grasp] + ([side] if side is not None else [])
-    elif spec.depth >= WALL_GRASP_DEPTH * z - 1e-9 and spec.depth > 0:
+    elif rim_holds(spec.depth / z):
         # The wall nearest the robot (which stands at the origin, facing +x).
         wall = cx - x / 2 + spec.wall / 2
         inside = top - spec.depth               # the opening's floor

@@ -41,7 +41,7 @@ from learning.perception import (
 )
 from sim import limits
 from sim.bodies import BodySpec
-from sim.grasps import FITS, MIN_PINCH, Grasp, candidates
+from sim.grasps import Grasp, candidates, no_grasp
 from sim.judge import PLACE_TOLERANCE, judge
 from sim.robot import DOWN
 from sim.scene import TABLE_TOP, Scene
@@ -127,9 +127,7 @@ def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
     position, _ = scene.pose(name)
     options = candidates(spec, position, TABLE_TOP)
     if not options:
-        x, y, z = spec.dimensions
-        thin = min(x, y) <= FITS and z < MIN_PINCH
-        return Hold(None, False, failure="too_thin" if thin else "too_wide")
+        return Hold(None, False, failure=no_grasp(spec))
     grasp, seed, lift = None, None, ABOVE
     for option in options:
         found = _reach(robot, option)
