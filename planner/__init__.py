@@ -1,0 +1,1 @@
+"""PDDL planning from learned affordances (unified-planning): pure, no HTTP, no ORM."""

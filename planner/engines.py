@@ -1,0 +1,132 @@
+"""Solving a problem: Fast Downward (``up-fast-downward``, the default) or pyperplan, and
+every plan checked by unified-planning's sequential plan validator before it is returned.
+
+pyperplan is pure Python and cannot be interrupted in-process (``up-pyperplan`` warns
+"Pyperplan does not support timeout"), so akg runs it as its own process on the exported
+PDDL and kills it at the time limit; its plan is read back with unified-planning's PDDL
+reader and validated like any other. A planner that answers nothing in time gives
+``timeout``; a goal no plan reaches gives ``unsolvable`` — neither is an error.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from unified_planning.engines import PlanGenerationResultStatus as Status
+from unified_planning.engines import ValidationResultStatus
+from unified_planning.io import PDDLReader, PDDLWriter
+from unified_planning.model import Problem
+from unified_planning.plans import SequentialPlan
+from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_environment
+
+from learning.errors import InvalidParameter
+
+__all__ = ["ENGINES", "DEFAULT_ENGINE", "Solution", "solve", "pddl_texts", "parse_pddl",
+           "MAX_TIMEOUT"]
+
+ENGINES = ("fast-downward", "pyperplan")
+DEFAULT_ENGINE = "fast-downward"
+MAX_TIMEOUT = 300.0
+get_environment().credits_stream = None   # no banner on stdout for every planner call
+
+_SOLVED = {Status.SOLVED_SATISFICING, Status.SOLVED_OPTIMALLY}
+_UNSOLVABLE = {Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY}
+
+
+@dataclass
+class Solution:
+    status: str                          # solved | unsolvable | timeout
+    engine: str
+    seconds: float
+    actions: list[tuple[str, tuple[str, ...]]] = field(default_factory=list)
+    validated: bool = False
+    detail: str = ""
+
+
+def pddl_texts(problem: Problem) -> tuple[str, str]:
+    """(domain, problem) PDDL text an outside planner accepts."""
+    writer = PDDLWriter(problem)
+    return writer.get_domain(), writer.get_problem()
+
+
+def parse_pddl(domain: str, problem: str) -> Problem:
+    """A problem read back from PDDL text with unified-planning's reader."""
+    return PDDLReader().parse_problem_string(domain, problem)
+
+
+def _check(engine: str, timeout: float) -> None:
+    if engine not in ENGINES:
+        raise InvalidParameter(f"planner must be one of {', '.join(ENGINES)}, not {engine!r}",
+                               field="planner")
+    if not (0 < timeout <= MAX_TIMEOUT):
+        raise InvalidParameter(f"timeout must be in (0, {MAX_TIMEOUT:g}] s", field="timeout")
+
+
+def _validate(problem: Problem, plan: SequentialPlan) -> tuple[bool, str]:
+    with PlanValidator(name="sequential_plan_validator") as validator:
+        result = validator.validate(problem, plan)
+    ok = result.status == ValidationResultStatus.VALID
+    return ok, "" if ok else f"the plan validator refused the plan: {result.reason}"
+
+
+def _actions(plan: SequentialPlan) -> list[tuple[str, tuple[str, ...]]]:
+    return [(a.action.name, tuple(str(p) for p in a.actual_parameters)) for a in plan.actions]
+
+
+def _fast_downward(problem: Problem, timeout: float) -> tuple[str, SequentialPlan | None, str]:
+    with OneshotPlanner(name="fast-downward") as planner:
+        result = planner.solve(problem, timeout=timeout)
+    if result.status in _SOLVED:
+        return "solved", result.plan, ""
+    if result.status in _UNSOLVABLE:
+        return "unsolvable", None, "Fast Downward proved that no plan reaches the goal"
+    if result.status == Status.TIMEOUT:
+        return "timeout", None, f"Fast Downward found no plan within {timeout:g} s"
+    return "unsolvable", None, f"Fast Downward ended with {result.status.name}"
+
+
+def _pyperplan(problem: Problem, timeout: float) -> tuple[str, SequentialPlan | None, str]:
+    writer = PDDLWriter(problem)
+    with tempfile.TemporaryDirectory(prefix="akg-pyperplan-") as tmp:
+        domain, task = Path(tmp, "domain.pddl"), Path(tmp, "problem.pddl")
+        domain.write_text(writer.get_domain())
+        task.write_text(writer.get_problem())
+        command = [sys.executable, "-m", "pyperplan", "-l", "warning", "-s", "gbf", "-H", "hff",
+                   str(domain), str(task)]
+        try:
+            run = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
+                                 env={**os.environ, "PYTHONHASHSEED": "0"})
+        except subprocess.TimeoutExpired:
+            return "timeout", None, f"pyperplan found no plan within {timeout:g} s"
+        solution = Path(f"{task}.soln")
+        if not solution.exists():
+            if run.returncode != 0:
+                return "unsolvable", None, f"pyperplan failed: {run.stderr.strip()[-300:]}"
+            return "unsolvable", None, "pyperplan's complete search found no plan"
+        text = solution.read_text()
+    plan = PDDLReader().parse_plan_string(problem, text, writer.get_item_named)
+    return "solved", plan, ""
+
+
+def solve(problem: Problem, *, engine: str = DEFAULT_ENGINE, timeout: float = 30.0) -> Solution:
+    """Solve ``problem`` with ``engine`` within ``timeout`` seconds; a plan is returned only
+    if the validator accepts it."""
+    _check(engine, timeout)
+    started = time.perf_counter()
+    status, plan, detail = (_fast_downward if engine == "fast-downward" else _pyperplan)(
+        problem, timeout)
+    solution = Solution(status, engine, 0.0, detail=detail)
+    if plan is not None:
+        ok, why = _validate(problem, plan)
+        if not ok:   # never hand out a plan the validator refuses
+            solution.status, solution.detail = "unsolvable", why
+        else:
+            solution.actions, solution.validated = _actions(plan), True
+    solution.seconds = time.perf_counter() - started
+    return solution

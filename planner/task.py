@@ -1,0 +1,178 @@
+"""A tray task as the planner sees it: the objects, the learned predictions at a required
+certainty, the tray's free slots and where things are now.
+
+Which objects the plan takes on is decided here, before any search: an object is
+*handled* when the robot is trusted to carry it and it has a way to rest on the tray:
+placed on it directly, or stacked on / inserted into another handled object. The rest are
+left out with the reason (the causal explanation of the prediction that fails), instead
+of making the goal unsolvable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from learning.errors import InvalidParameter
+from learning.generation import check_threshold
+from learning.voting import DEFAULT_THRESHOLD
+
+__all__ = ["Item", "Layout", "Prediction", "TrayTask", "LeftOut", "Selection", "select",
+           "TRAY_SIZE", "PAIR_AFFORDANCES", "SINGLE_AFFORDANCES"]
+
+#: The default tray (m): breakfast's tray, 45 × 32 cm.
+TRAY_SIZE = (0.45, 0.32)
+SINGLE_AFFORDANCES = ("carry", "place")
+PAIR_AFFORDANCES = ("stack", "insert")
+
+
+@dataclass(frozen=True)
+class Item:
+    """An object of the task: its name and horizontal footprint (m, x and y extents)."""
+
+    name: str
+    footprint: tuple[float, float]
+    height: float = 0.0
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A learned affordance prediction (the vote ``POST /predictions`` gives) and why."""
+
+    affordance: str
+    tool: str
+    affected: str | None
+    certainty: float
+    explanation: str = ""
+    forced: bool = False    # set by a trust override, not by the vote
+
+    def as_dict(self) -> dict:
+        return {"affordance": self.affordance, "tool": self.tool, "affected": self.affected,
+                "certainty": round(self.certainty, 6), "explanation": self.explanation,
+                "forced": self.forced}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the objects are when planning starts (all on the table by default): directly
+    on the tray, stacked on another object, inside another, or out of reach."""
+
+    on_tray: tuple[str, ...] = ()
+    stacked: Mapping[str, str] = field(default_factory=dict)
+    inside: Mapping[str, str] = field(default_factory=dict)
+    away: tuple[str, ...] = ()
+
+    def placed(self) -> set[str]:
+        """Objects already resting on the tray (directly, stacked or inside)."""
+        done = set(self.on_tray)
+        changed = True
+        while changed:
+            changed = False
+            for upper, lower in (*self.stacked.items(), *self.inside.items()):
+                if lower in done and upper not in done:
+                    done.add(upper)
+                    changed = True
+        return done
+
+
+@dataclass(frozen=True)
+class TrayTask:
+    """Put every object the robot can handle on the tray."""
+
+    items: tuple[Item, ...]
+    predictions: Mapping[tuple[str, str, str | None], Prediction]
+    trust: float = DEFAULT_THRESHOLD
+    tray: tuple[float, float] = TRAY_SIZE
+    slots: int | None = None
+    layout: Layout = field(default_factory=Layout)
+    #: (affordance, tool, affected) the online affordance table filters out.
+    blocked: frozenset[tuple[str, str, str | None]] = frozenset()
+
+    def __post_init__(self) -> None:
+        check_threshold(self.trust, field="trust")
+        names = [i.name for i in self.items]
+        if len(set(names)) != len(names):
+            raise InvalidParameter("object names must be unique", field="items")
+        if self.slots is not None and self.slots < 0:
+            raise InvalidParameter("slots must be ≥ 0", field="slots")
+        if min(self.tray) <= 0:
+            raise InvalidParameter("the tray needs a positive size", field="tray")
+
+    def prediction(self, affordance: str, tool: str, affected: str | None = None
+                   ) -> Prediction | None:
+        return self.predictions.get((affordance, tool, affected))
+
+    def holds(self, affordance: str, tool: str, affected: str | None = None) -> bool:
+        """The learned predicate at the required certainty, unless the table filters it."""
+        if (affordance, tool, affected) in self.blocked:
+            return False
+        p = self.prediction(affordance, tool, affected)
+        return p is not None and p.certainty >= self.trust
+
+
+@dataclass(frozen=True)
+class LeftOut:
+    name: str
+    reason: str
+    predictions: tuple[Prediction, ...] = ()
+
+    def as_dict(self) -> dict:
+        return {"object": self.name, "reason": self.reason,
+                "predictions": [p.as_dict() for p in self.predictions]}
+
+
+@dataclass(frozen=True)
+class Selection:
+    handled: tuple[str, ...]      # objects the goal puts on the tray (not there yet)
+    already: tuple[str, ...]      # objects already resting on the tray
+    left_out: tuple[LeftOut, ...]
+
+
+def _rests_on(task: TrayTask, name: str, bases: set[str]) -> bool:
+    if task.holds("place", name):
+        return True
+    return any(task.holds(a, name, b) for a in PAIR_AFFORDANCES for b in bases if b != name)
+
+
+def select(task: TrayTask) -> Selection:
+    """Which objects the plan puts on the tray, which are there already, and why the others
+    are left out (a fixed point: a base must itself be handled or already on the tray)."""
+    layout = task.layout
+    already = layout.placed()
+    names = [i.name for i in task.items]
+    left: dict[str, LeftOut] = {}
+    for name in names:
+        if name in already:
+            continue
+        if name in layout.away:
+            left[name] = LeftOut(name, "out of the robot's reach (it fell off the table)")
+        elif (name in layout.stacked.values() or name in layout.inside.values()):
+            left[name] = LeftOut(name, "something rests on it away from the tray")
+        elif not task.holds("carry", name):
+            p = task.prediction("carry", name)
+            why = _why("carry", name, p, task)
+            left[name] = LeftOut(name, why, (p,) if p else ())
+    candidates = {n for n in names if n not in left and n not in already}
+    changed = True
+    while changed:
+        changed = False
+        for name in sorted(candidates):
+            if not _rests_on(task, name, (candidates | already) - {name}):
+                candidates.discard(name)
+                p = task.prediction("place", name)
+                reason = (_why("place", name, p, task) + "; and no predicted stack or insert "
+                          "onto an object the plan can put on the tray")
+                left[name] = LeftOut(name, reason, (p,) if p else ())
+                changed = True
+    handled = tuple(n for n in names if n in candidates)
+    return Selection(handled, tuple(n for n in names if n in already),
+                     tuple(left[n] for n in names if n in left))
+
+
+def _why(affordance: str, name: str, p: Prediction | None, task: TrayTask) -> str:
+    if (affordance, name, None) in task.blocked:
+        return f"cannot {affordance}: the robot tried and the effect was undesired"
+    if p is None:
+        return f"no prediction of {affordance}"
+    text = f"cannot {affordance}: certainty {p.certainty:.2f} is below the trust {task.trust:.2f}"
+    return f"{text} ({p.explanation})" if p.explanation else text
