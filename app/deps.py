@@ -16,6 +16,7 @@ from graph.models import (
     Environment,
     Experiment,
     Object,
+    Plan,
     PropertyCategory,
     Run,
 )
@@ -39,6 +40,7 @@ __all__ = [
     "CurrentAction",
     "CurrentExperiment",
     "CurrentRun",
+    "CurrentPlan",
 ]
 
 
@@ -119,6 +121,10 @@ def valid_run_id(run_id: PathId, session: SessionDep) -> Run:
     return get_node(session, Run, run_id, field="run_id")
 
 
+def valid_plan_id(plan_id: PathId, session: SessionDep) -> Plan:
+    return get_node(session, Plan, plan_id, field="plan_id")
+
+
 CurrentCategory = Annotated[PropertyCategory, Depends(valid_category_id)]
 CurrentEnvironment = Annotated[Environment, Depends(valid_environment_id)]
 CurrentObject = Annotated[Object, Depends(valid_object_id)]
@@ -127,3 +133,4 @@ CurrentActor = Annotated[Actor, Depends(valid_actor_id)]
 CurrentAction = Annotated[Action, Depends(valid_action_id)]
 CurrentExperiment = Annotated[Experiment, Depends(valid_experiment_id)]
 CurrentRun = Annotated[Run, Depends(valid_run_id)]
+CurrentPlan = Annotated[Plan, Depends(valid_plan_id)]

@@ -517,3 +517,43 @@ class Event(Base):
     kind: Mapped[str] = mapped_column(String(64), index=True)
     payload: Mapped[dict[str, Any]] = mapped_column()
     at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class Plan(Base):
+    """A task plan (the tray task) made from the learned predictions, with its PDDL, and
+    its execution on the simulated PR2: status, progress and the trace of steps, outcomes
+    and replans. A replan is a plan of its own whose ``parent`` is the plan it replaces."""
+
+    __tablename__ = "plan"
+    __table_args__ = (
+        CheckConstraint("status IN ('solved', 'unsolvable', 'timeout')", name="status"),
+        CheckConstraint(
+            "execution_status IS NULL OR execution_status IN ('queued', 'running', 'done', "
+            "'failed', 'cancelled', 'interrupted')", name="execution_status"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    environment_id: Mapped[int] = mapped_column(ForeignKey("environment.id", ondelete="RESTRICT"),
+                                                index=True)
+    parent_id: Mapped[int | None] = mapped_column(ForeignKey("plan.id", ondelete="SET NULL"))
+    goal: Mapped[str] = mapped_column(String(32))
+    engine: Mapped[str] = mapped_column(String(32))
+    trust: Mapped[float]
+    status: Mapped[str] = mapped_column(String(16))
+    #: What was asked (slots, tray, overrides, timeout, layout for a replan).
+    request: Mapped[dict[str, Any]] = mapped_column(JSONDocument)
+    #: The answer: steps with the predictions they rely on, objects left out and why, slots.
+    result: Mapped[dict[str, Any]] = mapped_column(JSONDocument)
+    domain_pddl: Mapped[str] = mapped_column(Text)
+    problem_pddl: Mapped[str] = mapped_column(Text)
+    execution_status: Mapped[str | None] = mapped_column(String(16))
+    #: Executed steps, outcomes, replans and the online affordance table.
+    trace: Mapped[dict[str, Any] | None] = mapped_column(JSONDocument)
+    cancel_requested: Mapped[bool] = mapped_column(default=False)
+    worker_pid: Mapped[int | None]
+    worker_host: Mapped[str | None] = mapped_column(String(255))
+    heartbeat_at: Mapped[datetime | None]
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+    environment: Mapped[Environment] = relationship(lazy="joined")

@@ -127,10 +127,12 @@ class Built:
     slot_names: list[str]
 
 
-def build(task: TrayTask, slots: list[tuple[float, float]], *, name: str = "tray-task") -> Built:
-    """The tray problem for ``task`` with ``slots`` free cells (their centres, for the
-    executor). Objects the selection leaves out are not in the problem."""
-    selection = select(task)
+def build(task: TrayTask, slots: list[tuple[float, float]], selection: Selection | None = None,
+          *, name: str = "tray-task") -> Built:
+    """The tray problem for ``task`` with ``slots`` cells (their centres, for the executor;
+    the first ones hold what is already on the tray) and the objects of ``selection``
+    (:func:`planner.task.select` of the task by default); the others are not in it."""
+    selection = selection or select(task)
     f = _fluents()
     problem = Problem(name)
     for fluent in f.values():
@@ -156,7 +158,7 @@ def build(task: TrayTask, slots: list[tuple[float, float]], *, name: str = "tray
         if i >= used:
             problem.set_initial_value(f["slot-free"](slot), True)
     problem.set_initial_value(f["hand-empty"](), True)
-    covered = set(layout.stacked.values()) | set(layout.inside.values())
+    covered = set(layout.stacked.values()) | set(layout.inside.values()) | set(layout.inside)
     for item_name, obj in by_name.items():
         if item_name not in covered:
             problem.set_initial_value(f["clear"](obj), True)

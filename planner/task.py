@@ -18,6 +18,7 @@ from learning.generation import check_threshold
 from learning.voting import DEFAULT_THRESHOLD
 
 __all__ = ["Item", "Layout", "Prediction", "TrayTask", "LeftOut", "Selection", "select",
+           "clear_on_tray",
            "TRAY_SIZE", "PAIR_AFFORDANCES", "SINGLE_AFFORDANCES"]
 
 #: The default tray (m): breakfast's tray, 45 × 32 cm.
@@ -87,6 +88,9 @@ class TrayTask:
     layout: Layout = field(default_factory=Layout)
     #: (affordance, tool, affected) the online affordance table filters out.
     blocked: frozenset[tuple[str, str, str | None]] = frozenset()
+    #: True: the goal is the largest set of handled objects the tray can take (the rest are
+    #: left out: no room). False: every handled object, or the plan is unsolvable.
+    partial: bool = True
 
     def __post_init__(self) -> None:
         check_threshold(self.trust, field="trust")
@@ -134,9 +138,12 @@ def _rests_on(task: TrayTask, name: str, bases: set[str]) -> bool:
     return any(task.holds(a, name, b) for a in PAIR_AFFORDANCES for b in bases if b != name)
 
 
-def select(task: TrayTask) -> Selection:
+def select(task: TrayTask, free_slots: int | None = None) -> Selection:
     """Which objects the plan puts on the tray, which are there already, and why the others
-    are left out (a fixed point: a base must itself be handled or already on the tray)."""
+    are left out (a fixed point: a base must itself be handled or already on the tray).
+
+    With ``free_slots`` and a partial task, only the largest set that fits on the tray
+    (:func:`planner.capacity.fitting`) is kept; the others are left out for want of room."""
     layout = task.layout
     already = layout.placed()
     names = [i.name for i in task.items]
@@ -152,21 +159,50 @@ def select(task: TrayTask) -> Selection:
             p = task.prediction("carry", name)
             why = _why("carry", name, p, task)
             left[name] = LeftOut(name, why, (p,) if p else ())
-    candidates = {n for n in names if n not in left and n not in already}
-    changed = True
-    while changed:
-        changed = False
-        for name in sorted(candidates):
-            if not _rests_on(task, name, (candidates | already) - {name}):
-                candidates.discard(name)
-                p = task.prediction("place", name)
-                reason = (_why("place", name, p, task) + "; and no predicted stack or insert "
-                          "onto an object the plan can put on the tray")
-                left[name] = LeftOut(name, reason, (p,) if p else ())
-                changed = True
+    carriable = [n for n in names if n not in left and n not in already]
+    # Grown from the tray up: what can be placed, then what can go on or into something
+    # already reached (a base must itself reach the tray).
+    candidates = {n for n in carriable if task.holds("place", n)}
+    grown = True
+    while grown:
+        grown = False
+        for name in carriable:
+            if name not in candidates and _rests_on(task, name, candidates | already):
+                candidates.add(name)
+                grown = True
+    for name in carriable:
+        if name not in candidates:
+            p = task.prediction("place", name)
+            reason = (_why("place", name, p, task) + "; and nothing it could be stacked on or "
+                      "inserted into can be put on the tray")
+            left[name] = LeftOut(name, reason, (p,) if p else ())
+    if free_slots is not None and task.partial:
+        from planner.capacity import fitting
+
+        bases = clear_on_tray(task)
+        fits = fitting(task, sorted(candidates), bases, free_slots)
+        for name in sorted(candidates - fits):
+            left[name] = LeftOut(name, _no_room(task, name, candidates | already, free_slots))
+        candidates = fits
     handled = tuple(n for n in names if n in candidates)
     return Selection(handled, tuple(n for n in names if n in already),
                      tuple(left[n] for n in names if n in left))
+
+
+def clear_on_tray(task: TrayTask) -> list[str]:
+    """Objects already on the tray that can take one more on or in them."""
+    layout = task.layout
+    covered = set(layout.stacked.values()) | set(layout.inside.values()) | set(layout.inside)
+    return [n for n in sorted(layout.placed()) if n not in covered]
+
+
+def _no_room(task: TrayTask, name: str, others: set[str], free_slots: int) -> str:
+    options = sorted(f"{a} {'on' if a == 'stack' else 'into'} {b}"
+                     for a in PAIR_AFFORDANCES for b in others - {name} if task.holds(a, name, b))
+    ways = (["place in a free slot"] if task.holds("place", name) else []) + options
+    return (f"no room on the tray: the {free_slots} free slot{'s' if free_slots != 1 else ''} "
+            f"and the objects it could go on or into are taken by others the plan puts there "
+            f"(it could {', '.join(ways)})")
 
 
 def _why(affordance: str, name: str, p: Prediction | None, task: TrayTask) -> str:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from planner.domain import Built, build
 from planner.engines import DEFAULT_ENGINE, Solution, pddl_texts, solve
 from planner.slots import slot_centres
-from planner.task import LeftOut, Prediction, TrayTask
+from planner.task import LeftOut, Prediction, TrayTask, select
 
 __all__ = ["Step", "TrayPlan", "plan_tray", "steps_of"]
 
@@ -91,13 +91,14 @@ def _unsolvable_reasons(task: TrayTask, built: Built) -> list[str]:
 
 def plan_tray(task: TrayTask, *, engine: str = DEFAULT_ENGINE, timeout: float = 30.0) -> TrayPlan:
     """Plan the tray task; the answer always carries the PDDL and the objects left out."""
-    from planner.task import select  # the selection decides which footprints need a slot
-
-    selection = select(task)
-    placeable = [i for i in task.items
-                 if i.name in selection.handled and task.holds("place", i.name)]
+    # The objects that may need a slot decide the slots' size; the slots decide which of
+    # them fit.
+    first = select(task)
+    placeable = [i for i in task.items if i.name in first.handled and task.holds("place", i.name)]
     slots = slot_centres(task.tray, placeable, task.slots)
-    built = build(task, slots)
+    free = max(0, len(slots) - len(task.layout.on_tray))
+    selection = select(task, free) if task.partial else first
+    built = build(task, slots, selection)
     domain, problem = pddl_texts(built.problem)
     plan = TrayPlan("solved", engine, 0.0, [], selection.handled, selection.already,
                     selection.left_out, slots, domain_pddl=domain, problem_pddl=problem)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from graph.models import Action, Environment, Experiment, Object, Run
+from graph.models import Action, Environment, Experiment, Object, Plan, Run
 from graph.names import name_key
 from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
 
@@ -59,6 +59,8 @@ def delete_environment(session: Session, environment: Environment) -> None:
                 Experiment.environment_id == environment.id),
             "runs": select(func.count()).select_from(Run).where(
                 Run.environment_id == environment.id),
+            "plans": select(func.count()).select_from(Plan).where(
+                Plan.environment_id == environment.id),
         },
     )
     session.delete(environment)

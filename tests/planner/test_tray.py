@@ -75,16 +75,54 @@ def test_two_slots_force_the_stack_and_the_insert(engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_one_slot_is_unsolvable_and_says_why(engine):
-    plan = plan_tray(task(slots=1), engine=engine)
+def test_one_slot_for_everything_is_unsolvable_and_says_why(engine):
+    plan = plan_tray(task(slots=1, partial=False), engine=engine)
     assert plan.status == "unsolvable" and not plan.steps
     assert any("can rest only directly on the tray" in r and "1 free slot" in r
                for r in plan.reasons)
 
 
+@pytest.mark.parametrize("engine", ENGINES)
+def test_one_slot_takes_the_largest_set_that_fits_and_leaves_the_rest_for_want_of_room(engine):
+    plan = plan_tray(task(slots=1), engine=engine)
+    assert plan.status == "solved" and plan.validated
+    # Two towers of two would need two slots: the cup with the bottle inside (0.8 + 0.7)
+    # outweighs the honey with the apple on it (0.8 + 0.5).
+    assert sorted(plan.handled) == sorted([CUP, BOTTLE])
+    assert ("insert", BOTTLE, CUP) in actions(plan)
+    left = {o.name: o.reason for o in plan.left_out}
+    assert set(left) == {BREAD, HONEY, APPLE}
+    assert left[APPLE].startswith("no room on the tray: the 1 free slot")
+    assert "stack on Honey" in left[APPLE] and "place in a free slot" in left[APPLE]
+
+
+def _chain(**certainties) -> TrayTask:
+    """Three blocks; only the bottom one can be placed; stacks given by ``a_on_b=...``."""
+    items = tuple(Item(n, (0.05, 0.05)) for n in "abc")
+    preds = {(a, n, None): Prediction(a, n, None, 0.9 if a == "carry" or n == "a" else 0.0)
+             for n in "abc" for a in ("carry", "place")}
+    for key, c in certainties.items():
+        tool, _, base = key.split("_")
+        preds[("stack", tool, base)] = Prediction("stack", tool, base, c)
+    return TrayTask(items, preds, slots=1)
+
+
+def test_a_tower_on_one_slot_and_no_tower_without_a_slot():
+    plan = plan_tray(_chain(b_on_a=0.9, c_on_b=0.9))
+    assert plan.status == "solved" and sorted(plan.handled) == ["a", "b", "c"]
+    assert [s for s in actions(plan) if s[0] == "stack"] == [("stack", "b", "a"),
+                                                             ("stack", "c", "b")]
+    # b and c could rest on each other, but nothing holds them up: a cycle is no tower.
+    plan = plan_tray(_chain(b_on_c=0.9, c_on_b=0.9))
+    assert plan.handled == ("a",) and {o.name for o in plan.left_out} == {"b", "c"}
+    # Two objects want the one top: the more certain stack wins.
+    plan = plan_tray(_chain(b_on_a=0.5, c_on_a=0.8))
+    assert sorted(plan.handled) == ["a", "c"]
+
+
 def test_trust_decides_the_predicates():
     # The stack vote is 0.5: trusted at 0.33, not at 0.6, so two slots no longer suffice.
-    assert plan_tray(task(slots=2, trust=0.6)).status == "unsolvable"
+    assert plan_tray(task(slots=2, trust=0.6, partial=False)).status == "unsolvable"
     plan = plan_tray(task(slots=3, trust=0.6))
     assert plan.status == "solved" and ("stack", APPLE, HONEY) not in actions(plan)
 
@@ -97,14 +135,14 @@ def test_an_object_that_can_only_be_stacked_needs_its_base_handled():
     selection = select(TrayTask(items, preds))
     left = {o.name: o.reason for o in selection.left_out}
     assert set(left) == {BREAD, HONEY, APPLE}
-    assert "no predicted stack or insert" in left[APPLE]
+    assert "nothing it could be stacked on or inserted into" in left[APPLE]
 
 
 def test_blocked_actions_are_not_planned():
     blocked = frozenset({("stack", APPLE, HONEY)})
     plan = plan_tray(task(slots=3, blocked=blocked))
     assert plan.status == "solved" and ("stack", APPLE, HONEY) not in actions(plan)
-    assert plan_tray(task(slots=2, blocked=blocked)).status == "unsolvable"
+    assert plan_tray(task(slots=2, blocked=blocked, partial=False)).status == "unsolvable"
 
 
 def test_replanning_starts_from_the_observed_layout():

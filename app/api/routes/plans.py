@@ -1,0 +1,39 @@
+"""Routes of task plans: make one, read it, its PDDL, execute it on the simulated PR2."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from fastapi import APIRouter, Query, Request, Response, status
+
+from app.deps import CurrentPlan, SessionDep
+from app.schemas.plans import ExecuteIn, PddlRead, PlanIn, PlanRead
+from app.services import plans as service
+
+router = APIRouter(prefix="/plans", tags=["planning"])
+
+
+@router.post("", status_code=status.HTTP_201_CREATED,
+             summary="Plan a goal (the tray task) from the learned predictions",
+             description="An impossible goal is a plan with status `unsolvable` and the "
+                         "reasons; a planner out of time gives `timeout`. Objects the robot "
+                         "cannot handle are listed in `left_out` with the causal explanation.")
+def create(data: PlanIn, session: SessionDep) -> PlanRead:
+    return service.plan_read(service.create_plan(session=session, data=data))
+
+
+@router.get("/{plan_id}", summary="A plan, its steps and its execution trace")
+def read(plan: CurrentPlan) -> PlanRead:
+    return service.plan_read(plan)
+
+
+@router.get("/{plan_id}/pddl", summary="The plan's PDDL domain and problem",
+            response_model=PddlRead,
+            responses={200: {"content": {"text/plain": {}}}})
+def pddl(plan: CurrentPlan,
+         part: Literal["domain", "problem"] | None = Query(
+             None, description="Only this part, as text/plain.")) -> Response | PddlRead:
+    if part is not None:
+        text = plan.domain_pddl if part == "domain" else plan.problem_pddl
+        return Response(text, media_type="text/plain; charset=utf-8")
+    return PddlRead(domain=plan.domain_pddl, problem=plan.problem_pddl)

@@ -1,0 +1,78 @@
+"""Schemas of task plans (the tray task) and their execution."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import Field
+
+from app.schemas.common import Name, ReadSchema, Schema
+from learning.voting import DEFAULT_THRESHOLD
+from planner.engines import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
+
+__all__ = ["Override", "PlanIn", "PlanRead", "PddlRead", "ExecuteIn", "MAX_OVERRIDES"]
+
+MAX_OVERRIDES = 200
+
+
+class Override(Schema):
+    """A certainty the plan uses instead of the vote (to force or forbid a predicate)."""
+
+    affordance: Literal["carry", "place", "stack", "insert"]
+    tool: Name
+    affected: Name | None = Field(None, description="stack and insert: the affected object.")
+    certainty: float = Field(ge=0, le=1, allow_inf_nan=False)
+
+
+class PlanIn(Schema):
+    environment: Name
+    goal: Literal["tray"] = Field("tray", description="tray: every object the robot can "
+                                                       "handle ends on the tray.")
+    planner: Literal[ENGINES] = DEFAULT_ENGINE  # type: ignore[valid-type]
+    trust: float = Field(DEFAULT_THRESHOLD, gt=0, le=1, allow_inf_nan=False,
+                         description="Certainty a prediction needs to become a predicate.")
+    slots: int | None = Field(None, ge=0, le=100, description="Free slots of the tray; "
+                              "derived from the tray's and the objects' footprints if absent.")
+    tray: Name | None = Field(None, description="The environment's object used as the tray "
+                              "(default: one named Tray, else a 45 × 32 cm tray beside the "
+                              "table's objects).")
+    partial: bool = Field(True, description="true: the largest set of the objects the robot "
+                          "can handle that fits on the tray (the others are left out for "
+                          "want of room); false: all of them, or status unsolvable.")
+    timeout_seconds: float = Field(30.0, gt=0, le=MAX_TIMEOUT, allow_inf_nan=False)
+    overrides: list[Override] = Field(default_factory=list, max_length=MAX_OVERRIDES)
+
+
+class PlanRead(ReadSchema):
+    id: int
+    environment: str
+    goal: str
+    planner: str
+    trust: float
+    status: str = Field(description="solved, unsolvable or timeout.")
+    validated: bool
+    seconds: float
+    steps: list[dict[str, Any]]
+    handled: list[str]
+    already_on_tray: list[str]
+    left_out: list[dict[str, Any]]
+    slots: list[list[float]]
+    reasons: list[str]
+    tray: dict[str, Any]
+    parent_id: int | None
+    execution_status: str | None
+    trace: dict[str, Any] | None
+    pddl: str = Field(description="Where the domain and problem text are.")
+    created_at: datetime
+
+
+class PddlRead(ReadSchema):
+    domain: str
+    problem: str
+
+
+class ExecuteIn(Schema):
+    max_replans: int = Field(3, ge=0, le=20)
+    seed: int = Field(0, ge=0, le=2**31 - 1)
+    actor: Name = "pr2"
