@@ -212,3 +212,42 @@ def register(cli: typer.Typer) -> None:
             _table("pools", (d["result"] or {}).get("pools", []), ["pool", "size", "entropy_bits"])))
         if state["status"] != "done":
             raise typer.Exit(1)
+
+    @cli.command()
+    def plan(
+        environment: Annotated[str, typer.Option()],
+        goal: Annotated[str, typer.Option(help="tray: put what the robot can handle on the tray.")] = "tray",
+        planner: Annotated[str, typer.Option(help="fast-downward or pyperplan.")] = "fast-downward",
+        trust: Annotated[float, typer.Option(help="Certainty a prediction needs.")] = DEFAULT_THRESHOLD,
+        slots: Annotated[Optional[int], typer.Option(help="Free slots of the tray (derived if absent).")] = None,
+        strict: Annotated[bool, typer.Option("--strict", help="Every handled object or unsolvable.")] = False,
+        timeout: float = 30.0, url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Plan a goal from the learned predictions; print the plan, what it leaves out and
+        why, and where the PDDL is."""
+        data = _call(url, "POST", "/plans", json={
+            "environment": environment, "goal": goal, "planner": planner, "trust": trust,
+            "slots": slots, "partial": not strict, "timeout_seconds": timeout})
+
+        def show(d):
+            console.print(f"plan {d['id']}: [bold]{d['status']}[/bold] with {d['planner']} in "
+                          f"{d['seconds']:.2f} s ({len(d['steps'])} steps, {len(d['slots'])} slots"
+                          f"{', validated' if d['validated'] else ''})")
+            rows = []
+            for s in d["steps"]:
+                relied = s["relies_on"][0] if s["relies_on"] else {}
+                target = s["affected"] or (f"slot {s['slot'] + 1}" if s["slot"] is not None else "")
+                rows.append({"#": s["index"] + 1, "action": s["action"], "object": s["tool"],
+                             "onto / into": target, "relies on": relied.get("affordance"),
+                             "certainty": relied.get("certainty")})
+            if rows:
+                _table("steps", rows, ["#", "action", "object", "onto / into", "relies on",
+                                       "certainty"])
+            if d["left_out"]:
+                _table("left out", d["left_out"], ["object", "reason"])
+            for reason in d["reasons"]:
+                console.print(f"- {reason}")
+            console.print(f"PDDL: {url.rstrip('/')}{d['pddl']} (?part=domain or ?part=problem)")
+        _emit(as_json, data, show)
+        if data["status"] != "solved":
+            raise typer.Exit(1)

@@ -82,3 +82,9 @@ def test_http_commands_drive_the_loop(tmp_path):
         final = _json.loads(cli("run", "--environment", "toy", "--max-experiments", "60",
                                 "--json"))
         assert final["status"] == "done" and final["experiments_done"] > 0
+        printed = cli("plan", "--environment", "breakfast", "--trust", "0.2")
+        assert "steps" in printed and "left out" in printed and "/pddl" in printed
+        assert "Honey Wheat" in printed and "cannot carry" in printed
+        strict = akg("plan", "--environment", "breakfast", "--planner", "pyperplan", "--slots",
+                     "0", "--strict", "--url", base, url=url)
+        assert strict.returncode == 1 and "unsolvable" in strict.stdout
