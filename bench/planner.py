@@ -1,0 +1,91 @@
+"""Planning time and plan length of tray tasks, Fast Downward and pyperplan side by side.
+
+Each task is a seeded synthetic table of N objects (footprints 4-12 cm; 85 % carriable,
+40 % placeable, a stack predicted for 30 % of the ordered pairs and an insert for 10 %,
+at certainties above the default trust), a tray with N // 4 free slots so that stacking
+and inserting are needed, solved end to end as ``POST /plans`` does: selection of what
+fits (the integer programme), PDDL, search, validation. Figures are per seed, then the
+median over seeds.
+
+Run: ``.venv/bin/python bench/planner.py [--sizes 5 10 20 40] [--seeds 3] [--timeout 60]
+[--quick]`` (``--quick``: sizes 5 and 10, one seed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+def world(n: int, seed: int):
+    import numpy as np
+
+    from planner.task import Item, Prediction, TrayTask
+
+    rng = np.random.default_rng(seed)
+    names = [f"object {i}" for i in range(n)]
+    items = tuple(Item(name, tuple(rng.uniform(0.04, 0.12, 2))) for name in names)
+    predictions = {}
+    for name in names:
+        for affordance, share in (("carry", 0.85), ("place", 0.4)):
+            c = float(rng.uniform(0.5, 1.0) if rng.random() < share else rng.uniform(0, 0.2))
+            predictions[(affordance, name, None)] = Prediction(affordance, name, None, c)
+    for tool in names:
+        for affected in names:
+            if tool == affected:
+                continue
+            for affordance, share in (("stack", 0.3), ("insert", 0.1)):
+                if rng.random() < share:
+                    predictions[(affordance, tool, affected)] = Prediction(
+                        affordance, tool, affected, float(rng.uniform(0.4, 1.0)))
+    return TrayTask(items, predictions, slots=max(1, n // 4))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 40])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--timeout", type=float, default=60.0)
+    parser.add_argument("--quick", action="store_true", help="sizes 5 and 10, one seed")
+    args = parser.parse_args(argv)
+    sizes, seeds = ([5, 10], 1) if args.quick else (args.sizes, args.seeds)
+
+    from planner.engines import ENGINES
+    from planner.tray import plan_tray
+
+    print(f"Tray tasks, {seeds} seed(s) each, timeout {args.timeout:g} s "
+          "(time: selection + PDDL + search + validation)\n")
+    print(f"{'objects':>7}  {'handled':>7}  " + "  ".join(
+        f"{e + ' s':>16}  {'steps':>5}" for e in ENGINES) + "  pyperplan / FD")
+    for n in sizes:
+        times = {e: [] for e in ENGINES}
+        lengths = {e: [] for e in ENGINES}
+        handled = []
+        for seed in range(seeds):
+            task = world(n, seed)
+            for engine in ENGINES:
+                started = time.perf_counter()
+                plan = plan_tray(task, engine=engine, timeout=args.timeout)
+                wall = time.perf_counter() - started
+                times[engine].append(wall if plan.status == "solved" else float("inf"))
+                lengths[engine].append(len(plan.steps) if plan.status == "solved" else 0)
+            handled.append(len(plan.handled))
+        cells = []
+        for engine in ENGINES:
+            t = statistics.median(times[engine])
+            cells.append(f"{t:>16.3f}  {int(statistics.median(lengths[engine])):>5}"
+                         if t != float("inf") else f"{'timeout':>16}  {'-':>5}")
+        fd, pp = (statistics.median(times[e]) for e in ENGINES)
+        ratio = f"{pp / fd:.2f}×" if fd not in (0, float("inf")) and pp != float("inf") else "-"
+        print(f"{n:>7}  {int(statistics.median(handled)):>7}  " + "  ".join(cells)
+              + f"  {ratio:>14}")
+
+
+if __name__ == "__main__":
+    main()
