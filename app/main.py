@@ -33,6 +33,7 @@ from app.config import Settings, get_settings
 from app.errors import install_error_handlers
 from app.middleware import RequestIdMiddleware
 from app.openapi import document_request_models
+from app.services.plan_execution import launch_plan_worker
 from app.services.runs import launch_worker
 from graph.db import make_engine, make_sessionmaker
 
@@ -95,6 +96,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.sessionmaker = make_sessionmaker(engine)
     app.state.write_sessionmaker = make_sessionmaker(engine, immediate=True)
     app.state.launch_worker = launch_worker
+    app.state.launch_plan_worker = launch_plan_worker
     install_error_handlers(app)
     app.add_middleware(RequestIdMiddleware)
     # FastAPI matches a request against the included routers in order, at a cost per route:

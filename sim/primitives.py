@@ -46,7 +46,8 @@ from sim.judge import PLACE_TOLERANCE, judge
 from sim.robot import DOWN
 from sim.scene import TABLE_TOP, Scene
 
-__all__ = ["Attempt", "attempt", "TOOL_XY", "TARGET_XY", "PLACE_TOLERANCE", "AFFORDANCES"]
+__all__ = ["Attempt", "attempt", "grasp_and_lift", "lower_and_release", "Hold", "TOOL_XY",
+           "TARGET_XY", "PLACE_TOLERANCE", "AFFORDANCES", "CLEARANCE", "PERCEPTION"]
 
 TOOL_XY = (0.62, -0.22)
 TARGET_XY = (0.62, 0.08)
@@ -119,7 +120,7 @@ def _reach(robot, grasp: Grasp):
     return None
 
 
-def _grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
+def grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
     """Choose a grasp (:mod:`sim.grasps`), approach, close, lift a little and read the load
     (an object over the payload is put down again), then lift by ``LIFT`` and at least until
     the held object's bottom is at ``clearance``."""
@@ -173,7 +174,7 @@ def _push(scene: Scene, name: str) -> None:
                          physicsClientId=scene.client)
 
 
-def _lower_and_release(scene: Scene, name: str, xy, surface: float, hold: Hold,
+def lower_and_release(scene: Scene, name: str, xy, surface: float, hold: Hold,
                        drop: float, settle: float) -> tuple[bool, np.ndarray]:
     """Bring the held object above ``xy`` with its bottom ``drop`` above ``surface``,
     open, retreat and wait ``settle`` seconds. Where the object's bottom is below the
@@ -231,7 +232,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
         start_positions = {n: scene.pose(n)[0] for n in scene.bodies}
         scene.start_recording()
         tallest = max(scene.top(n) for n in scene.bodies)
-        hold = _grasp_and_lift(scene, tool.name, tallest + CLEARANCE)
+        hold = grasp_and_lift(scene, tool.name, tallest + CLEARANCE)
         released = None
         if hold.failure is not None:
             scene.settle(0.5)
@@ -240,13 +241,13 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
             scene.robot.move([now[0], now[1] + 0.30, now[2]], hold.grasp.orientation, 0.8)
             scene.settle(1.0)
         elif affordance == "place":
-            released = _lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, hold, 0.01,
+            released = lower_and_release(scene, tool.name, TARGET_XY, TABLE_TOP, hold, 0.01,
                                           1.0)
         else:
             assert affected is not None
             target = scene.pose(affected.name)[0]
             drop = 0.01 if affordance == "stack" else 0.02
-            released = _lower_and_release(scene, tool.name, target[:2],
+            released = lower_and_release(scene, tool.name, target[:2],
                                           scene.top(affected.name), hold, drop, 2.0)
         stream = scene.stream()
         after = scene.snapshot() if snapshots else None

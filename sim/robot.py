@@ -332,3 +332,45 @@ class PR2:
     def release(self) -> None:
         self._fingers(OPEN, 5.0)
         self.closing = False
+
+    # --- the base -------------------------------------------------------------------------
+
+    def base_xy(self) -> np.ndarray:
+        return np.array(pb.getBasePositionAndOrientation(self.id, physicsClientId=self.client)[0][:2])
+
+    def move_base(self, xy: Sequence[float], *, held: int | None = None, speed: float = 0.3,
+                  step: float = 0.01) -> None:
+        """Drive the base (facing +x) to ``xy`` at ``speed`` m/s, parallel to the table.
+
+        The base is moved kinematically, ``step`` metres at a time (its wheels are not
+        simulated); the arm keeps its joint targets, so the hand moves with the base. A
+        ``held`` body keeps its pose relative to the hand through the drive, as the closed
+        gripper keeps it on a real robot (a teleported hand would otherwise leave it
+        behind between two physics steps)."""
+        c = self.client
+        start = self.base_xy()
+        goal = np.asarray(xy, dtype=float)
+        distance = float(np.linalg.norm(goal - start))
+        if distance < 1e-6:
+            return
+        relative = None
+        if held is not None:
+            hand = self.tool_pose()
+            body = pb.getBasePositionAndOrientation(held, physicsClientId=c)
+            inverse = pb.invertTransform(hand[0], hand[1])
+            relative = pb.multiplyTransforms(inverse[0], inverse[1], body[0], body[1])
+        count = max(1, math.ceil(distance / step))
+        ticks = max(1, round(distance / count / speed * 240))
+        z = pb.getBasePositionAndOrientation(self.id, physicsClientId=c)[0][2]
+        for k in range(1, count + 1):
+            x, y = start + (goal - start) * k / count
+            pb.resetBasePositionAndOrientation(self.id, [x, y, z], [0, 0, 0, 1],
+                                               physicsClientId=c)
+            if relative is not None:
+                hand = self.tool_pose()
+                position, orientation = pb.multiplyTransforms(hand[0], hand[1], *relative)
+                pb.resetBasePositionAndOrientation(held, position, orientation,
+                                                   physicsClientId=c)
+                pb.resetBaseVelocity(held, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+            for _ in range(ticks):
+                self._step()

@@ -69,6 +69,7 @@ def app(engine: Engine, sessions: sessionmaker[Session]):
     # tests record the launch instead (tests/app/test_runs.py runs real workers).
     app.state.launched = []
     app.state.launch_worker = lambda url, run_id: app.state.launched.append(run_id) or 0
+    app.state.launch_plan_worker = lambda url, plan_id: app.state.launched.append(plan_id) or 0
     return app
 
 

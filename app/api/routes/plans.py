@@ -8,6 +8,7 @@ from fastapi import APIRouter, Query, Request, Response, status
 
 from app.deps import CurrentPlan, SessionDep
 from app.schemas.plans import ExecuteIn, PddlRead, PlanIn, PlanRead
+from app.services import plan_execution as execution
 from app.services import plans as service
 
 router = APIRouter(prefix="/plans", tags=["planning"])
@@ -37,3 +38,21 @@ def pddl(plan: CurrentPlan,
         text = plan.domain_pddl if part == "domain" else plan.problem_pddl
         return Response(text, media_type="text/plain; charset=utf-8")
     return PddlRead(domain=plan.domain_pddl, problem=plan.problem_pddl)
+
+
+@router.post("/{plan_id}/execute", status_code=status.HTTP_202_ACCEPTED,
+             summary="Execute the plan on the simulated PR2 in a worker process",
+             description="Progress arrives as `plan.step`, `plan.replanned` and "
+                         "`plan.finished` events; `GET /plans/{id}` has the trace.")
+def execute(plan: CurrentPlan, request: Request, session: SessionDep,
+            data: ExecuteIn | None = None) -> PlanRead:
+    state = request.app.state
+    started = execution.start_execution(session=session, plan=plan, data=data or ExecuteIn(),
+                                        launch=state.launch_plan_worker,
+                                        database_url=state.settings.database_url)
+    return service.plan_read(started)
+
+
+@router.post("/{plan_id}/cancel", summary="Stop an execution between two steps")
+def cancel(plan: CurrentPlan, session: SessionDep) -> PlanRead:
+    return service.plan_read(execution.cancel_execution(session=session, plan=plan))

@@ -1,0 +1,296 @@
+"""A persistent scene for plans: an environment's objects laid out on the table, the tray
+at its place, and the state carried from step to step.
+
+Layout (world frame, metres, as :mod:`sim.scene`): the table's top spans y −0.75 to 0.75
+from x 0.45 on. The tray lies in the middle of the front edge, its longer side along y,
+centred at ``TRAY_XY``. The objects the plan handles stand in a row at x = ``ROW_X`` on
+both sides of it, nearest the tray first, ``GAP`` apart (room for the fingers); the
+others stand in a back row out of the arm's reach (scenery). Positions are seeded:
+``noise`` shifts each object uniformly. A row that is full sends the rest to the back.
+
+The PR2 drives along the table (:meth:`sim.robot.PR2.move_base`) so that every grasp and
+every release happens where the single-attempt primitives perform them (the object at
+``TOOL_XY`` and the target at ``TARGET_XY`` relative to the base): a step is the same
+motion the calibration measured, in a scene that keeps what earlier steps did. Each step
+is recorded and judged by the perception pipeline and :func:`sim.judge.judge`, never by
+labels; the layout for replanning is read back from the bodies' poses and contacts.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from learning.perception import segment
+from sim.bodies import BodySpec, build
+from sim.judge import judge
+from sim.primitives import (
+    PERCEPTION,
+    TARGET_XY,
+    TOOL_XY,
+    grasp_and_lift,
+    lower_and_release,
+)
+from sim.scene import TABLE_TOP, Scene
+
+__all__ = ["Tabletop", "StepOutcome", "TRAY_XY", "ROW_X", "default_tray"]
+
+TRAY_XY = (0.64, 0.0)
+ROW_X = 0.62
+BACK_X = 1.05
+GAP = 0.08
+TABLE_Y = (-0.74, 0.74)
+#: Below this height (m) an object has left the table.
+FALLEN = TABLE_TOP - 0.05
+#: Height (m) above the tallest object at which the hand travels while the base drives.
+SAFE = 0.06
+#: Speed (m/s) at which the hand rises to that height.
+RAISE = 0.15
+#: How far (m) a resting object's bottom may be from its support's top (or inside it).
+REST = 0.015
+
+
+def default_tray(name: str = "Tray") -> BodySpec:
+    """A 45 × 32 × 3 cm plastic tray (breakfast's), for environments without one."""
+    return BodySpec(name=name, dimensions=(0.45, 0.32, 0.03), mass=0.7, shape="cuboid",
+                    depth=0.006, wall=0.002, friction=0.4, contact=None,
+                    rgba=(0.05, 0.05, 0.05, 1.0))
+
+
+@dataclass
+class StepOutcome:
+    """One executed manoeuvre (pick, carry and its release) and what it did."""
+
+    action: str
+    tool: str
+    affected: str | None
+    success: bool
+    reason: str
+    failure: str | None
+    effects: dict = field(default_factory=dict)
+    before_png: bytes | None = None
+    after_png: bytes | None = None
+    wall_seconds: float = 0.0
+
+
+class Tabletop:
+    def __init__(self, objects: Sequence[BodySpec], tray: BodySpec | None = None, *,
+                 reachable: Sequence[str] = (), seed: int = 0, noise: float = 0.0,
+                 snapshots: bool = True) -> None:
+        self.scene = Scene(seed=seed)
+        self.snapshots = snapshots
+        self.tray = tray or default_tray()
+        self.specs = {s.name: s for s in objects}
+        self._place_tray()
+        self._lay_out(objects, set(reachable), noise)
+        self.scene.settle(0.3)
+
+    def close(self) -> None:
+        self.scene.close()
+
+    def __enter__(self) -> "Tabletop":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- layout ------------------------------------------------------------------------
+
+    def _place_tray(self) -> None:
+        scene, tray = self.scene, self.tray
+        position = (*TRAY_XY, TABLE_TOP + tray.dimensions[2] / 2 + 0.001)
+        body = build(tray, position, scene.client, yaw=math.pi / 2)
+        scene.bodies[tray.name], scene.specs[tray.name] = body, tray
+        # Its longer side lies along y: the tray frame's x is the world's y.
+        self.tray_half = (tray.dimensions[1] / 2, tray.dimensions[0] / 2)
+
+    def _lay_out(self, objects: Sequence[BodySpec], reachable: set[str], noise: float) -> None:
+        scene = self.scene
+        rng = scene.rng
+        left = TRAY_XY[1] - self.tray_half[1] - GAP / 2       # cursor going −y
+        right = TRAY_XY[1] + self.tray_half[1] + GAP / 2      # cursor going +y
+        back = TABLE_Y[0]
+        front = [s for s in objects if s.name in reachable]
+        rest = [s for s in objects if s.name not in reachable]
+        self.positions: dict[str, tuple[float, float]] = {}
+        for spec in front:
+            width = spec.dimensions[1]
+            if left - width >= TABLE_Y[0] and (left - TABLE_Y[0] >= TABLE_Y[1] - right):
+                y, left = left - width / 2, left - width - GAP
+            elif right + width <= TABLE_Y[1]:
+                y, right = right + width / 2, right + width + GAP
+            elif left - width >= TABLE_Y[0]:
+                y, left = left - width / 2, left - width - GAP
+            else:
+                rest.append(spec)
+                continue
+            self._add(spec, (ROW_X, y), noise, rng)
+        for spec in rest:
+            width = spec.dimensions[1]
+            y, back = back + width / 2, back + width + GAP / 2
+            self._add(spec, (BACK_X + spec.dimensions[0] / 2, min(y, TABLE_Y[1])), 0.0, rng)
+
+    def _add(self, spec: BodySpec, xy, noise: float, rng) -> None:
+        x, y = (float(v) + float(rng.uniform(-noise, noise)) if noise else float(v) for v in xy)
+        self.scene.add(spec, (x, y))
+        self.positions[spec.name] = (x, y)
+
+    def slot_world(self, slot_xy: Sequence[float]) -> tuple[float, float]:
+        """A point of the tray frame (x along its longer side) in the world."""
+        return (TRAY_XY[0] + float(slot_xy[1]), TRAY_XY[1] + float(slot_xy[0]))
+
+    # --- a step ------------------------------------------------------------------------
+
+    def _drive_to(self, xy, relative, held: int | None = None) -> None:
+        """Raise the hand above everything on the table, then drive so that ``xy`` is at
+        ``relative`` to the base (the arm would sweep through the row otherwise)."""
+        scene = self.scene
+        robot = scene.robot
+        hand, orientation = robot.tool_pose()
+        # What the hand could sweep through: the front row and the tray (the back row
+        # stands beyond the hand's path).
+        others = [n for n in scene.bodies
+                  if scene.bodies[n] != held and scene.pose(n)[0][0] < BACK_X - 0.1]
+        safe = max([scene.top(n) for n in others] or [TABLE_TOP]) + SAFE
+        if held is not None:
+            safe += hand[2] - scene.bottom(next(n for n, b in scene.bodies.items() if b == held))
+        if hand[2] < safe:   # slowly: a rim grasp holds by friction alone
+            robot.move([hand[0], hand[1], safe], orientation, max(0.5, (safe - hand[2]) / RAISE))
+        robot.move_base((xy[0] - relative[0], xy[1] - relative[1]), held=held)
+
+    def perform(self, action: str, tool: str, affected: str | None = None,
+                slot_xy: Sequence[float] | None = None) -> StepOutcome:
+        """Pick ``tool``, carry it to the tray and place it at ``slot_xy`` (tray frame),
+        or stack it on / insert it into ``affected`` (which stands on the tray). A place
+        succeeds when the object rests on the tray, upright (a ball may roll away from its
+        slot's centre and still be on the tray: ``effects["slot_miss_m"]`` says how far)."""
+        scene = self.scene
+        started = time.perf_counter()
+        self.settle()
+        before = scene.snapshot() if self.snapshots else None
+        start_poses = {n: scene.pose(n) for n in scene.bodies}
+        self._drive_to(scene.pose(tool)[0][:2], TOOL_XY)
+        scene.start_recording()
+        # The lift of the calibrated attempts; the hand rises further before the drive.
+        hold = grasp_and_lift(scene, tool, TABLE_TOP)
+        released, target_xy = None, None
+        if hold.failure is None:
+            if action == "place":
+                target_xy = self.slot_world(slot_xy or (0.0, 0.0))
+                surface = scene.top(self.tray.name) - self.tray.dimensions[2] * 0.2
+            else:
+                target_xy = tuple(scene.pose(affected)[0][:2])
+                surface = scene.top(affected)
+            self._drive_to(target_xy, TARGET_XY, held=scene.bodies[tool])
+            drop = 0.01 if action in ("place", "stack") else 0.02
+            released = lower_and_release(scene, tool, target_xy, surface, hold, drop,
+                                         1.0 if action == "place" else 2.0)
+        else:
+            scene.settle(0.5)
+        stream = scene.stream()
+        scene.recording = False
+        segments = segment(stream, PERCEPTION)
+        final = {n: scene.pose(n) for n in scene.bodies}
+        contacts = scene.contacts()
+        onto = self.tray.name if action == "place" else affected
+        success, reason, failure = self._judge(action, tool, onto, segments, final, contacts,
+                                               target_xy, hold, released)
+        after = scene.snapshot() if self.snapshots else None
+        effects = {
+            "executor": "sim", "grasped": hold.grasped,
+            "grasp": hold.grasp.kind if hold.grasp else None,
+            "load_kg": round(hold.load_kg, 3), "failure": failure, "reason": reason,
+            "displacement_m": {n: round(float(np.linalg.norm(final[n][0] - start_poses[n][0])), 4)
+                               for n in final},
+            "final_poses": {n: [round(float(v), 4) for v in (*final[n][0], *final[n][1])]
+                            for n in final},
+            "perceived": [{"action": s.action, "tool": s.tool, "affected": s.affected}
+                          for s in segments]}
+        if target_xy is not None:
+            effects["slot_miss_m" if action == "place" else "target_miss_m"] = round(
+                float(np.linalg.norm(final[tool][0][:2] - np.asarray(target_xy))), 4)
+        return StepOutcome(action, tool, affected, success, reason, failure, effects, before,
+                           after, time.perf_counter() - started)
+
+    def _judge(self, action, tool, onto, segments, final, contacts, target_xy, hold, released):
+        hollow = onto is None or self.scene.specs[onto].depth > 0
+        if action != "place":
+            return judge(action, tool, onto, segments, final, contacts, target_xy or (0, 0),
+                         hold_failure=hold.failure, grasped=hold.grasped, released=released,
+                         hollow=hollow)
+        # On the tray, perception sees the object resting on (or in) the tray: a stack or an
+        # insert with the tray, judged as one; then it must have settled on its slot.
+        mine = [s for s in segments if s.tool == tool]
+        seen = mine[-1].action if mine and mine[-1].affected == onto else "stack"
+        kind = seen if seen in ("stack", "insert") else "stack"
+        success, reason, failure = judge(kind, tool, onto, segments, final, contacts,
+                                         target_xy or (0, 0), hold_failure=hold.failure,
+                                         grasped=hold.grasped, released=released,
+                                         hollow=hollow)
+        if failure == "fell_in":      # resting in the tray's shallow well is on the tray
+            success, reason, failure = True, "perceived place in the tray", None
+        if success:
+            return True, "perceived place on the tray", None
+        return success, reason, failure
+
+    # --- what the scene looks like -----------------------------------------------------
+
+    def settle(self, limit: float = 3.0) -> None:
+        """Let the scene come to rest (up to ``limit`` s): what an earlier step knocked
+        over stops rolling before the next step is recorded."""
+        scene = self.scene
+        for _ in range(int(limit / 0.1)):
+            moving = any(np.linalg.norm(pb.getBaseVelocity(b, physicsClientId=scene.client)[0])
+                         > 0.01 for b in scene.bodies.values())
+            if not moving:
+                return
+            scene.settle(0.1)
+
+    def observe(self) -> dict:
+        """Where the objects are now, for replanning: ``on_tray`` (resting on the tray
+        itself), ``stacked`` / ``inside`` (object → what it rests on / in), ``away`` (fell
+        off the table); the others stand on the table."""
+        scene = self.scene
+        tray = self.tray.name
+        touching: dict[str, set[str]] = {}
+        for a, b in scene.contacts():
+            touching.setdefault(a, set()).add(b)
+            touching.setdefault(b, set()).add(a)
+        boxes = {n: pb.getAABB(scene.bodies[n], physicsClientId=scene.client) for n in scene.bodies}
+        on_tray, stacked, inside, away = [], {}, {}, []
+        for name in self.specs:
+            low, high = boxes[name]
+            if low[2] < FALLEN:
+                away.append(name)
+                continue
+            centre = (np.asarray(low[:2]) + np.asarray(high[:2])) / 2
+            supports = []
+            for other in touching.get(name, ()):
+                if other not in boxes or other == name:
+                    continue
+                olow, ohigh = boxes[other]
+                if not (olow[0] <= centre[0] <= ohigh[0] and olow[1] <= centre[1] <= ohigh[1]):
+                    continue
+                if low[2] < ohigh[2] - REST and scene.specs[other].depth > 0:
+                    supports.append(("inside", other, ohigh[2]))
+                elif abs(low[2] - ohigh[2]) <= REST or low[2] >= olow[2] + REST:
+                    supports.append(("on", other, ohigh[2]))
+            if not supports:
+                continue
+            kind, other, _ = max(supports, key=lambda s: s[2])   # the highest support
+            if other == tray:
+                on_tray.append(name)
+            elif kind == "inside":
+                inside[name] = other
+            else:
+                stacked[name] = other
+        return {"on_tray": sorted(on_tray), "stacked": stacked, "inside": inside,
+                "away": sorted(away)}
+
+    def snapshot(self) -> bytes:
+        return self.scene.snapshot()

@@ -1,0 +1,77 @@
+"""Plans executed on the simulated PR2 in a persistent scene (in this process; the
+worker process runs the same function): what was planned ends on the tray, judged from
+the final poses; a failed step is evidence, updates the online affordance table and is
+replanned around."""
+
+from __future__ import annotations
+
+import pytest
+from sqlalchemy import func, select
+
+from app.services.plan_execution import execute_plan
+from graph import beliefs
+from graph.models import Action, Plan
+from tests.app.test_plans_api import TRUST, _learn_toy
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(autouse=True)
+def _fresh_beliefs():
+    beliefs._CACHE.clear()
+
+
+def _execute(client, sessions, plan_id: int, **settings) -> dict:
+    answer = client.post(f"/plans/{plan_id}/execute", json=settings)
+    assert answer.status_code == 202, answer.text
+    assert answer.json()["execution_status"] == "queued"
+    assert client.app.state.launched[-1] == plan_id       # the worker would start here
+    execute_plan(sessions, plan_id)
+    return client.get(f"/plans/{plan_id}").json()
+
+
+def _actions(session) -> int:
+    return session.scalar(select(func.count()).select_from(Action))
+
+
+def test_a_wrong_belief_fails_is_recorded_filtered_and_replanned(client, sessions, session,
+                                                                 backend):
+    if backend != "postgresql":
+        pytest.skip("one backend is enough for the simulator; planning runs on both")
+    _learn_toy(client, sessions)
+    names = [o["name"] for o in client.get("/objects", params={
+        "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]
+    # Only the apple may be placed, and (wrongly) the butter on it: a ball holds nothing.
+    overrides = [{"affordance": "place", "tool": n, "certainty": 1.0 if n == "Apple" else 0.0}
+                 for n in names]
+    overrides += [{"affordance": "stack", "tool": "Butter", "affected": "Apple",
+                   "certainty": 1.0}]
+    plan = client.post("/plans", json={"environment": "breakfast", "trust": 0.99,
+                                       "overrides": overrides}).json()
+    rests = [(s["action"], s["tool"], s["affected"]) for s in plan["steps"]
+             if s["action"] in ("place", "stack", "insert")]
+    assert rests == [("place", "Apple", None), ("stack", "Butter", "Apple")]
+    before = _actions(session)
+    done = _execute(client, sessions, plan["id"], max_replans=2)
+    trace = done["trace"]
+    steps = [(s["action"], s["tool"], s["success"]) for s in trace["steps"]]
+    print(steps, trace["replans"], trace["table"], trace["on_tray"], trace["ended"])
+    assert steps[0] == ("place", "Apple", True)
+    assert steps[1][:2] == ("stack", "Butter") and not steps[1][2]
+    failure = trace["steps"][1]["failure"]
+    assert failure in ("fell_off", "rolled_off", "slipped", "tipped", "not_done")
+    # Evidence: one outcome per attempt, the failed stack among them.
+    assert _actions(session) == before + len(trace["steps"])
+    failed = client.get(f"/experiments/{trace['steps'][1]['evidence']['experiment']}").json()
+    assert failed["affordance"] == "stack" and failed["status"] == "done"
+    # The table filters the stack; the replan is made without it.
+    row = next(r for r in trace["table"] if r["action"] == "stack" and r["object"] == "Butter")
+    assert row["with"] == "Apple" and row["filtered"] and row["effect"] == failure
+    assert trace["replans"], trace
+    replanned = client.get(f"/plans/{trace['replans'][0]['plan']}").json()
+    assert replanned["parent_id"] == plan["id"]
+    assert ("stack", "Butter", "Apple") not in [(s["action"], s["tool"], s["affected"])
+                                                 for s in replanned["steps"]]
+    assert "Apple" in replanned["already_on_tray"]
+    assert done["execution_status"] in ("done", "failed")
+    assert "Apple" in trace["on_tray"]
