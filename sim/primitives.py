@@ -47,7 +47,7 @@ from sim.robot import DOWN
 from sim.scene import TABLE_TOP, Scene
 
 __all__ = ["Attempt", "attempt", "grasp_and_lift", "lower_and_release", "Hold", "TOOL_XY",
-           "TARGET_XY", "PLACE_TOLERANCE", "AFFORDANCES", "CLEARANCE", "PERCEPTION"]
+           "TARGET_XY", "PLACE_TOLERANCE", "AFFORDANCES", "CLEARANCE", "LIFT", "PERCEPTION"]
 
 TOOL_XY = (0.62, -0.22)
 TARGET_XY = (0.62, 0.08)

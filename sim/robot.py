@@ -339,14 +339,16 @@ class PR2:
         return np.array(pb.getBasePositionAndOrientation(self.id, physicsClientId=self.client)[0][:2])
 
     def move_base(self, xy: Sequence[float], *, held: int | None = None, speed: float = 0.3,
-                  step: float = 0.01) -> None:
+                  step: float = 0.01, others: Sequence[int] = ()) -> None:
         """Drive the base (facing +x) to ``xy`` at ``speed`` m/s, parallel to the table.
 
         The base is moved kinematically, ``step`` metres at a time (its wheels are not
         simulated); the arm keeps its joint targets, so the hand moves with the base. A
         ``held`` body keeps its pose relative to the hand through the drive, as the closed
         gripper keeps it on a real robot (a teleported hand would otherwise leave it
-        behind between two physics steps)."""
+        behind between two physics steps). The arm does not collide with ``others`` during
+        the drive: it travels above them, and a kinematic step into a body it grazes would
+        throw the body with a penalty impulse no real contact gives."""
         c = self.client
         start = self.base_xy()
         goal = np.asarray(xy, dtype=float)
@@ -362,6 +364,8 @@ class PR2:
         count = max(1, math.ceil(distance / step))
         ticks = max(1, round(distance / count / speed * 240))
         z = pb.getBasePositionAndOrientation(self.id, physicsClientId=c)[0][2]
+        links = [-1, *range(pb.getNumJoints(self.id, physicsClientId=c))]
+        self._collide(links, others, False)
         for k in range(1, count + 1):
             x, y = start + (goal - start) * k / count
             pb.resetBasePositionAndOrientation(self.id, [x, y, z], [0, 0, 0, 1],
@@ -374,3 +378,10 @@ class PR2:
                 pb.resetBaseVelocity(held, [0, 0, 0], [0, 0, 0], physicsClientId=c)
             for _ in range(ticks):
                 self._step()
+        self._collide(links, others, True)
+
+    def _collide(self, links: Sequence[int], bodies: Sequence[int], enable: bool) -> None:
+        for body in bodies:
+            for link in links:
+                pb.setCollisionFilterPair(self.id, body, link, -1, int(enable),
+                                          physicsClientId=self.client)

@@ -14,6 +14,9 @@ every release happens where the single-attempt primitives perform them (the obje
 motion the calibration measured, in a scene that keeps what earlier steps did. Each step
 is recorded and judged by the perception pipeline and :func:`sim.judge.judge`, never by
 labels; the layout for replanning is read back from the bodies' poses and contacts.
+
+Two simplifications, both stated where they are made: the tray is a fixture (static), and
+while the base drives the arm does not collide with the objects it travels above.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as pb
@@ -30,6 +33,8 @@ from learning.perception import segment
 from sim.bodies import BodySpec, build
 from sim.judge import judge
 from sim.primitives import (
+    CLEARANCE,
+    LIFT,
     PERCEPTION,
     TARGET_XY,
     TOOL_XY,
@@ -104,7 +109,9 @@ class Tabletop:
     def _place_tray(self) -> None:
         scene, tray = self.scene, self.tray
         position = (*TRAY_XY, TABLE_TOP + tray.dimensions[2] / 2 + 0.001)
-        body = build(tray, position, scene.client, yaw=math.pi / 2)
+        # A fixture (mass 0: static): the arm's stiff position control pushing into a
+        # failed tower would otherwise shove the tray, and all it holds, off the table.
+        body = build(replace(tray, mass=0.0), position, scene.client, yaw=math.pi / 2)
         scene.bodies[tray.name], scene.specs[tray.name] = body, tray
         # Its longer side lies along y: the tray frame's x is the world's y.
         self.tray_half = (tray.dimensions[1] / 2, tray.dimensions[0] / 2)
@@ -161,7 +168,8 @@ class Tabletop:
             safe += hand[2] - scene.bottom(next(n for n, b in scene.bodies.items() if b == held))
         if hand[2] < safe:   # slowly: a rim grasp holds by friction alone
             robot.move([hand[0], hand[1], safe], orientation, max(0.5, (safe - hand[2]) / RAISE))
-        robot.move_base((xy[0] - relative[0], xy[1] - relative[1]), held=held)
+        robot.move_base((xy[0] - relative[0], xy[1] - relative[1]), held=held,
+                        others=[b for b in scene.bodies.values() if b != held])
 
     def perform(self, action: str, tool: str, affected: str | None = None,
                 slot_xy: Sequence[float] | None = None) -> StepOutcome:
@@ -187,6 +195,15 @@ class Tabletop:
                 target_xy = tuple(scene.pose(affected)[0][:2])
                 surface = scene.top(affected)
             self._drive_to(target_xy, TARGET_XY, held=scene.bodies[tool])
+            # Down again, slowly, to the height the calibrated attempts carry at, so the
+            # release is the motion they measured (not a fall from the travel height).
+            hand, orientation = scene.robot.tool_pose()
+            carry_z = max(TABLE_TOP + LIFT, scene.top(onto_name := (affected or self.tray.name))
+                          + CLEARANCE) + hold.offset
+            if hand[2] > carry_z:
+                scene.robot.move([hand[0], hand[1], carry_z], orientation,
+                                 max(0.5, (hand[2] - carry_z) / RAISE))
+            del onto_name
             drop = 0.01 if action in ("place", "stack") else 0.02
             released = lower_and_release(scene, tool, target_xy, surface, hold, drop,
                                          1.0 if action == "place" else 2.0)
@@ -294,3 +311,8 @@ class Tabletop:
 
     def snapshot(self) -> bytes:
         return self.scene.snapshot()
+
+    def poses(self) -> dict[str, list[float]]:
+        """Every body's position and orientation (x, y, z, qx, qy, qz, qw) now."""
+        return {n: [round(float(v), 4) for v in (*p, *q)]
+                for n, (p, q) in ((n, self.scene.pose(n)) for n in self.scene.bodies)}

@@ -243,6 +243,7 @@ def _finish(session: Session, root: Plan, table, affordances: AffordanceTable, s
     root.heartbeat_at = utcnow()
     root.trace = {**root.trace, "table": affordances.as_rows(), "final_layout": observed,
                   "on_tray": sorted(_layout(observed).placed()),
+                  "poses": table.poses(),
                   "ended": why or status}
     emit(session, "plan.finished", plan=root.id, status=status,
          steps=len(root.trace["steps"]), replans=len(root.trace["replans"]))

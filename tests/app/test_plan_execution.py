@@ -75,3 +75,43 @@ def test_a_wrong_belief_fails_is_recorded_filtered_and_replanned(client, session
     assert "Apple" in replanned["already_on_tray"]
     assert done["execution_status"] in ("done", "failed")
     assert "Apple" in trace["on_tray"]
+
+
+def _ground_truth(client, affordance: str) -> dict:
+    rows = client.get("/ground-truth", params={"environment": "breakfast",
+                                               "limit": 1000}).json()
+    rows = rows["items"] if isinstance(rows, dict) else rows
+    return {r["tool"]: r["label"] for r in rows
+            if r["affordance"] == affordance and r.get("affected") is None}
+
+
+def test_the_breakfast_tray_task_learned_in_toy_runs_on_the_pr2(client, sessions, backend):
+    if backend != "postgresql":
+        pytest.skip("one backend is enough for the simulator; planning runs on both")
+    _learn_toy(client, sessions)
+    plan = client.post("/plans", json={"environment": "breakfast", "trust": TRUST}).json()
+    assert plan["status"] == "solved"
+    assert any(s["action"] in ("stack", "insert") for s in plan["steps"])
+    done = _execute(client, sessions, plan["id"], max_replans=3)
+    trace = done["trace"]
+    print("PLAN", [(s["action"], s["tool"], s["affected"]) for s in plan["steps"]
+                   if s["action"] not in ("pick", "carry")])
+    print("STEPS", [(s["plan"], s["action"], s["tool"], s["affected"], s["success"],
+                     s["failure"], s["wall_seconds"]) for s in trace["steps"]])
+    print("REPLANS", [(r["plan"], r["status"], r["filtered"]) for r in trace["replans"]])
+    print("ON TRAY", trace["on_tray"], "ENDED", trace["ended"], done["execution_status"])
+    print("FINAL", trace["final_layout"], {k: v for k, v in trace.get("poses", {}).items()})
+    carriable = _ground_truth(client, "carry")
+    left = {o["object"] for o in plan["left_out"] if "cannot carry" in o["reason"]}
+    print("LEFT OUT (carry)", sorted(left), "GT not carriable",
+          sorted(n for n, ok in carriable.items() if not ok and n != "Tray"))
+    # Every attempt left evidence; what the last plan put on the tray is on it.
+    assert all(s["evidence"]["experiment"] for s in trace["steps"])
+    if done["execution_status"] == "done":
+        last = client.get(f"/plans/{trace['plans'][-1]}").json()
+        assert set(last["handled"]) | set(last["already_on_tray"]) <= set(trace["on_tray"])
+    else:
+        assert trace["ended"] and len(trace["replans"]) <= 3
+    # The objects the learner says it cannot carry are the ones the ground truth says so,
+    # up to the mismatches the closing note reports.
+    assert {"Honey Wheat", "Bread", "Marmalade Glass"} <= left
