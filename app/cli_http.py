@@ -251,3 +251,45 @@ def register(cli: typer.Typer) -> None:
         _emit(as_json, data, show)
         if data["status"] != "solved":
             raise typer.Exit(1)
+
+    @cli.command()
+    def execute(
+        plan_id: Annotated[int, typer.Argument(help="The plan to execute.")],
+        max_replans: int = 3, seed: int = 0, actor: str = "pr2",
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Execute a plan on the simulated PR2, follow it with a progress bar and print the
+        trace: steps and outcomes, replans, what ended on the tray."""
+        started = _call(url, "POST", f"/plans/{plan_id}/execute",
+                        json={"max_replans": max_replans, "seed": seed, "actor": actor})
+        total = sum(1 for s in started["steps"] if s["action"] in ("place", "stack", "insert"))
+        with Progress(TextColumn("plan {task.fields[plan]}"), BarColumn(),
+                      TextColumn("{task.completed} steps done, {task.fields[replans]} replans"),
+                      console=console, disable=as_json) as bar:
+            task = bar.add_task("plan", total=total, plan=plan_id, replans=0)
+            while True:
+                state = _call(url, "GET", f"/plans/{plan_id}", retries=2)
+                trace = state["trace"] or {}
+                bar.update(task, completed=len(trace.get("steps", [])),
+                           total=max(total, len(trace.get("steps", []))),
+                           replans=len(trace.get("replans", [])))
+                if state["execution_status"] not in ("queued", "running"):
+                    break
+                time.sleep(1.0)
+
+        def show(d):
+            t = d["trace"] or {}
+            console.print(f"plan {d['id']}: execution [bold]{d['execution_status']}[/bold] "
+                          f"({t.get('ended', '')})")
+            _table("steps", [{"#": s["n"], "plan": s["plan"], "action": s["action"],
+                              "object": s["tool"], "onto / into": s["affected"] or "tray",
+                              "outcome": "ok" if s["success"] else s["failure"],
+                              "s": s["wall_seconds"]} for s in t.get("steps", [])],
+                   ["#", "plan", "action", "object", "onto / into", "outcome", "s"])
+            for r in t.get("replans", []):
+                console.print(f"- after step {r['after']}: replanned as plan {r['plan']} "
+                              f"({r['status']}), filtering {r['filtered']}")
+            console.print(f"on the tray: {', '.join(t.get('on_tray', [])) or 'nothing'}")
+        _emit(as_json, state, show)
+        if state["execution_status"] != "done":
+            raise typer.Exit(1)

@@ -180,6 +180,12 @@ class Tabletop:
         scene = self.scene
         started = time.perf_counter()
         self.settle()
+        gone = [n for n in (tool, affected) if n is not None and scene.bottom(n) < FALLEN]
+        if gone:   # a plan made before it fell: nothing to reach for on the floor
+            return StepOutcome(action, tool, affected, False,
+                               f"{gone[0]} is no longer on the table", "unreachable",
+                               {"executor": "sim", "failure": "unreachable", "grasped": False},
+                               wall_seconds=time.perf_counter() - started)
         before = scene.snapshot() if self.snapshots else None
         start_poses = {n: scene.pose(n) for n in scene.bodies}
         self._drive_to(scene.pose(tool)[0][:2], TOOL_XY)

@@ -37,6 +37,7 @@ from graph.types import utcnow
 from planner.task import Layout
 
 __all__ = ["start_execution", "execute_plan", "cancel_execution", "launch_plan_worker",
+           "mark_if_interrupted",
            "UNDESIRED_OK",
            "AffordanceTable"]
 
@@ -79,7 +80,8 @@ def start_execution(*, session: Session, plan: Plan, data: ExecuteIn,
     if plan.status != "solved":
         raise NodeInUse(f"Plan {plan.id} is {plan.status}; only a solved plan executes.",
                         field="plan_id")
-    if plan.execution_status in ("queued", "running"):
+    if mark_if_interrupted(session=session, plan=plan).execution_status in ("queued",
+                                                                            "running"):
         raise NodeInUse(f"Plan {plan.id} is already executing.", field="plan_id")
     get_node_by_name(session, Actor, data.actor, field="actor")
     plan.execution_status = "queued"
@@ -259,4 +261,37 @@ def cancel_execution(*, session: Session, plan: Plan) -> Plan:
     if plan.execution_status == "queued":
         plan.execution_status = "cancelled"
     session.commit()
+    return plan
+
+
+#: An executing plan whose worker has not beaten for this long is taken as interrupted
+#: (a step on the simulated PR2 takes 10-20 s).
+STALE_SECONDS = 120.0
+
+
+def mark_if_interrupted(*, session: Session, plan: Plan) -> Plan:
+    """An execution whose worker is gone is marked ``interrupted`` (read paths call this)."""
+    if plan.execution_status not in ("queued", "running"):
+        return plan
+    gone = False
+    if plan.worker_pid and plan.worker_host == HOST:
+        try:
+            os.kill(plan.worker_pid, 0)
+        except ProcessLookupError:
+            gone = True
+        except PermissionError:
+            pass
+        else:
+            try:
+                waited, _ = os.waitpid(plan.worker_pid, os.WNOHANG)
+                gone = waited == plan.worker_pid
+            except ChildProcessError:
+                pass
+    beat = plan.heartbeat_at
+    if gone or beat is None or (utcnow() - beat).total_seconds() > STALE_SECONDS:
+        plan.execution_status = "interrupted"
+        plan.trace = {**(plan.trace or {}), "ended": "the worker stopped before the plan "
+                      "finished; POST /plans/{id}/execute starts it again from the scene's "
+                      "start"}
+        session.commit()
     return plan

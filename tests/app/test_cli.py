@@ -88,3 +88,17 @@ def test_http_commands_drive_the_loop(tmp_path):
         strict = akg("plan", "--environment", "breakfast", "--planner", "pyperplan", "--slots",
                      "0", "--strict", "--url", base, url=url)
         assert strict.returncode == 1 and "unsolvable" in strict.stdout
+        # One object, one slot: the plan worker process runs it on the simulated PR2.
+        names = [o["name"] for o in httpx.get(f"{base}/objects", params={
+            "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]
+        one = httpx.post(f"{base}/plans", timeout=60, json={
+            "environment": "breakfast", "trust": 0.99, "overrides": [
+                {"affordance": a, "tool": n, "certainty": 1.0 if n == "Butter" else 0.0}
+                for n in names for a in ("carry", "place")]}).json()
+        assert [s["action"] for s in one["steps"]] == ["pick", "carry", "place"]
+        executed = akg("execute", str(one["id"]), "--url", base, url=url)
+        assert "steps" in executed.stdout and "Butter" in executed.stdout, executed.stdout
+        followed = httpx.get(f"{base}/plans/{one['id']}").json()
+        assert followed["execution_status"] in ("done", "failed")
+        assert executed.returncode == (0 if followed["execution_status"] == "done" else 1)
+        assert len(followed["trace"]["steps"]) >= 1

@@ -24,8 +24,8 @@ def create(data: PlanIn, session: SessionDep) -> PlanRead:
 
 
 @router.get("/{plan_id}", summary="A plan, its steps and its execution trace")
-def read(plan: CurrentPlan) -> PlanRead:
-    return service.plan_read(plan)
+def read(plan: CurrentPlan, session: SessionDep) -> PlanRead:
+    return service.plan_read(execution.mark_if_interrupted(session=session, plan=plan))
 
 
 @router.get("/{plan_id}/pddl", summary="The plan's PDDL domain and problem",
