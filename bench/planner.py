@@ -7,8 +7,13 @@ and inserting are needed, solved end to end as ``POST /plans`` does: selection o
 fits (the integer programme), PDDL, search, validation. Figures are per seed, then the
 median over seeds.
 
+Execution (``--execute``): breakfast's tray task planned with the committed calibration as
+the beliefs (certainty 1 where the ground truth says the robot can, 0 elsewhere: the plan
+a perfect learner would make), executed on the simulated PR2 in the persistent scene
+without replanning; prints each step's outcome and the median wall time per step.
+
 Run: ``.venv/bin/python bench/planner.py [--sizes 5 10 20 40] [--seeds 3] [--timeout 60]
-[--quick]`` (``--quick``: sizes 5 and 10, one seed).
+[--execute] [--quick]`` (``--quick``: sizes 5 and 10, one seed).
 """
 
 from __future__ import annotations
@@ -53,6 +58,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--quick", action="store_true", help="sizes 5 and 10, one seed")
+    parser.add_argument("--execute", action="store_true",
+                        help="also execute breakfast's plan on the simulated PR2")
     args = parser.parse_args(argv)
     sizes, seeds = ([5, 10], 1) if args.quick else (args.sizes, args.seeds)
 
@@ -85,6 +92,46 @@ def main(argv: list[str] | None = None) -> None:
         ratio = f"{pp / fd:.2f}×" if fd not in (0, float("inf")) and pp != float("inf") else "-"
         print(f"{n:>7}  {int(statistics.median(handled)):>7}  " + "  ".join(cells)
               + f"  {ratio:>14}")
+    if args.execute:
+        execute()
+
+
+def execute() -> None:
+    """Breakfast's tray task with the ground truth as beliefs, on the simulated PR2."""
+    import json
+
+    from planner.task import Item, Prediction, TrayTask
+    from planner.tray import plan_tray
+    from sim.bodies import bodies_of
+    from sim.tabletop import Tabletop
+
+    env = json.loads((ROOT / "data" / "environments" / "breakfast.json").read_text())
+    truth = json.loads((ROOT / "data" / "ground_truth" / "breakfast.json").read_text())
+    specs = bodies_of(env["objects"])
+    tray = specs.pop("Tray")
+    predictions = {}
+    for label in truth["labels"]:
+        key = (label["affordance"], label["tool"], label.get("affected"))
+        if "Tray" in key:
+            continue
+        predictions[key] = Prediction(*key, 1.0 if label["label"] else 0.0, "ground truth")
+    items = tuple(Item(s.name, s.dimensions[:2], s.dimensions[2]) for s in specs.values())
+    plan = plan_tray(TrayTask(items, predictions, tray=(0.45, 0.32)))
+    print(f"\nBreakfast with the ground truth as beliefs: {plan.status}, {len(plan.slots)} slots, "
+          f"{len(plan.handled)} handled, left out {[o.name for o in plan.left_out]}")
+    rests = [s for s in plan.steps if s.action in ("place", "stack", "insert")]
+    times, ok = [], 0
+    with Tabletop(list(specs.values()), tray, reachable=plan.handled, snapshots=False) as table:
+        for step in rests:
+            outcome = table.perform(step.action, step.tool, step.affected, step.slot_xy)
+            times.append(outcome.wall_seconds)
+            ok += outcome.success
+            print(f"  {step.action:6} {step.tool:20} {step.affected or 'tray':20} "
+                  f"{'ok' if outcome.success else outcome.failure:12} {outcome.wall_seconds:6.2f} s")
+        on_tray = table.observe()
+    print(f"{ok} of {len(rests)} steps succeeded; median wall time per executed step "
+          f"{statistics.median(times):.2f} s; on the tray at the end: {on_tray['on_tray']}, "
+          f"stacked {on_tray['stacked']}, inside {on_tray['inside']}")
 
 
 if __name__ == "__main__":
