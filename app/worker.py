@@ -70,9 +70,18 @@ def _sim_executor(session: Session, run: Run):
                         for o in objects}, run.noise, run.seed)
 
 
+def _scene_executor(session: Session, run: Run):
+    from app.services.scene_executor import SceneExecutor
+    from sim.bodies import spec_of
+
+    objects = session.scalars(objects_of(run.environment)).all()
+    return SceneExecutor({o.id: spec_of(o.name, properties_of(o), o.attributes or {})
+                          for o in objects}, run.noise, run.seed)
+
+
 #: How each executor of ``learning.executors.EXECUTORS`` is built for a run.
 EXECUTOR_FACTORIES: dict[str, Callable[[Session, Run], Executor]] = {
-    "table": _table_executor, "sim": _sim_executor}
+    "table": _table_executor, "sim": _sim_executor, "sim-scene": _scene_executor}
 assert set(EXECUTOR_FACTORIES) == set(EXECUTORS)
 
 

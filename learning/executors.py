@@ -21,8 +21,9 @@ __all__ = ["Execution", "Executor", "TableExecutor", "ExecutionError", "MissingG
 
 #: The largest pose noise (metres of start-pose perturbation) a simulated executor takes.
 MAX_POSE_NOISE = 0.05
-#: The executors a learning run can use: stored ground truth, or the simulated PR2.
-EXECUTORS = ("table", "sim")
+#: The executors a learning run can use: stored ground truth, the simulated PR2 (a fresh
+#: scene per experiment), or the simulated PR2 in one persistent scene with set-up plans.
+EXECUTORS = ("table", "sim", "sim-scene")
 
 #: (affordance, tool key, affected key or None)
 Case = tuple[str, Any, Any]

@@ -47,6 +47,10 @@ __all__ = ["Tabletop", "StepOutcome", "TRAY_XY", "ROW_X", "default_tray"]
 
 TRAY_XY = (0.64, 0.0)
 ROW_X = 0.62
+#: The second row, behind the first (the base comes closer to the table to reach it).
+ROW2_X = 0.76
+#: Objects deeper than this (m) along x stand only in the first row or at the back.
+ROW_DEPTH = 0.10
 BACK_X = 1.05
 GAP = 0.08
 TABLE_Y = (-0.74, 0.74)
@@ -86,12 +90,14 @@ class StepOutcome:
 class Tabletop:
     def __init__(self, objects: Sequence[BodySpec], tray: BodySpec | None = None, *,
                  reachable: Sequence[str] = (), seed: int = 0, noise: float = 0.0,
-                 snapshots: bool = True) -> None:
+                 snapshots: bool = True, with_tray: bool = True) -> None:
         self.scene = Scene(seed=seed)
         self.snapshots = snapshots
-        self.tray = tray or default_tray()
+        self.tray = (tray or default_tray()) if with_tray else None
         self.specs = {s.name: s for s in objects}
-        self._place_tray()
+        self.tray_half = (0.0, 0.0)
+        if self.tray is not None:
+            self._place_tray()
         self._lay_out(objects, set(reachable), noise)
         self.scene.settle(0.3)
 
@@ -121,22 +127,29 @@ class Tabletop:
         rng = scene.rng
         left = TRAY_XY[1] - self.tray_half[1] - GAP / 2       # cursor going −y
         right = TRAY_XY[1] + self.tray_half[1] + GAP / 2      # cursor going +y
+        second = TABLE_Y[0] + GAP / 2                          # the second row, going +y
         back = TABLE_Y[0]
         front = [s for s in objects if s.name in reachable]
         rest = [s for s in objects if s.name not in reachable]
         self.positions: dict[str, tuple[float, float]] = {}
         for spec in front:
             width = spec.dimensions[1]
+            x = ROW_X
             if left - width >= TABLE_Y[0] and (left - TABLE_Y[0] >= TABLE_Y[1] - right):
                 y, left = left - width / 2, left - width - GAP
             elif right + width <= TABLE_Y[1]:
                 y, right = right + width / 2, right + width + GAP
             elif left - width >= TABLE_Y[0]:
                 y, left = left - width / 2, left - width - GAP
+            elif second + width <= TABLE_Y[1] and spec.dimensions[0] <= ROW_DEPTH:
+                x, y, second = ROW2_X, second + width / 2, second + width + GAP
+                if self.tray is not None and abs(y - TRAY_XY[1]) < self.tray_half[1] + width:
+                    rest.append(spec)   # behind the tray: out of reach past it
+                    continue
             else:
                 rest.append(spec)
                 continue
-            self._add(spec, (ROW_X, y), noise, rng)
+            self._add(spec, (x, y), noise, rng)
         for spec in rest:
             width = spec.dimensions[1]
             y, back = back + width / 2, back + width + GAP / 2
@@ -159,7 +172,7 @@ class Tabletop:
         scene = self.scene
         robot = scene.robot
         hand, orientation = robot.tool_pose()
-        # What the hand could sweep through: the front row and the tray (the back row
+        # What the hand could sweep through: the front rows and the tray (the back row
         # stands beyond the hand's path).
         others = [n for n in scene.bodies
                   if scene.bodies[n] != held and scene.pose(n)[0][0] < BACK_X - 0.1]
@@ -172,11 +185,17 @@ class Tabletop:
                         others=[b for b in scene.bodies.values() if b != held])
 
     def perform(self, action: str, tool: str, affected: str | None = None,
-                slot_xy: Sequence[float] | None = None) -> StepOutcome:
+                slot_xy: Sequence[float] | None = None,
+                table_xy: Sequence[float] | None = None) -> StepOutcome:
         """Pick ``tool``, carry it to the tray and place it at ``slot_xy`` (tray frame),
-        or stack it on / insert it into ``affected`` (which stands on the tray). A place
+        or stack it on / insert it into ``affected`` (wherever it stands). A place
         succeeds when the object rests on the tray, upright (a ball may roll away from its
-        slot's centre and still be on the tray: ``effects["slot_miss_m"]`` says how far)."""
+        slot's centre and still be on the tray: ``effects["slot_miss_m"]`` says how far).
+
+        With ``table_xy`` a place puts it down on the table there instead, judged as the
+        calibrated place (within ``PLACE_TOLERANCE``); ``carry`` lifts it, carries it 30 cm
+        and holds it 1 s, as the calibrated carry, then puts it down on a free spot (after
+        the judgement)."""
         scene = self.scene
         started = time.perf_counter()
         self.settle()
@@ -193,8 +212,14 @@ class Tabletop:
         # The lift of the calibrated attempts; the hand rises further before the drive.
         hold = grasp_and_lift(scene, tool, TABLE_TOP)
         released, target_xy = None, None
-        if hold.failure is None:
-            if action == "place":
+        if hold.failure is None and action == "carry":
+            now, orientation = scene.robot.tool_pose()
+            scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)
+            scene.settle(1.0)
+        elif hold.failure is None:
+            if action == "place" and table_xy is not None:
+                target_xy, surface = (float(table_xy[0]), float(table_xy[1])), TABLE_TOP
+            elif action == "place":
                 target_xy = self.slot_world(slot_xy or (0.0, 0.0))
                 surface = scene.top(self.tray.name) - self.tray.dimensions[2] * 0.2
             else:
@@ -204,12 +229,11 @@ class Tabletop:
             # Down again, slowly, to the height the calibrated attempts carry at, so the
             # release is the motion they measured (not a fall from the travel height).
             hand, orientation = scene.robot.tool_pose()
-            carry_z = max(TABLE_TOP + LIFT, scene.top(onto_name := (affected or self.tray.name))
-                          + CLEARANCE) + hold.offset
+            base = TABLE_TOP if table_xy is not None else scene.top(affected or self.tray.name)
+            carry_z = max(TABLE_TOP + LIFT, base + CLEARANCE) + hold.offset
             if hand[2] > carry_z:
                 scene.robot.move([hand[0], hand[1], carry_z], orientation,
                                  max(0.5, (hand[2] - carry_z) / RAISE))
-            del onto_name
             drop = 0.01 if action in ("place", "stack") else 0.02
             released = lower_and_release(scene, tool, target_xy, surface, hold, drop,
                                          1.0 if action == "place" else 2.0)
@@ -220,9 +244,14 @@ class Tabletop:
         segments = segment(stream, PERCEPTION)
         final = {n: scene.pose(n) for n in scene.bodies}
         contacts = scene.contacts()
-        onto = self.tray.name if action == "place" else affected
-        success, reason, failure = self._judge(action, tool, onto, segments, final, contacts,
-                                               target_xy, hold, released)
+        if action in ("carry",) or (action == "place" and table_xy is not None):
+            success, reason, failure = judge(
+                action, tool, None, segments, final, contacts, target_xy or (0, 0),
+                hold_failure=hold.failure, grasped=hold.grasped, released=released)
+        else:
+            onto = self.tray.name if action == "place" else affected
+            success, reason, failure = self._judge(action, tool, onto, segments, final,
+                                                   contacts, target_xy, hold, released)
         after = scene.snapshot() if self.snapshots else None
         effects = {
             "executor": "sim", "grasped": hold.grasped,
@@ -237,6 +266,8 @@ class Tabletop:
         if target_xy is not None:
             effects["slot_miss_m" if action == "place" else "target_miss_m"] = round(
                 float(np.linalg.norm(final[tool][0][:2] - np.asarray(target_xy))), 4)
+        if action == "carry" and hold.failure is None:
+            self._put_back(tool, hold)
         return StepOutcome(action, tool, affected, success, reason, failure, effects, before,
                            after, time.perf_counter() - started)
 
@@ -261,6 +292,51 @@ class Tabletop:
             return True, "perceived place on the tray", None
         return success, reason, failure
 
+    def _put_back(self, name: str, hold) -> None:
+        """Put a carried object down on a free spot of the table (after a carry)."""
+        scene = self.scene
+        if not any(c[3] in scene.robot.pads for c in pb.getContactPoints(
+                scene.robot.id, scene.bodies[name], physicsClientId=scene.client)):
+            scene.robot.release()
+            return
+        spot = self.free_spot(name)
+        if spot is None:
+            scene.robot.release()
+            return
+        self._drive_to(spot, TARGET_XY, held=scene.bodies[name])
+        lower_and_release(scene, name, spot, TABLE_TOP, hold, 0.01, 0.5)
+
+    def free_spot(self, name: str, *, away: float = 0.15) -> tuple[float, float] | None:
+        """A point of the front row where ``name`` stands clear of everything (``GAP``
+        between footprints), at least ``away`` from where it is now, nearest first."""
+        scene = self.scene
+        spec = self.specs[name]
+        here = scene.pose(name)[0][:2]
+        half = spec.dimensions[1] / 2
+        boxes = [pb.getAABB(b, physicsClientId=scene.client)
+                 for n, b in scene.bodies.items() if n != name]
+        candidates = np.arange(TABLE_Y[0] + half, TABLE_Y[1] - half, 0.01)
+        candidates = candidates[np.argsort(np.abs(candidates - here[1]))]
+        x_half = spec.dimensions[0] / 2
+        for y in candidates:
+            if math.hypot(ROW_X - here[0], y - here[1]) < away:
+                continue
+            clear = all(high[1] + GAP / 2 < y - half or low[1] - GAP / 2 > y + half
+                        or high[0] < ROW_X - x_half or low[0] > ROW_X + x_half
+                        for low, high in boxes)
+            if clear:
+                return (ROW_X, float(y))
+        return None
+
+    def put_down(self, name: str) -> StepOutcome:
+        """Take ``name`` from wherever it rests and put it down on a free spot of the
+        table (a set-up move), judged as a place."""
+        spot = self.free_spot(name)
+        if spot is None:
+            return StepOutcome("place", name, None, False, "no free spot on the table",
+                               "not_done", {"executor": "sim", "failure": "not_done"})
+        return self.perform("place", name, table_xy=spot)
+
     # --- what the scene looks like -----------------------------------------------------
 
     def settle(self, limit: float = 3.0) -> None:
@@ -279,7 +355,7 @@ class Tabletop:
         itself), ``stacked`` / ``inside`` (object → what it rests on / in), ``away`` (fell
         off the table); the others stand on the table."""
         scene = self.scene
-        tray = self.tray.name
+        tray = self.tray.name if self.tray is not None else None
         touching: dict[str, set[str]] = {}
         for a, b in scene.contacts():
             touching.setdefault(a, set()).add(b)

@@ -19,7 +19,9 @@ class RunIn(Schema):
     actor: Name = Field("pr2", description="The robot the run's experiments are recorded for.")
     strategy: Literal[STRATEGIES] = "info_gain"  # type: ignore[valid-type]
     executor: Literal[EXECUTORS] = Field(  # type: ignore[valid-type]
-        "table", description="table: stored ground truth; sim: the simulated PR2.")
+        "table", description="table: stored ground truth; sim: the simulated PR2, a fresh "
+        "scene per experiment; sim-scene: the simulated PR2 in one persistent scene, each "
+        "experiment preceded by its set-up plan.")
     max_experiments: int = Field(50, ge=1, le=100_000)
     min_gain: float = Field(0.01, ge=0, le=1, allow_inf_nan=False)
     noise: float = Field(0.0, ge=0, le=0.5, allow_inf_nan=False,

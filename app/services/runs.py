@@ -62,7 +62,7 @@ def _check_capacity(session: Session, max_active: int) -> None:
 
 
 def create_run(*, session: Session, data: RunIn, max_active: int) -> Run:
-    if data.executor == "sim" and data.noise > MAX_POSE_NOISE:
+    if data.executor in ("sim", "sim-scene") and data.noise > MAX_POSE_NOISE:
         raise InvalidSetting(f"the sim executor's noise is a pose noise of at most "
                              f"{MAX_POSE_NOISE} m", field="noise")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
