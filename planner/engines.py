@@ -26,13 +26,11 @@ from unified_planning.plans import SequentialPlan
 from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_environment
 
 from learning.errors import InvalidParameter
+from planner.options import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
 
 __all__ = ["ENGINES", "DEFAULT_ENGINE", "Solution", "solve", "pddl_texts", "parse_pddl",
            "MAX_TIMEOUT"]
 
-ENGINES = ("fast-downward", "pyperplan")
-DEFAULT_ENGINE = "fast-downward"
-MAX_TIMEOUT = 300.0
 get_environment().credits_stream = None   # no banner on stdout for every planner call
 
 _SOLVED = {Status.SOLVED_SATISFICING, Status.SOLVED_OPTIMALLY}

@@ -9,7 +9,7 @@ from pydantic import Field
 
 from app.schemas.common import Name, ReadSchema, Schema
 from learning.voting import DEFAULT_THRESHOLD
-from planner.engines import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
+from planner.options import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
 
 __all__ = ["Override", "PlanIn", "PlanRead", "PddlRead", "ExecuteIn", "MAX_OVERRIDES"]
 

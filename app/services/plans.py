@@ -19,7 +19,6 @@ from graph.repositories.events import emit
 from graph.repositories.objects import objects_of, properties_of
 from learning.explanations import explain_pair_texts, explain_texts
 from planner.task import TRAY_SIZE, Item, Layout, Prediction, TrayTask
-from planner.tray import TrayPlan, plan_tray
 from sim.bodies import spec_of
 
 __all__ = ["create_plan", "plan_read", "tray_of", "task_of", "replan", "AFFORDANCES"]
@@ -107,7 +106,15 @@ def task_of(session: Session, environment: Environment, data: PlanIn, *,
     return task, beliefs, objects, tray
 
 
-def _explain_pairs(plan: TrayPlan, beliefs: dict, objects: list[Object], session: Session,
+def _plan_tray(task: TrayTask, engine: str, timeout: float):
+    """:func:`planner.tray.plan_tray`; unified-planning loads with the first plan, not
+    with the service."""
+    from planner.tray import plan_tray
+
+    return plan_tray(task, engine=engine, timeout=timeout)
+
+
+def _explain_pairs(plan, beliefs: dict, objects: list[Object], session: Session,
                    trust: float) -> None:
     """Fill in the explanation of each pair prediction a step relies on."""
     universe = current_universe(session)
@@ -125,7 +132,7 @@ def _explain_pairs(plan: TrayPlan, beliefs: dict, objects: list[Object], session
         plan.steps[n] = replace(step, relies_on=(replace(p, explanation=text),))
 
 
-def _result(plan: TrayPlan, tray: Object | None, size: tuple[float, float]) -> dict:
+def _result(plan, tray: Object | None, size: tuple[float, float]) -> dict:
     return {"validated": plan.validated, "seconds": round(plan.seconds, 4),
             "steps": [s.as_dict() for s in plan.steps], "handled": list(plan.handled),
             "already_on_tray": list(plan.already),
@@ -136,7 +143,7 @@ def _result(plan: TrayPlan, tray: Object | None, size: tuple[float, float]) -> d
 
 
 def _store(session: Session, environment: Environment, data: PlanIn, task: TrayTask,
-           plan: TrayPlan, tray: Object | None, *, parent: Plan | None = None,
+           plan, tray: Object | None, *, parent: Plan | None = None,
            extra: dict | None = None) -> Plan:
     row = Plan(environment=environment, parent_id=parent.id if parent else None,
                goal=data.goal, engine=data.planner, trust=data.trust, status=plan.status,
@@ -154,7 +161,7 @@ def create_plan(*, session: Session, data: PlanIn) -> Plan:
     """Plan the goal for the environment's objects from the current beliefs; commits."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     task, beliefs, objects, tray = task_of(session, environment, data)
-    plan = plan_tray(task, engine=data.planner, timeout=data.timeout_seconds)
+    plan = _plan_tray(task, data.planner, data.timeout_seconds)
     _explain_pairs(plan, beliefs, objects, session, data.trust)
     row = _store(session, environment, data, task, plan, tray)
     session.commit()
@@ -168,7 +175,7 @@ def replan(*, session: Session, parent: Plan, layout: Layout, blocked: frozenset
                                   if k in PlanIn.model_fields})
     task, beliefs, objects, tray = task_of(session, parent.environment, data, layout=layout,
                                            blocked=blocked)
-    plan = plan_tray(task, engine=data.planner, timeout=data.timeout_seconds)
+    plan = _plan_tray(task, data.planner, data.timeout_seconds)
     _explain_pairs(plan, beliefs, objects, session, data.trust)
     extra = {"layout": {"on_tray": list(layout.on_tray), "stacked": dict(layout.stacked),
                         "inside": dict(layout.inside), "away": list(layout.away)},

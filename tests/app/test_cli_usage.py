@@ -67,6 +67,10 @@ class _Service:
             return {"pools": []}
         if path == "/experiments/select":
             return []
+        if path == "/plans":
+            return {"id": 1, "status": "solved", "planner": kwargs["json"]["planner"],
+                    "seconds": 0.4, "steps": [], "slots": [[0.0, 0.0]], "validated": True,
+                    "left_out": [], "reasons": [], "pddl": "/plans/1/pddl"}
         return None  # /experiments/next with no open experiment
 
 
@@ -116,6 +120,7 @@ def test_every_readme_command_line_runs(offline):
     assert bodies["/experiments/1/outcome"] == {"actor": "pr2", "success": False}
     assert bodies["/predictions"]["environment"] == "breakfast"
     assert bodies["/runs"]["environment"] == "toy"
+    assert bodies["/plans"]["environment"] == "breakfast" and bodies["/plans"]["partial"]
 
 
 def test_k_has_a_short_and_a_long_form(offline):

@@ -22,7 +22,10 @@ from tests.app.servers import child_url, servers
 from tests.app.test_learning_api import _replayed_posterior
 
 ROBOTS = 8
-STORM_SECONDS = 12.0
+#: The storm lasts until it has interleaved enough regenerations with enough outcomes
+#: (how long that takes depends on the machine, which this test does not measure), or
+#: fails at this deadline.
+GENERATIONS, OUTCOMES, DEADLINE_SECONDS = 10, 20, 120.0
 
 
 def _robot(base, name, objects, seed, stop, errors, counter, lock):
@@ -70,9 +73,10 @@ def test_regenerating_during_outcomes_loses_none(database, seed):
         with ThreadPoolExecutor(ROBOTS) as pool:
             robots = [pool.submit(_robot, bases[i % 2], f"robot-{i}", objects, seed * 100 + i,
                                   stop, errors, counter, lock) for i in range(ROBOTS)]
-            deadline = time.monotonic() + STORM_SECONDS
+            deadline = time.monotonic() + DEADLINE_SECONDS
             with httpx.Client(base_url=bases[1], timeout=60) as http:
-                while time.monotonic() < deadline and not errors:
+                while (time.monotonic() < deadline and not errors
+                       and (generations < GENERATIONS or counter[0] < OUTCOMES)):
                     regenerated = http.post("/hypotheses/generate", json={})
                     assert regenerated.status_code == 200, regenerated.text
                     generations += 1
@@ -81,7 +85,7 @@ def test_regenerating_during_outcomes_loses_none(database, seed):
             for robot in robots:
                 robot.result()
         assert not errors, errors[:3]
-        assert counter[0] >= 20 and generations >= 10, (counter[0], generations)
+        assert counter[0] >= OUTCOMES and generations >= GENERATIONS, (counter[0], generations)
 
     with sessionmaker(bind=database)() as session:
         for affordance in session.scalars(select(Affordance)):
