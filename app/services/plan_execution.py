@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import uuid
 from collections.abc import Callable
 
 from sqlalchemy.orm import Session
@@ -86,8 +87,10 @@ def start_execution(*, session: Session, plan: Plan, data: ExecuteIn,
     get_node_by_name(session, Actor, data.actor, field="actor")
     plan.execution_status = "queued"
     plan.cancel_requested = False
-    plan.trace = {"settings": data.model_dump(mode="json"), "steps": [], "replans": [],
-                  "table": [], "plans": [plan.id]}
+    # Each execution has its own id: its outcomes are keyed by it, so executing a plan
+    # again records new evidence, and a retried write of one execution does not.
+    plan.trace = {"settings": data.model_dump(mode="json"), "execution": uuid.uuid4().hex,
+                  "steps": [], "replans": [], "table": [], "plans": [plan.id]}
     plan.heartbeat_at = utcnow()
     session.commit()
     plan.worker_pid = launch(database_url, plan.id)
@@ -150,7 +153,7 @@ def execute_plan(sessions, plan_id: int) -> str:
             return plan.execution_status if plan else "missing"
         plan.execution_status, plan.worker_pid, plan.worker_host = "running", os.getpid(), HOST
         plan.heartbeat_at = utcnow()
-        settings = plan.trace["settings"]
+        settings = {**plan.trace["settings"], "execution": plan.trace["execution"]}
         session.commit()
         reachable = list(plan.result["handled"])
         table = _tabletop(session, plan, reachable, settings["seed"])
@@ -187,7 +190,8 @@ def _run(sessions, plan_id: int, table, settings: dict) -> str:
                     affected, outcome.success, outcome.effects,
                     {k: v for k, v in (("before", outcome.before_png),
                                        ("after", outcome.after_png)) if v is not None},
-                    key=f"plan-{plan_id}-attempt-{number}", certainty=relied)
+                    key=f"plan-{plan_id}-{settings['execution']}-attempt-{number}",
+                    certainty=relied)
                 affordances.observe(tried, step["tool"], affected,
                                     UNDESIRED_OK if outcome.success else outcome.failure
                                     or "not_done")
