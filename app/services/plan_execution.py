@@ -27,7 +27,7 @@ from app.schemas.experiments import OutcomeIn
 from app.schemas.plans import ExecuteIn
 from app.services import experiments as experiment_service
 from app.services.plans import replan, tray_of
-from app.services.runs import HOST
+from app.services.runs import HOST, worker_gone
 from graph.errors import NodeInUse
 from graph.models import Actor, Affordance, Experiment, Plan
 from graph.names import name_key
@@ -277,22 +277,7 @@ def mark_if_interrupted(*, session: Session, plan: Plan) -> Plan:
     """An execution whose worker is gone is marked ``interrupted`` (read paths call this)."""
     if plan.execution_status not in ("queued", "running"):
         return plan
-    gone = False
-    if plan.worker_pid and plan.worker_host == HOST:
-        try:
-            os.kill(plan.worker_pid, 0)
-        except ProcessLookupError:
-            gone = True
-        except PermissionError:
-            pass
-        else:
-            try:
-                waited, _ = os.waitpid(plan.worker_pid, os.WNOHANG)
-                gone = waited == plan.worker_pid
-            except ChildProcessError:
-                pass
-    beat = plan.heartbeat_at
-    if gone or beat is None or (utcnow() - beat).total_seconds() > STALE_SECONDS:
+    if worker_gone(plan, STALE_SECONDS):
         plan.execution_status = "interrupted"
         plan.trace = {**(plan.trace or {}), "ended": "the worker stopped before the plan "
                       "finished; POST /plans/{id}/execute starts it again from the scene's "

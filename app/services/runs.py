@@ -27,7 +27,8 @@ from graph.types import utcnow
 from learning.executors import MAX_POSE_NOISE
 
 __all__ = ["run_read", "create_run", "launch_worker", "start_run", "read_run", "cancel_run",
-           "resume_run", "mark_stale_runs", "STALE_SECONDS", "HOST", "RETRY_AFTER_SECONDS",
+           "resume_run", "mark_stale_runs", "worker_gone", "STALE_SECONDS", "HOST",
+           "RETRY_AFTER_SECONDS",
            "Launcher"]
 
 #: A running run whose worker has not beaten for this long is taken as interrupted.
@@ -98,29 +99,32 @@ def start_run(*, session: Session, run: Run, launch: Launcher, database_url: str
     return run_read(run)
 
 
-def _dead(run: Run) -> bool:
-    if run.worker_pid and run.worker_host == HOST:
+def worker_gone(row, stale_seconds: float = STALE_SECONDS) -> bool:
+    """Whether the worker of ``row`` (a run or a plan execution: ``worker_pid``,
+    ``worker_host``, ``heartbeat_at``) has stopped: its process is gone on this host, or,
+    elsewhere, it has not beaten for ``stale_seconds``."""
+    if row.worker_pid and row.worker_host == HOST:
         try:
-            os.kill(run.worker_pid, 0)
+            os.kill(row.worker_pid, 0)
         except ProcessLookupError:
             return True
         except PermissionError:
             return False
         # A zombie child of this process still answers kill(0); it has exited all the same.
         try:
-            waited, _ = os.waitpid(run.worker_pid, os.WNOHANG)
-            return waited == run.worker_pid
+            waited, _ = os.waitpid(row.worker_pid, os.WNOHANG)
+            return waited == row.worker_pid
         except ChildProcessError:
             pass
-    beat = run.heartbeat_at
-    return beat is None or utcnow() - beat > timedelta(seconds=STALE_SECONDS)
+    beat = row.heartbeat_at
+    return beat is None or utcnow() - beat > timedelta(seconds=stale_seconds)
 
 
 def mark_stale_runs(*, session: Session) -> int:
     """Mark active runs whose worker is gone as interrupted; returns how many."""
     count = 0
     for run in repo.active_runs(session):
-        if _dead(run):
+        if worker_gone(run):
             run.status = "interrupted"
             run.error = "the worker stopped before the run finished; POST /runs/{id}/resume"
             count += 1
@@ -130,7 +134,7 @@ def mark_stale_runs(*, session: Session) -> int:
 
 def read_run(*, session: Session, run: Run) -> RunRead:
     """A run as it stands (marked interrupted first if its worker died)."""
-    if run.status in repo.ACTIVE and _dead(run):
+    if run.status in repo.ACTIVE and worker_gone(run):
         mark_stale_runs(session=session)
         session.refresh(run)
     run.experiments_done = done_count(session, run.id)
