@@ -33,6 +33,22 @@ class Settings(BaseSettings):
         2, ge=1, le=1000,
         description="Learning runs queued or running at once (each is a worker process).")
     data_dir: Path = Field(PROJECT_ROOT / "data", description="Folder of the bundled data.")
+    cypher_dir: Path | None = Field(
+        None, description="Folder of the Cypher projection's snapshots (default: beside a "
+        "SQLite file as <name>.cypher/, else var/cypher/<database>/). Processes sharing "
+        "a database should share it: one builds, the others read.")
+    cypher_model_floor: float = Field(
+        1e-6, ge=0, le=1, description="Models below this posterior weight are left out of "
+        "the Cypher projection.")
+    cypher_model_cap: int = Field(
+        10_000, ge=1, le=1_000_000, description="At most this many models per pool in the "
+        "Cypher projection, heaviest first.")
+    cypher_timeout_ms: int = Field(2_000, ge=10, le=600_000,
+                                   description="Default time limit of a Cypher query.")
+    cypher_max_timeout_ms: int = Field(30_000, ge=10, le=3_600_000,
+                                       description="Largest timeout_ms a query may ask for.")
+    cypher_max_rows: int = Field(10_000, ge=1, le=1_000_000,
+                                 description="Row cap of a Cypher answer (sets truncated).")
 
 
 @lru_cache

@@ -22,10 +22,12 @@ from app.exceptions import AppError
 from graph.errors import (
     DuplicateNode,
     GraphError,
+    InvalidQuery,
     InvalidReference,
     MissingBelief,
     NodeInUse,
     NodeNotFound,
+    QueryTimeout,
 )
 from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
@@ -52,6 +54,8 @@ _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
     NodeInUse: (409, "in-use"),
     MissingBelief: (409, "no-hypotheses"),
     InvalidReference: (422, "invalid-reference"),
+    InvalidQuery: (400, "invalid-query"),
+    QueryTimeout: (422, "query-timeout"),
 }
 _HTTP_SLUGS = {400: "bad-request", 404: "not-found", 405: "method-not-allowed",
                413: "too-large", 415: "unsupported-media-type"}

@@ -15,6 +15,7 @@ from app.api.routes import (
     actions,
     actors,
     affordances,
+    cypher,
     demonstrations,
     environments,
     evaluation,
@@ -85,6 +86,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
         cache_connection = getattr(app.state, "cache_connection", None)
         if cache_connection is not None:  # the predictions cache check's (PostgreSQL)
             cache_connection.close()
+        reader = getattr(app.state, "cypher_reader", None)
+        if reader is not None:
+            reader.close()
         if owns_engine:
             engine.dispose()
 
@@ -103,7 +107,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, events, home):
+                   plans, cypher, events, home):
         app.include_router(module.router)
     document_request_models(app)
     return app

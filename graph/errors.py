@@ -16,6 +16,8 @@ __all__ = [
     "NodeInUse",
     "StaleBelief",
     "MissingBelief",
+    "InvalidQuery",
+    "QueryTimeout",
 ]
 
 
@@ -81,3 +83,16 @@ class MissingBelief(GraphError):
     """An affordance has no stored belief: its hypothesis pools have not been generated yet."""
 
     title = "No hypotheses yet"
+
+
+class InvalidQuery(GraphError):
+    """A Cypher query refused by the guards or by the engine (a write clause, a syntax
+    error, an unknown label, ...); ``extra`` holds the engine's line and offset."""
+
+    title = "Invalid Cypher query"
+
+
+class QueryTimeout(GraphError):
+    """A Cypher query ran out of its time and was interrupted."""
+
+    title = "Cypher query timed out"

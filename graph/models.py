@@ -278,6 +278,9 @@ class Action(Base):
     started_at: Mapped[datetime | None]
     ended_at: Mapped[datetime | None]
     recorded_at: Mapped[datetime] = mapped_column(default=utcnow)
+    #: Last change (a correction of its outcome or objects): the Cypher projection finds
+    #: the actions to update by it.
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     #: Measured effects (displacements, final poses, contact facts), free-form.
     effects: Mapped[dict[str, Any]] = mapped_column(default=dict)
     #: The property values the objects had when the action was observed, by role:

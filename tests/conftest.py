@@ -61,9 +61,11 @@ def session(sessions: sessionmaker[Session]) -> Iterator[Session]:
 
 
 @pytest.fixture
-def app(engine: Engine, sessions: sessionmaker[Session]):
+def app(engine: Engine, sessions: sessionmaker[Session], tmp_path):
     app = create_app(Settings(database_url=str(engine.url)), engine=engine)
     app.state.sessionmaker = sessions
+    # The test's data is rolled back at its end: its Cypher projection is its own.
+    app.state.cypher_root = tmp_path / "cypher"
     app.state.write_sessionmaker = sessions
     # The test's data is uncommitted, so a worker process could not see it: in-process
     # tests record the launch instead (tests/app/test_runs.py runs real workers).
