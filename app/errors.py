@@ -22,6 +22,7 @@ from app.exceptions import AppError
 from graph.errors import (
     DuplicateNode,
     GraphError,
+    ImportRejected,
     InvalidQuery,
     InvalidReference,
     MissingBelief,
@@ -56,6 +57,7 @@ _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
     InvalidReference: (422, "invalid-reference"),
     InvalidQuery: (400, "invalid-query"),
     QueryTimeout: (422, "query-timeout"),
+    ImportRejected: (422, "import-rejected"),
 }
 _HTTP_SLUGS = {400: "bad-request", 404: "not-found", 405: "method-not-allowed",
                413: "too-large", 415: "unsupported-media-type"}

@@ -24,6 +24,7 @@ from app.api.routes import (
     health,
     home,
     hypotheses,
+    interchange,
     objects,
     plans,
     predictions,
@@ -107,7 +108,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, cypher, events, home):
+                   plans, cypher, interchange, events, home):
         app.include_router(module.router)
     document_request_models(app)
     return app

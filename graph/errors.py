@@ -18,6 +18,7 @@ __all__ = [
     "MissingBelief",
     "InvalidQuery",
     "QueryTimeout",
+    "ImportRejected",
 ]
 
 
@@ -96,3 +97,9 @@ class QueryTimeout(GraphError):
     """A Cypher query ran out of its time and was interrupted."""
 
     title = "Cypher query timed out"
+
+
+class ImportRejected(GraphError):
+    """An import that does not fit this store: not an akg export, or of another schema."""
+
+    title = "Import rejected"

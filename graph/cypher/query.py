@@ -15,6 +15,8 @@ import queue
 import re
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import date, datetime, time as clock, timedelta
 from decimal import Decimal
@@ -131,6 +133,17 @@ class Reader:
             for handle in self._handles.values():
                 handle.close()
             self._handles.clear()
+
+    @contextmanager
+    def snapshot(self, manifest: Manifest | None = None) -> Iterator[tuple[Manifest, Any]]:
+        """(manifest, a read-only connection) of the current snapshot, for exports."""
+        manifest = manifest or self.projection.current()
+        handle = self._handle(manifest)
+        conn = handle.take()
+        try:
+            yield manifest, conn
+        finally:
+            handle.give(conn)
 
     def run(self, query: str, parameters: dict[str, Any] | None = None, *,
             limit: int = MAX_ROWS, timeout_ms: int = DEFAULT_TIMEOUT_MS,
