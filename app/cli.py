@@ -109,6 +109,70 @@ def load_data(
                    f"updated {counts['updated']:>3}  kept {counts['kept']:>3}")
 
 
+@cli.command("export")
+def export_(
+    format: Annotated[str, typer.Option(
+        "--format", help="json (the store, restorable), graphml, neo4j-csv (a zip) or "
+                         "cypher.")] = "json",
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", help="File to write (default: akg.json, akg.graphml, akg-neo4j.zip or "
+                      "akg.cypher); - for standard output.")] = None,
+    dialect: Annotated[str, typer.Option(help="cypher: neo4j or ladybug.")] = "neo4j",
+) -> None:
+    """Export the knowledge graph of the database (AKG_DATABASE_URL) to a file."""
+    import sys
+    from types import SimpleNamespace
+
+    from app.services import interchange
+    from graph.db import make_sessionmaker
+
+    if format not in interchange.FORMATS:
+        typer.echo(f"error: --format must be one of {', '.join(interchange.FORMATS)}", err=True)
+        raise typer.Exit(code=2)
+    if dialect not in ("neo4j", "ladybug"):
+        typer.echo("error: --dialect must be neo4j or ladybug", err=True)
+        raise typer.Exit(code=2)
+    engine = _engine()
+    state = SimpleNamespace(settings=get_settings(), sessionmaker=make_sessionmaker(engine))
+    try:
+        if out is not None and str(out) == "-":
+            interchange.export_to(sys.stdout.buffer, state=state, kind=format, dialect=dialect)
+            return
+        target = out or Path(interchange.FILENAMES[format])
+        with open(target, "wb") as handle:
+            size = interchange.export_to(handle, state=state, kind=format, dialect=dialect)
+    finally:
+        reader = getattr(state, "cypher_reader", None)
+        if reader is not None:
+            reader.close()
+        engine.dispose()
+    typer.echo(f"wrote {target} ({size / 1e6:.2f} MB, {format})")
+
+
+@cli.command("import")
+def import_(
+    source: Annotated[Path, typer.Argument(help="An akg JSON export (akg export).")],
+) -> None:
+    """Restore an akg JSON export into the database (AKG_DATABASE_URL), which must be
+    migrated and empty (akg migrate, without akg load-data)."""
+    from app.services.interchange import restore
+    from graph.db import make_sessionmaker
+    from graph.errors import GraphError
+
+    engine = _engine()
+    try:
+        with make_sessionmaker(engine, immediate=True)() as session, \
+                open(source, "rb") as handle:
+            counts = restore(session=session, source=handle)
+    except GraphError as error:
+        typer.echo(f"error: {error.detail}", err=True)
+        raise typer.Exit(code=1) from error
+    finally:
+        engine.dispose()
+    rows = sum(counts.values())
+    typer.echo(f"imported {rows} rows into {len(counts)} tables from {source}")
+
+
 def _bundled_bodies(root: Path, environment: str):
     """Simulator bodies of a bundled environment's objects (loads the simulator)."""
     import json

@@ -69,6 +69,16 @@ def _cell(value: Any) -> str:
     return "" if value is None else str(value)
 
 
+def _graph_cell(value: Any) -> str:
+    """A Cypher value in a table cell: a node as (Label name), a relationship as [TYPE]."""
+    if isinstance(value, dict) and "labels" in value and "properties" in value:
+        props = value["properties"]
+        return f"({value['labels'][0]} {props.get('name', props.get('id'))})"
+    if isinstance(value, dict) and "type" in value and "start" in value:
+        return f"{value['start']} -[{value['type']}]-> {value['end']}"
+    return _cell(value)
+
+
 def _emit(as_json: bool, data: Any, show) -> None:
     if as_json:
         typer.echo(json.dumps(data, indent=2))
@@ -212,6 +222,46 @@ def register(cli: typer.Typer) -> None:
             _table("pools", (d["result"] or {}).get("pools", []), ["pool", "size", "entropy_bits"])))
         if state["status"] != "done":
             raise typer.Exit(1)
+
+    @cli.command()
+    def cypher(
+        query: Annotated[str, typer.Argument(help="A read-only Cypher query.")],
+        param: Annotated[Optional[list[str]], typer.Option(
+            "--param", "-p", help="name=value (the value is read as JSON when it parses, "
+                                  "else as text); repeat for more.")] = None,
+        limit: Annotated[Optional[int], typer.Option(min=1, help="At most this many rows.")] = None,
+        timeout_ms: Annotated[Optional[int], typer.Option(min=1, help="Time limit.")] = None,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Ask the knowledge graph in Cypher; print the rows as a table."""
+        parameters: dict[str, Any] = {}
+        for item in param or []:
+            name, sep, value = item.partition("=")
+            if not sep or not name:
+                console.print(f"[red]error:[/red] --param {item!r} is not name=value")
+                raise typer.Exit(2)
+            try:
+                parameters[name] = json.loads(value)
+            except ValueError:
+                parameters[name] = value
+        body: dict[str, Any] = {"query": query, "parameters": parameters}
+        if limit is not None:
+            body["limit"] = limit
+        if timeout_ms is not None:
+            body["timeout_ms"] = timeout_ms
+        data = _call(url, "POST", "/cypher", json=body, retries=2)
+
+        def show(d):
+            table = Table()
+            for column in d["columns"]:
+                table.add_column(column)
+            for row in d["rows"]:
+                table.add_row(*[_graph_cell(v) for v in row])
+            console.print(table)
+            more = " (truncated: raise --limit)" if d["truncated"] else ""
+            console.print(f"{len(d['rows'])} rows{more} in {d['elapsed_ms']:.1f} ms, "
+                          f"snapshot {d['as_of']['version']}")
+        _emit(as_json, data, show)
 
     @cli.command()
     def plan(
