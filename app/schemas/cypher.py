@@ -53,6 +53,8 @@ class ProjectionRead(ReadSchema):
     kind: str = Field(description="full: rebuilt; update: changed in place.")
     elapsed_ms: float = Field(description="Time the last build or update took.")
     counts: dict[str, int] = Field(description="Nodes per label, relationships per type.")
+    changes: dict[str, int] = Field(description="An update's size: objects whose certainty "
+                                    "moved, actions, experiments and models re-written.")
     models: dict[str, list[int]] = Field(
         description="Per pool: [models projected, models in the pool].")
     certainty_columns: dict[str, str] = Field(

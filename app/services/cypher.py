@@ -12,7 +12,7 @@ from sqlalchemy.engine import make_url
 from app.config import Settings
 from app.exceptions import InvalidSetting
 from app.schemas.cypher import CypherIn
-from graph.cypher.build import Projection
+from graph.cypher.build import Projection, count_tables
 from graph.cypher.extract import ModelBound
 from graph.cypher.query import Reader
 
@@ -71,7 +71,11 @@ def projection_status(*, state: Any) -> dict[str, Any]:
     reader = reader_of(state)
     manifest = reader.projection.current()
     bound = reader.projection.bound
+    counts = manifest.counts
+    if not counts:  # an update: counted on its snapshot
+        with reader.snapshot(manifest) as (_, conn):
+            counts = count_tables(conn)
     return {"as_of": manifest.as_of, "kind": manifest.kind, "elapsed_ms": manifest.elapsed_ms,
-            "counts": manifest.counts, "models": manifest.models,
+            "counts": counts, "changes": manifest.changes, "models": manifest.models,
             "certainty_columns": manifest.certainty_columns, "model_floor": bound.floor,
             "model_cap": bound.cap}

@@ -24,7 +24,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from contextlib import AbstractContextManager, contextmanager
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timedelta, timezone
@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 import ladybug
+import numpy as np
 from sqlalchemy import Engine, or_, select
 from sqlalchemy.orm import Session
 
@@ -39,9 +40,10 @@ from graph.cypher.extract import (
     ModelBound,
     Rows,
     StoreState,
+    certainties_of,
+    loaded_beliefs,
     read_actions,
     read_all,
-    read_certainties,
     read_experiments,
     read_models,
     store_state,
@@ -49,14 +51,28 @@ from graph.cypher.extract import (
 from graph.cypher.schema import NODE_TABLES, REL_TABLES, ddl, node_columns
 from graph.models import Action, Experiment
 
-__all__ = ["Manifest", "Projection", "ProjectionBusy", "write_snapshot"]
+__all__ = ["Manifest", "Projection", "ProjectionBusy", "write_snapshot", "count_tables",
+           "open_database", "BUFFER_POOL_BYTES"]
 
 MANIFEST = "manifest.json"
-#: Changes stamped this long before the latest one seen are fetched again on an update:
-#: a transaction may commit after a later one it overlapped (re-applying is harmless).
-OVERLAP = timedelta(minutes=5)
+#: Changes stamped this long before the latest one seen are fetched again on an update: a
+#: transaction may commit after a later one it overlapped (re-applying is harmless). The
+#: service's writers commit within milliseconds of stamping a row; a change whose commit
+#: lagged longer than this behind a later one would wait for the next rebuild.
+OVERLAP = timedelta(seconds=10)
 #: How long a process waits for another one's build before giving up.
 BUILD_WAIT_SECONDS = 120.0
+
+
+#: Ladybug's page cache per open database. Its default, 80 % of the machine's memory, is
+#: reserved at every open and costs more than a small update itself; a snapshot of a
+#: million relationships takes about 20 MB, and pages beyond the cache are read again.
+BUFFER_POOL_BYTES = 512 * 1024 * 1024
+
+
+def open_database(path: Path | str, *, read_only: bool = False) -> Any:
+    """A Ladybug database at ``path`` with akg's settings."""
+    return ladybug.Database(str(path), read_only=read_only, buffer_pool_size=BUFFER_POOL_BYTES)
 
 
 class ProjectionBusy(Exception):
@@ -77,6 +93,8 @@ class Manifest:
     certainty_columns: dict[str, str] = field(default_factory=dict)
     models: dict[str, list[int]] = field(default_factory=dict)
     counts: dict[str, int] = field(default_factory=dict)
+    #: An update's size: objects whose certainty moved, actions, experiments, models.
+    changes: dict[str, int] = field(default_factory=dict)
 
     @property
     def as_of(self) -> dict[str, Any]:
@@ -104,41 +122,30 @@ def _csv_value(value: Any) -> Any:
     return value
 
 
-def _copy_nodes(conn: Any, folder: Path, label: str, items: list[dict[str, Any]],
-                columns: list[tuple[str, str]]) -> None:
-    if not items:
-        return
-    path = folder / f"{label}.csv"
+def _write_csv(path: Path, header: list[str], rows: Iterable[Iterable[Any]], *,
+               plain: bool = False) -> None:
+    """Write rows as CSV; ``plain`` rows (ids only) are written as they are."""
     with open(path, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f)
-        writer.writerow([c for c, _ in columns])
-        for item in items:
-            writer.writerow([_csv_value(item.get(c)) for c, _ in columns])
-    # Free text may hold newlines inside quotes, which only the serial reader accepts.
-    conn.execute(f"COPY `{label}` FROM '{path}' (HEADER=true, PARALLEL=false)")
+        writer.writerow(header)
+        writer.writerows(rows if plain else ([_csv_value(v) for v in row] for row in rows))
 
 
-def _copy_rels(conn: Any, folder: Path, kind: str,
-               items: list[tuple[str, int, str, int, dict[str, Any]]]) -> None:
-    pairs, props = REL_TABLES[kind]
-    for a, b in pairs:
-        chosen = [i for i in items if i[0] == a and i[2] == b]
-        if not chosen:
-            continue
-        path = folder / f"{kind}_{a}_{b}.csv"
-        with open(path, "w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(["from", "to", *[p for p, _ in props]])
-            for _, start, _, end, values in chosen:
-                writer.writerow([start, end, *[_csv_value(values.get(p)) for p, _ in props]])
-        options = "HEADER=true" + (f", from='{a}', to='{b}'" if len(pairs) > 1 else "")
-        conn.execute(f"COPY `{kind}` FROM '{path}' ({options})")
+def _object_rows(rows: Rows) -> Iterator[tuple]:
+    """Object tuples with their certainty columns appended (NaN as null)."""
+    names = list(rows.certainty_columns)
+    columns = [rows.certainties.get(n) for n in names]
+    lists = [c.tolist() if c is not None else None for c in columns]
+    for i, row in enumerate(rows.nodes.get("Object", [])):
+        extra = [None if values is None or values[i] != values[i] else values[i]
+                 for values in lists]
+        yield (*row, *extra)
 
 
 def write_snapshot(path: Path, rows: Rows) -> dict[str, int]:
-    """Create a Ladybug database at ``path`` holding ``rows`` (bulk COPY from CSV);
+    """Create a Ladybug database at ``path`` holding ``rows`` (bulk COPY from CSV files);
     returns the number of nodes and relationships per table."""
-    database = ladybug.Database(str(path))
+    database = open_database(path)
     conn = ladybug.Connection(database)
     try:
         columns = list(rows.certainty_columns.values())
@@ -147,38 +154,109 @@ def write_snapshot(path: Path, rows: Rows) -> dict[str, int]:
         with tempfile.TemporaryDirectory(prefix="akg-cypher-") as tmp:
             folder = Path(tmp)
             for label, items in rows.nodes.items():
-                _copy_nodes(conn, folder, label, items, node_columns(label, columns))
-            for kind, items in rows.rels.items():
-                _copy_rels(conn, folder, kind, items)
+                if not items:
+                    continue
+                file = folder / f"{label}.csv"
+                header = [c for c, _ in node_columns(label, columns)]
+                _write_csv(file, header, _object_rows(rows) if label == "Object" else items)
+                # Free text may hold newlines inside quotes: only the serial reader
+                # accepts them.
+                conn.execute(f"COPY `{label}` FROM '{file}' (HEADER=true, PARALLEL=false)")
+            for (kind, a, b), items in rows.rels.items():
+                if not items:
+                    continue
+                pairs, props = REL_TABLES[kind]
+                file = folder / f"{kind}_{a}_{b}.csv"
+                _write_csv(file, ["from", "to", *[p for p, _ in props]], items,
+                           plain=not props)
+                options = "HEADER=true" + (f", from='{a}', to='{b}'" if len(pairs) > 1 else "")
+                conn.execute(f"COPY `{kind}` FROM '{file}' ({options})")
     finally:
         conn.close()
         database.close()
-    counts = {label: len(items) for label, items in rows.nodes.items()}
-    counts.update({kind: len(items) for kind, items in rows.rels.items()})
-    return counts
+    return rows.counts()
 
 
-def _unwind_nodes(conn: Any, label: str, items: list[dict[str, Any]],
-                  columns: list[tuple[str, str]]) -> None:
+def _dicts(items: list[tuple], columns: list[str]) -> list[dict[str, Any]]:
+    return [{c: (_naive_utc(v) if isinstance(v, datetime) else v) for c, v in zip(columns, row)}
+            for row in items]
+
+
+#: Up to this many rows, a change runs as one prepared statement per row: Ladybug plans
+#: ``UNWIND $rows ... MATCH`` as a scan and join (15-40 ms for one row of a 100k-node
+#: table) but a lookup by primary key with plain parameters takes about 1 ms.
+ROW_BY_ROW = 200
+
+
+def _each_or_unwind(conn: Any, single: str, unwound: str, rows: list[dict[str, Any]]) -> None:
+    """Run ``single`` (parameters ``$name``) once per row, or ``unwound`` (``r.name`` of
+    ``UNWIND $rows AS r``) once when there are many."""
+    if not rows:
+        return
+    if len(rows) > ROW_BY_ROW:
+        conn.execute(unwound, {"rows": rows})
+        return
+    for row in rows:  # the engine prepares the statement once and keeps it
+        conn.execute(single, row)
+
+
+def _unwind_nodes(conn: Any, label: str, items: list[tuple]) -> None:
     if not items:
         return
-    props = ", ".join(f"`{c}`: r.`{c}`" for c, _ in columns)
-    data = [{c: (_naive_utc(v) if isinstance(v := item.get(c), datetime) else v)
-             for c, _ in columns} for item in items]
-    conn.execute(f"UNWIND $rows AS r CREATE (:`{label}` {{{props}}})", {"rows": data})
+    columns = [c for c, _ in NODE_TABLES[label]]
+    props = ", ".join(f"`{c}`: r.`{c}`" for c in columns)
+    single = ", ".join(f"`{c}`: ${c}" for c in columns)
+    _each_or_unwind(conn, f"CREATE (:`{label}` {{{single}}})",
+                    f"UNWIND $rows AS r CREATE (:`{label}` {{{props}}})",
+                    _dicts(items, columns))
 
 
-def _unwind_rels(conn: Any, kind: str,
-                 items: list[tuple[str, int, str, int, dict[str, Any]]]) -> None:
-    pairs, props = REL_TABLES[kind]
-    for a, b in pairs:
-        chosen = [{"s": s, "t": t, **values} for la, s, lb, t, values in items
-                  if la == a and lb == b]
-        if not chosen:
-            continue
-        setter = ("{" + ", ".join(f"`{p}`: r.`{p}`" for p, _ in props) + "}") if props else ""
-        conn.execute(f"UNWIND $rows AS r MATCH (a:`{a}` {{id: r.s}}), (b:`{b}` {{id: r.t}}) "
-                     f"CREATE (a)-[:`{kind}` {setter}]->(b)", {"rows": chosen})
+def _unwind_rels(conn: Any, key: tuple[str, str, str], items: list[tuple]) -> None:
+    kind, a, b = key
+    if not items:
+        return
+    props = [p for p, _ in REL_TABLES[kind][1]]
+    unwound = ("{" + ", ".join(f"`{p}`: r.`{p}`" for p in props) + "}") if props else ""
+    single = ("{" + ", ".join(f"`{p}`: ${p}" for p in props) + "}") if props else ""
+    _each_or_unwind(
+        conn,
+        f"MATCH (a:`{a}` {{id: $s}}), (b:`{b}` {{id: $t}}) CREATE (a)-[:`{kind}` {single}]->(b)",
+        f"UNWIND $rows AS r MATCH (a:`{a}` {{id: r.s}}), (b:`{b}` {{id: r.t}}) "
+        f"CREATE (a)-[:`{kind}` {unwound}]->(b)",
+        _dicts(items, ["s", "t", *props]))
+
+
+def _set_certainties(conn: Any, column: str, ids: np.ndarray, values: np.ndarray,
+                     folder: Path) -> None:
+    """Set an object property from arrays (few rows as a parameter, many from a file)."""
+    if len(ids) <= ROW_BY_ROW:
+        data = [{"id": int(i), "c": (None if v != v else float(v))}
+                for i, v in zip(ids.tolist(), values.tolist())]
+        _each_or_unwind(conn, f"MATCH (o:Object {{id: $id}}) SET o.`{column}` = $c", "", data)
+        return
+    file = folder / f"{column}.csv"
+    lines = [f"{i},{'' if v != v else repr(v)}" for i, v in zip(ids.tolist(), values.tolist())]
+    file.write_text("id,c\n" + "\n".join(lines) + "\n", encoding="utf-8")
+    conn.execute(f"LOAD WITH HEADERS (id INT64, c DOUBLE) FROM '{file}' (HEADER=true) "
+                 f"MATCH (o:Object {{id: id}}) SET o.`{column}` = c")
+
+
+def _save_codes(path: Path, object_ids: np.ndarray, codes: np.ndarray,
+                certainties: dict[str, np.ndarray]) -> None:
+    """Keep the objects' codes and certainties beside a snapshot, for its updates."""
+    arrays = {"object_ids": object_ids, "codes": codes,
+              **{f"c:{name}": values for name, values in certainties.items()}}
+    with open(path, "wb") as handle:
+        np.savez(handle, **arrays)
+
+
+def _load_codes(path: Path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]] | None:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            certainties = {k[2:]: data[k] for k in data.files if k.startswith("c:")}
+            return data["object_ids"], data["codes"], certainties
+    except (FileNotFoundError, ValueError, KeyError, OSError):
+        return None
 
 
 class Projection:
@@ -228,7 +306,7 @@ class Projection:
         snapshots = sorted(p for p in self.root.glob("v*.lbug"))
         for path in snapshots[:-2]:
             if path.name not in keep:
-                for extra in (path, path.with_name(path.name + ".wal")):
+                for extra in (path, path.with_name(path.name + ".wal"), _codes_path(path)):
                     try:
                         extra.unlink()
                     except FileNotFoundError:
@@ -263,20 +341,27 @@ class Projection:
                     if leftover.exists():
                         leftover.unlink()  # from a build that crashed
                 plan = None if full or manifest is None else self._delta(session, manifest, state)
-                if plan is None:
-                    rows = read_all(session, self.bound)
+                kept = None if plan is None else _load_codes(_codes_path(self.root / manifest.file))  # type: ignore[union-attr]
+                if plan is None or kept is None:
+                    changes = {}
+                    rows, codes = read_all(session, self.bound)
                     counts = write_snapshot(target, rows)
+                    object_ids = np.array([o[0] for o in rows.nodes.get("Object", [])],
+                                          dtype=np.int64)
+                    _save_codes(_codes_path(target), object_ids, codes, rows.certainties)
                     kind, columns, models = "full", rows.certainty_columns, rows.models
                 else:
+                    assert manifest is not None
                     shutil.copyfile(self.root / manifest.file, target)
-                    models, counts = self._apply(target, session, manifest, plan)
+                    models, counts, changes = self._apply(target, session, manifest, plan,
+                                                          kept)
                     kind, columns = "update", manifest.certainty_columns
                     models = {**manifest.models, **models}
                 new = Manifest(version=version, digest=state.digest, file=target.name,
                                built_at=datetime.now(timezone.utc).isoformat(), kind=kind,
                                elapsed_ms=round((time.perf_counter() - started) * 1000, 2),
                                state=state.document(), certainty_columns=columns,
-                               models=models, counts=counts)
+                               models=models, counts=counts, changes=changes)
                 self._publish(new)
                 self._cached = None
                 return self.manifest() or new
@@ -331,11 +416,15 @@ class Projection:
                                     new["experiments"])
         if actions is None or experiments is None:
             return None
-        if actions:
-            # Re-creating an action drops its RESULTED_IN: re-create those experiments too.
+        old_action, old_experiment = old["actions"][1] or 0, old["experiments"][1] or 0
+        edited = sorted(i for i in actions if i <= old_action)
+        if edited:
+            # Re-creating an edited action drops its RESULTED_IN: re-link those experiments.
             experiments |= set(session.scalars(select(Experiment.id).where(
-                Experiment.action_id.in_(sorted(actions)))))
-        return {"actions": sorted(actions), "experiments": sorted(experiments),
+                Experiment.action_id.in_(edited))))
+        return {"actions": sorted(actions), "edited_actions": edited,
+                "experiments": sorted(experiments),
+                "edited_experiments": sorted(i for i in experiments if i <= old_experiment),
                 "affordances": affordances}
 
     @staticmethod
@@ -356,45 +445,125 @@ class Projection:
         return ids
 
     def _apply(self, target: Path, session: Session, manifest: Manifest,
-               plan: dict[str, Any]) -> tuple[dict[str, list[int]], dict[str, int]]:
+               plan: dict[str, Any], kept: tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]
+               ) -> tuple[dict[str, list[int]], dict[str, int], dict[str, int]]:
+        """Re-write the changed actions, experiments and models in ``target`` (a copy of
+        the last snapshot) and the certainties that moved; keep the new codes file."""
         rows = Rows()
         read_actions(session, rows, ids=plan["actions"])
         read_experiments(session, rows, ids=plan["experiments"])
+        object_ids, codes, certainties = kept
+        certainties = dict(certainties)
+        changed: dict[str, np.ndarray] = {}
         models: dict[str, list[int]] = {}
-        certainties: dict[str, dict[int, float | None]] = {}
         if plan["affordances"]:
-            read_models(session, rows, self.bound, affordance_ids=plan["affordances"])
+            loaded = loaded_beliefs(session, plan["affordances"])
+            read_models(session, rows, self.bound, affordance_ids=plan["affordances"],
+                        loaded=loaded)
             models = rows.models
-            certainties = read_certainties(session, affordance_ids=plan["affordances"])
-        columns = list(manifest.certainty_columns.values())
-        database = ladybug.Database(str(target))
+            for name, values in certainties_of(loaded, codes).items():
+                before = certainties.get(name)
+                if before is None or len(before) != len(values):
+                    moved = np.ones(len(values), dtype=bool)
+                else:
+                    moved = ~((values == before) | (np.isnan(values) & np.isnan(before)))
+                changed[name] = moved
+                certainties[name] = values
+        database = open_database(target)
         conn = ladybug.Connection(database)
         try:
-            for label, key, ids in (("Action", "id", plan["actions"]),
-                                    ("Experiment", "id", plan["experiments"]),
-                                    ("Model", "affordance_id", plan["affordances"])):
-                if ids:
-                    conn.execute(f"MATCH (n:`{label}`) WHERE n.{key} IN $ids DETACH DELETE n",
-                                 {"ids": ids})
-            for label, items in rows.nodes.items():
-                _unwind_nodes(conn, label, items, node_columns(label, columns))
-            for kind, items in rows.rels.items():
-                _unwind_rels(conn, kind, items)
-            for name, values in certainties.items():
-                column = manifest.certainty_columns.get(name)
-                if column is None:
-                    continue
-                data = [{"id": k, "c": v} for k, v in values.items()]
-                conn.execute(f"UNWIND $rows AS r MATCH (o:Object {{id: r.id}}) "
-                             f"SET o.`{column}` = r.c", {"rows": data})
-            counts = _counts(conn)
+            self._write_changes(conn, rows, plan)
+            with tempfile.TemporaryDirectory(prefix="akg-cypher-") as tmp:
+                for name, moved in changed.items():
+                    column = manifest.certainty_columns.get(name)
+                    if column is not None and moved.any():
+                        _set_certainties(conn, column, object_ids[moved],
+                                         certainties[name][moved], Path(tmp))
         finally:
             conn.close()
             database.close()
-        return models, counts
+        _save_codes(_codes_path(target), object_ids, codes, certainties)
+        changes = {"actions": len(rows.nodes.get("Action", [])),
+                   "experiments": len(rows.nodes.get("Experiment", [])),
+                   "models": len(rows.nodes.get("Model", [])) or sum(
+                       v[0] for k, v in models.items()),
+                   "certainties": int(sum(int(m.sum()) for m in changed.values()))}
+        return models, {}, changes  # counted when asked (GET /cypher), not per update
+
+    @staticmethod
+    def _write_changes(conn: Any, rows: Rows, plan: dict[str, Any]) -> None:
+        """Touch as few tables as the change needs: new actions and experiments are
+        added; an edited action is re-created; an edited experiment gets its properties
+        set and its USES and RESULTED_IN re-linked; models whose projected set is the
+        same get their weights set, others are re-created."""
+        # Rows re-read only because they fall in the overlap window are left alone: those
+        # whose change time the snapshot already holds.
+        unchanged: dict[str, set[int]] = {}
+        for label, key in (("Action", "edited_actions"), ("Experiment", "edited_experiments")):
+            ids = plan[key]
+            held = dict(conn.execute(f"MATCH (n:`{label}`) WHERE n.id IN $ids "
+                                     "RETURN n.id, n.updated_at", {"ids": ids}).get_all()) \
+                if ids else {}
+            at = [c for c, _ in NODE_TABLES[label]].index("updated_at")
+            unchanged[label] = {r[0] for r in rows.nodes.get(label, [])
+                                if r[0] in held and held[r[0]] == _naive_utc(r[at])}
+        for label in ("Action", "Experiment"):
+            rows.nodes[label] = [r for r in rows.nodes.get(label, [])
+                                 if r[0] not in unchanged[label]]
+        for key in list(rows.rels):
+            if key[1] in unchanged:
+                rows.rels[key] = [r for r in rows.rels[key] if r[0] not in unchanged[key[1]]]
+        edited_actions = set(plan["edited_actions"]) - unchanged["Action"]
+        edited_experiments = set(plan["edited_experiments"]) - unchanged["Experiment"]
+        if edited_actions:
+            conn.execute("MATCH (n:Action) WHERE n.id IN $ids DETACH DELETE n",
+                         {"ids": sorted(edited_actions)})
+        _unwind_nodes(conn, "Action", rows.nodes.get("Action", []))
+        experiments = rows.nodes.get("Experiment", [])
+        _unwind_nodes(conn, "Experiment", [e for e in experiments
+                                           if e[0] not in edited_experiments])
+        edited = [e for e in experiments if e[0] in edited_experiments]
+        if edited:
+            columns = [c for c, _ in NODE_TABLES["Experiment"]]
+            unwound = ", ".join(f"n.`{c}` = r.`{c}`" for c in columns if c != "id")
+            single = ", ".join(f"n.`{c}` = ${c}" for c in columns if c != "id")
+            _each_or_unwind(conn, f"MATCH (n:Experiment {{id: $id}}) SET {single}",
+                            f"UNWIND $rows AS r MATCH (n:Experiment {{id: r.id}}) SET {unwound}",
+                            _dicts(edited, columns))
+            for kind in ("USES", "RESULTED_IN"):
+                conn.execute(f"MATCH (n:Experiment)-[r:`{kind}`]->() WHERE n.id IN $ids "
+                             "DELETE r", {"ids": sorted(edited_experiments)})
+        models = rows.nodes.get("Model", [])
+        if plan["affordances"]:
+            old = {r[0] for r in conn.execute(
+                "MATCH (m:Model) WHERE m.affordance_id IN $ids RETURN m.id",
+                {"ids": plan["affordances"]}).get_all()}
+            same = old == {m[0] for m in models}
+        else:
+            same = True
+        if same and models:
+            weights = [{"id": s, "w": w} for s, _, w, _ in
+                       rows.rels.get(("MODEL_OF", "Model", "Affordance"), [])]
+            _each_or_unwind(conn, "MATCH (m:Model {id: $id})-[e:MODEL_OF]->() SET e.weight = $w",
+                            "UNWIND $rows AS r MATCH (m:Model {id: r.id})-[e:MODEL_OF]->() "
+                            "SET e.weight = r.w", weights)
+        elif plan["affordances"]:
+            conn.execute("MATCH (m:Model) WHERE m.affordance_id IN $ids DETACH DELETE m",
+                         {"ids": plan["affordances"]})
+            _unwind_nodes(conn, "Model", models)
+        for (kind, a, b), items in rows.rels.items():
+            if a == "Model" and same:
+                continue  # kept, weights set above
+            if a == "Experiment" and kind not in ("USES", "RESULTED_IN"):
+                items = [i for i in items if i[0] not in edited_experiments]
+            _unwind_rels(conn, (kind, a, b), items)
 
 
-def _counts(conn: Any) -> dict[str, int]:
+def _codes_path(snapshot: Path) -> Path:
+    return snapshot.with_name(snapshot.stem + ".codes.npz")
+
+
+def count_tables(conn: Any) -> dict[str, int]:
     """Nodes per label and relationships per type in an open database."""
     out = {}
     for label in NODE_TABLES:

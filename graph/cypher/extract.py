@@ -41,11 +41,13 @@ from graph.models import (
     PropertyValue,
     SchemaRevision,
 )
+from graph.cypher.schema import NODE_TABLES, REL_TABLES
 from graph.repositories.pools import model_ids
+from learning.universe import Universe
 
 __all__ = ["StoreState", "ModelBound", "Rows", "store_state", "certainty_column",
            "read_nodes", "read_all", "read_actions", "read_experiments", "read_models",
-           "read_certainties"]
+           "loaded_beliefs", "has_values", "object_codes", "certainties_of"]
 
 
 @dataclass(frozen=True)
@@ -129,29 +131,51 @@ def certainty_column(affordance: str) -> str:
 
 @dataclass
 class Rows:
-    """Rows of the projection: nodes by label (dicts of properties) and relationships by
-    type as ``(from label, from id, to label, to id, properties)``."""
+    """Rows of the projection as tuples: nodes by label in :func:`node_columns` order
+    (objects without their certainty columns), relationships by (type, from label, to
+    label) as ``(from id, to id, *properties)``."""
 
-    nodes: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
-    rels: dict[str, list[tuple[str, int, str, int, dict[str, Any]]]] = field(default_factory=dict)
+    nodes: dict[str, list[tuple]] = field(default_factory=dict)
+    rels: dict[tuple[str, str, str], list[tuple]] = field(default_factory=dict)
     #: Object properties holding certainties, by affordance name.
     certainty_columns: dict[str, str] = field(default_factory=dict)
+    #: Per affordance name, the certainty of each object of ``nodes["Object"]`` (NaN
+    #: where the belief cannot read the object).
+    certainties: dict[str, np.ndarray] = field(default_factory=dict)
     #: Per pool ("carry/tool"): models projected, models in the pool.
     models: dict[str, list[int]] = field(default_factory=dict)
 
     def node(self, label: str, **props: Any) -> None:
-        self.nodes.setdefault(label, []).append(props)
+        self.nodes.setdefault(label, []).append(tuple(props.get(c) for c, _ in NODE_TABLES[label]))
 
     def rel(self, kind: str, start: tuple[str, int], end: tuple[str, int], **props: Any) -> None:
-        self.rels.setdefault(kind, []).append((start[0], start[1], end[0], end[1], props))
+        names = [p for p, _ in REL_TABLES[kind][1]]
+        self.rels.setdefault((kind, start[0], end[0]), []).append(
+            (start[1], end[1], *[props.get(p) for p in names]))
+
+    @property
+    def node_count(self) -> int:
+        return sum(len(v) for v in self.nodes.values())
+
+    @property
+    def rel_count(self) -> int:
+        return sum(len(v) for v in self.rels.values())
+
+    def counts(self) -> dict[str, int]:
+        out = {label: len(v) for label, v in self.nodes.items()}
+        for (kind, _, _), items in self.rels.items():
+            out[kind] = out.get(kind, 0) + len(items)
+        return out
 
 
 def _json(value: Any) -> str | None:
     return None if value is None else json.dumps(value, sort_keys=True, ensure_ascii=False)
 
 
-def read_nodes(session: Session, rows: Rows) -> None:
-    """Schema, environments, objects (without certainties), affordances and actors."""
+def read_nodes(session: Session, rows: Rows) -> np.ndarray:
+    """Schema, environments, objects (without certainties), their values, affordances and
+    actors; returns the ``has_value`` rows as an ``(n, 3)`` array (object, category,
+    value) for :func:`object_codes`."""
     for c in session.execute(select(PropertyCategory).order_by(PropertyCategory.id)).scalars():
         rows.node("PropertyCategory", id=c.id, name=c.name, ordinal=c.ordinal,
                   position=c.position, description=c.description)
@@ -167,21 +191,22 @@ def read_nodes(session: Session, rows: Rows) -> None:
         environments[e.id] = e.name
         rows.node("Environment", id=e.id, name=e.name, description=e.description,
                   revision=e.revision, created_at=e.created_at, updated_at=e.updated_at)
-    for o in session.execute(select(Object.id, Object.name, Object.environment_id,
-                                    Object.attributes, Object.created_at, Object.updated_at)
-                             .order_by(Object.id)):
-        rows.node("Object", id=o.id, name=o.name, environment=environments[o.environment_id],
-                  attributes=_json(o.attributes), created_at=o.created_at,
-                  updated_at=o.updated_at)
-        rows.rel("IN", ("Object", o.id), ("Environment", o.environment_id))
-    for h in session.execute(select(HasValue.object_id, HasValue.property_value_id)
-                             .order_by(HasValue.object_id, HasValue.category_id)):
-        rows.rel("HAS_VALUE", ("Object", h.object_id), ("PropertyValue", h.property_value_id))
+    # Objects and their values scale with the store: plain tuples, no per-row objects.
+    objects = session.execute(select(Object.id, Object.name, Object.environment_id,
+                                     Object.attributes, Object.created_at, Object.updated_at)
+                              .order_by(Object.id)).all()
+    rows.nodes["Object"] = [(o[0], o[1], environments[o[2]], _json(o[3]), o[4], o[5])
+                            for o in objects]
+    rows.rels[("IN", "Object", "Environment")] = [(o[0], o[2]) for o in objects]
+    has_value = has_values(session)
+    rows.rels[("HAS_VALUE", "Object", "PropertyValue")] = list(
+        zip(has_value[:, 0].tolist(), has_value[:, 2].tolist()))
     for a in session.execute(select(Affordance).order_by(Affordance.id)).scalars():
         rows.node("Affordance", id=a.id, name=a.name, roles=list(a.roles),
                   description=a.description)
     for a in session.execute(select(Actor).order_by(Actor.id)).scalars():
         rows.node("Actor", id=a.id, name=a.name, kind=a.kind, embodiment=a.embodiment)
+    return has_value
 
 
 def read_actions(session: Session, rows: Rows, *, ids: Iterable[int] | None = None) -> None:
@@ -238,7 +263,7 @@ def _value_ids(session: Session) -> dict[tuple[str, str], int]:
         .join(PropertyCategory, PropertyCategory.id == PropertyValue.category_id))}
 
 
-def _loaded(session: Session, affordance_ids: Sequence[int] | None):
+def loaded_beliefs(session: Session, affordance_ids: Sequence[int] | None):
     """The stored beliefs (all, or of these affordances) the current schema can read."""
     names = None
     if affordance_ids is not None:
@@ -258,7 +283,7 @@ def _loaded(session: Session, affordance_ids: Sequence[int] | None):
 def read_models(session: Session, rows: Rows, bound: ModelBound, *,
                 affordance_ids: Sequence[int] | None = None, loaded=None) -> None:
     """Model nodes, their MODEL_OF and REQUIRES relationships, within ``bound``."""
-    loaded = _loaded(session, affordance_ids) if loaded is None else loaded
+    loaded = loaded_beliefs(session, affordance_ids) if loaded is None else loaded
     values = _value_ids(session)
     for name, entry in loaded.items():
         belief, row = entry.belief, entry.row
@@ -291,53 +316,76 @@ def read_models(session: Session, rows: Rows, bound: ModelBound, *,
                             rows.rel("REQUIRES", ("Model", model_id), ("PropertyValue", value_id))
 
 
-def read_certainties(session: Session, *, affordance_ids: Sequence[int] | None = None,
-                     loaded=None) -> dict[str, dict[int, float | None]]:
-    """Per affordance name, each object's certainty (``None`` for an object the belief
-    cannot read, such as one lacking a category's value)."""
-    loaded = _loaded(session, affordance_ids) if loaded is None else loaded
-    if not loaded:
-        return {}
-    universe = next(iter(loaded.values())).belief.universe
-    index = {c.name: (i, {v: k for k, v in enumerate(c.values)})
-             for i, c in enumerate(universe.categories)}
-    pairs = session.execute(
-        select(HasValue.object_id, PropertyCategory.name, PropertyValue.name)
-        .join(PropertyValue, PropertyValue.id == HasValue.property_value_id)
-        .join(PropertyCategory, PropertyCategory.id == HasValue.category_id)).all()
-    object_ids = list(session.scalars(select(Object.id).order_by(Object.id)))
-    position = {o: i for i, o in enumerate(object_ids)}
+def has_values(session: Session) -> np.ndarray:
+    """The ``has_value`` rows as an ``(n, 3)`` array: object, category, value ids. Read
+    through the driver's cursor in the session's transaction: a million rows as
+    SQLAlchemy rows would cost seconds of attribute lookups."""
+    cursor = session.connection().connection.cursor()
+    try:
+        cursor.execute("SELECT object_id, category_id, property_value_id FROM has_value "
+                       "ORDER BY object_id, category_id")
+        rows = cursor.fetchall()
+    finally:
+        cursor.close()
+    return np.array(rows, dtype=np.int64).reshape(-1, 3)
+
+
+def object_codes(session: Session, universe: Universe, object_ids: np.ndarray,
+                 has_value: np.ndarray) -> np.ndarray:
+    """Value codes of the objects (rows in ``object_ids`` order; -1 where an object has
+    no value the universe knows for a category), from ``has_value`` rows, vectorised."""
+    index = {c.name: i for i, c in enumerate(universe.categories)}
+    codes_of = {c.name: {v: k for k, v in enumerate(c.values)} for c in universe.categories}
+    categories = dict(session.execute(select(PropertyCategory.id, PropertyCategory.name)).all())
+    values = session.execute(select(PropertyValue.id, PropertyValue.category_id,
+                                    PropertyValue.name)).all()
+    top = max([0, *categories, *[v[0] for v in values]]) + 1
+    column = np.full(top, -1, dtype=np.int64)
+    for category_id, name in categories.items():
+        column[category_id] = index.get(name, -1)
+    code = np.full(top, -1, dtype=np.int64)
+    for value_id, category_id, name in values:
+        code[value_id] = codes_of.get(categories[category_id], {}).get(name, -1)
     codes = np.full((len(object_ids), len(universe.categories)), -1, dtype=np.int64)
-    for object_id, category, value in pairs:
-        slot = index.get(category)
-        if slot is not None and value in slot[1]:
-            codes[position[object_id], slot[0]] = slot[1][value]
+    if len(has_value) and len(object_ids):
+        rows = np.searchsorted(object_ids, has_value[:, 0])
+        cols = column[has_value[:, 1]]
+        keep = (cols >= 0) & (rows < len(object_ids))
+        codes[rows[keep], cols[keep]] = code[has_value[keep, 2]]
+    return codes
+
+
+def certainties_of(loaded, codes: np.ndarray) -> dict[str, np.ndarray]:
+    """Per affordance, each object's certainty (the tool-role vote of ``POST
+    /predictions``; NaN for an object the belief cannot read)."""
     valid = (codes >= 0).all(axis=1)
-    out: dict[str, dict[int, float | None]] = {}
+    out = {}
     for name, entry in loaded.items():
-        certainty = np.full(len(object_ids), np.nan)
+        certainty = np.full(len(codes), np.nan)
         if valid.any():
             certainty[valid] = entry.belief.role_vote("tool", codes[valid])
-        out[name] = {o: (None if np.isnan(c) else float(c))
-                     for o, c in zip(object_ids, certainty.tolist())}
+        out[name] = certainty
     return out
 
 
-def read_all(session: Session, bound: ModelBound) -> Rows:
-    """The whole projection's rows, read in the caller's transaction."""
+def read_all(session: Session, bound: ModelBound) -> tuple[Rows, np.ndarray]:
+    """The whole projection's rows, read in the caller's transaction, and the objects'
+    value codes (kept by the builder for updates)."""
     rows = Rows()
-    read_nodes(session, rows)
+    has_value = read_nodes(session, rows)
     read_actions(session, rows)
     read_experiments(session, rows)
-    loaded = _loaded(session, None)
+    loaded = loaded_beliefs(session, None)
     read_models(session, rows, bound, loaded=loaded)
-    certainties = read_certainties(session, loaded=loaded)
-    affordances = [a["name"] for a in rows.nodes.get("Affordance", [])]
+    affordances = [a[1] for a in rows.nodes.get("Affordance", [])]
     rows.certainty_columns = _columns(affordances)
-    for obj in rows.nodes.get("Object", []):
-        for name, column in rows.certainty_columns.items():
-            obj[column] = certainties.get(name, {}).get(obj["id"])
-    return rows
+    object_ids = np.array([o[0] for o in rows.nodes.get("Object", [])], dtype=np.int64)
+    codes = np.empty((len(object_ids), 0), dtype=np.int64)
+    if loaded:
+        universe = next(iter(loaded.values())).belief.universe
+        codes = object_codes(session, universe, object_ids, has_value)
+        rows.certainties = certainties_of(loaded, codes)
+    return rows, codes
 
 
 def _columns(affordances: Sequence[str]) -> dict[str, str]:

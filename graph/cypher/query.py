@@ -25,7 +25,7 @@ from uuid import UUID
 
 import ladybug
 
-from graph.cypher.build import Manifest, Projection
+from graph.cypher.build import Manifest, Projection, open_database
 from graph.cypher.guards import GuardError, check_query, quote_reserved_types, strip_literals
 from graph.cypher.schema import NODE_TABLES, REL_TABLES, node_columns
 from graph.errors import GraphError, InvalidQuery, QueryTimeout
@@ -51,7 +51,7 @@ class _Handle:
 
     def __init__(self, manifest: Manifest, path: str, connections: int) -> None:
         self.manifest = manifest
-        self.database = ladybug.Database(path, read_only=True)
+        self.database = open_database(path, read_only=True)
         self.idle: queue.SimpleQueue[Any] = queue.SimpleQueue()
         self.size = connections
         self.created = 0

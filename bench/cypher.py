@@ -1,0 +1,323 @@
+"""The Cypher projection on a generated graph: build time, update after one outcome, and
+query latency, beside hand-written SQL on the store and grand-cypher on networkx.
+
+The store is the bundled data with hypotheses generated, plus N generated objects with a
+random value in each of the nine property categories (N = 100,000: about 100k nodes and
+1M relationships, 900k of them HAS_VALUE). Figures:
+
+- full build: the store read into the projection's rows (SQL, certainties by the
+  learning core's vote) and the Ladybug snapshot written (bulk COPY), then published;
+- update: one experiment outcome posted through the API, then the projection brought up
+  to date (a copy of the snapshot with the changed actions, experiment, models and
+  certainties re-written);
+- queries (warm, median of repeats): a 1-hop lookup (an object's values), a 3-hop one
+  (objects sharing its shape, by environment) and an aggregate (objects the robot can
+  carry, per property value); the same answers by SQL on the store and by grand-cypher
+  on a networkx MultiDiGraph of the same graph, each checked equal to the Cypher answer.
+  grand-cypher gets ``--gc-timeout`` seconds per question (it is pure Python).
+
+Run: ``.venv/bin/python bench/cypher.py [--objects 100000] [--repeats 20]
+[--postgres URL] [--gc-timeout 60] [--quick]`` (``--quick``: 5,000 objects, 5 repeats).
+grand-cypher comes with ``pip install -e '.[bench]' -c constraints.txt``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+#: (Cypher, SQL on the store, grand-cypher) per question. Ladybug matches fixed-length
+#: patterns with walk semantics (a relationship may repeat), hence ``p <> o``.
+QUESTIONS = {
+    "1-hop": (
+        "MATCH (o:Object {name: $name})-[:HAS_VALUE]->(v:PropertyValue) "
+        "RETURN v.category, v.name ORDER BY v.category",
+        """SELECT c.name, v.name FROM object o JOIN has_value h ON h.object_id = o.id
+           JOIN property_value v ON v.id = h.property_value_id
+           JOIN property_category c ON c.id = v.category_id
+           WHERE o.name = :name ORDER BY c.name""",
+        'MATCH (o)-[:HAS_VALUE]->(v) WHERE o.name == "{name}" RETURN v.category, v.name'),
+    "3-hop": (
+        "MATCH (o:Object {name: $name})-[:HAS_VALUE]->(v:PropertyValue {category: 'shape'})"
+        "<-[:HAS_VALUE]-(p:Object)-[:IN]->(e:Environment) WHERE p <> o "
+        "RETURN e.name, count(p) ORDER BY e.name",
+        """SELECT e.name, count(*) FROM object o
+           JOIN has_value h ON h.object_id = o.id
+           JOIN property_category c ON c.id = h.category_id AND c.name = 'shape'
+           JOIN has_value h2 ON h2.property_value_id = h.property_value_id
+           JOIN object p ON p.id = h2.object_id
+           JOIN environment e ON e.id = p.environment_id
+           WHERE o.name = :name AND p.id <> o.id GROUP BY e.name ORDER BY e.name""",
+        'MATCH (o)-[:HAS_VALUE]->(v)<-[:HAS_VALUE]-(p)-[:IN]->(e) '
+        'WHERE o.name == "{name}" AND v.category == "shape" RETURN e.name, COUNT(p)'),
+    "3-hop WITH": (
+        "MATCH (o:Object {name: $name})-[:HAS_VALUE]->(v:PropertyValue {category: 'shape'}) "
+        "WITH o, v MATCH (v)<-[:HAS_VALUE]-(p:Object)-[:IN]->(e:Environment) WHERE p <> o "
+        "RETURN e.name, count(p) ORDER BY e.name",
+        None, None),  # the same question staged: filled in from "3-hop" below
+    "aggregate": (
+        "MATCH (o:Object)-[:HAS_VALUE]->(v:PropertyValue) WHERE o.certainty_carry > 0.5 "
+        "RETURN v.category, v.name, count(o) ORDER BY v.category, v.name",
+        None,  # certainties are not in the store: SQL would have to vote (see below)
+        'MATCH (o)-[:HAS_VALUE]->(v) WHERE o.certainty_carry > 0.5 '
+        'RETURN v.category, v.name, COUNT(o)'),
+}
+
+
+def build_store(engine, n: int, seed: int = 0):
+    """Bundled data, hypotheses, then ``n`` generated objects (bulk inserts)."""
+    import numpy as np
+    from fastapi.testclient import TestClient
+    from sqlalchemy import insert, select
+    from sqlalchemy.orm import sessionmaker
+
+    from app.config import Settings
+    from app.main import create_app
+    from app.migrate import upgrade
+    from app.services.bundled_data import load_bundled_data
+    from graph.models import Environment, HasValue, Object, PropertyCategory, PropertyValue
+
+    upgrade(engine)
+    sessions = sessionmaker(bind=engine)
+    with sessions() as session:
+        load_bundled_data(session=session, data_dir=ROOT / "data")
+    app = create_app(Settings(database_url=str(engine.url)), engine=engine)
+    client = TestClient(app)
+    assert client.post("/hypotheses/generate", json={}).status_code == 200
+    rng = np.random.default_rng(seed)
+    with sessions() as session:
+        env = Environment(name="generated", description="bench/cypher.py")
+        session.add(env)
+        session.flush()
+        categories = session.execute(select(PropertyCategory.id)).scalars().all()
+        values = {c: session.execute(select(PropertyValue.id).where(
+            PropertyValue.category_id == c)).scalars().all() for c in categories}
+        first = (session.execute(select(Object.id).order_by(Object.id.desc())).scalars()
+                 .first() or 0) + 1
+        batch = 20_000
+        for start in range(0, n, batch):
+            stop = min(n, start + batch)
+            session.execute(insert(Object), [
+                {"id": first + i, "name": f"gen {i}", "name_key": f"gen {i}",
+                 "environment_id": env.id,
+                 "attributes": {}} for i in range(start, stop)])
+            rows = []
+            for i in range(start, stop):
+                for c in categories:
+                    rows.append({"object_id": first + i, "category_id": c,
+                                 "property_value_id": int(rng.choice(values[c]))})
+            session.execute(insert(HasValue), rows)
+        session.commit()
+    return app, client
+
+
+def _median_ms(run, repeats: int) -> tuple[float, object]:
+    times, answer = [], None
+    for _ in range(repeats):
+        started = time.perf_counter()
+        answer = run()
+        times.append((time.perf_counter() - started) * 1000)
+    return statistics.median(times), answer
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _with_alarm(seconds: int, run):
+    def on_alarm(*_):
+        raise _Timeout
+    previous = signal.signal(signal.SIGALRM, on_alarm)
+    signal.alarm(seconds)
+    try:
+        return run()
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _grand_graph(reader):
+    """The projection as networkx with grand-cypher's label attributes."""
+    from graph.interchange.graph_formats import to_networkx
+
+    with reader.snapshot() as (manifest, conn):
+        graph = to_networkx(conn, list(manifest.certainty_columns.values()))
+    for _, data in graph.nodes(data=True):
+        data["__labels__"] = {data["label"]}
+    for _, _, data in graph.edges(data=True):
+        data["__labels__"] = {data["type"]}
+    return graph
+
+
+def _grand_rows(answer: dict) -> list[tuple]:
+    columns = list(answer.values())
+    return sorted(zip(*columns)) if columns else []
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--objects", type=int, default=100_000)
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--postgres", help="Use a fresh schema on this PostgreSQL URL.")
+    parser.add_argument("--gc-timeout", type=int, default=60,
+                        help="Seconds grand-cypher gets per question.")
+    parser.add_argument("--quick", action="store_true", help="5,000 objects, 5 repeats")
+    parser.add_argument("--profile", action="store_true", help="Profile the update.")
+    parser.add_argument("--show", action="store_true", help="Print the answers.")
+    parser.add_argument("--keep", type=Path, help="Copy the final snapshot to this file.")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.objects, args.repeats = 5_000, 5
+
+    from contextlib import ExitStack
+
+    from sqlalchemy import text
+    from sqlalchemy.orm import sessionmaker
+
+    from graph.cypher.build import Projection, write_snapshot
+    from graph.cypher.extract import read_all
+    from graph.cypher.query import Reader
+    from tests.backends import fresh_database
+
+    with ExitStack() as stack:
+        tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="akg-bench-")))
+        if args.postgres:
+            import os
+            os.environ["AKG_TEST_POSTGRES_URL"] = args.postgres
+            import tests.backends as backends
+            backends.POSTGRES_URL = args.postgres
+        engine, where = stack.enter_context(
+            fresh_database("postgresql" if args.postgres else "sqlite", tmp))
+        started = time.perf_counter()
+        app, client = build_store(engine, args.objects)
+        sessions = sessionmaker(bind=engine)
+        print(f"store: {where}, {args.objects:,} generated objects "
+              f"(made in {time.perf_counter() - started:.1f} s)")
+
+        projection = Projection(tmp / "cypher", sessions)
+        reader = Reader(projection)
+        with sessions() as session:
+            t0 = time.perf_counter()
+            rows, _ = read_all(session, projection.bound)
+            t1 = time.perf_counter()
+        write_snapshot(tmp / "probe.lbug", rows)
+        t2 = time.perf_counter()
+        nodes, rels = rows.node_count, rows.rel_count
+        del rows
+        started = time.perf_counter()
+        manifest = projection.refresh(full=True)
+        build = time.perf_counter() - started
+        print(f"\nprojection: {nodes:,} nodes, {rels:,} relationships")
+        print(f"  full build       {build:7.2f} s   (target <= 5 s; read from the store "
+              f"{t1 - t0:.2f} s, snapshot written {t2 - t1:.2f} s, in the probe)")
+
+        # One outcome, then the projection brought up to date. An update re-reads what
+        # changed in the OVERLAP window before the last change it saw; here everything was
+        # made seconds ago, so wait that long first, as a store in use would be.
+        from graph.cypher.build import OVERLAP
+        time.sleep(OVERLAP.total_seconds())
+        [proposal] = client.post("/experiments/select", json={
+            "environment": "toy", "affordances": ["carry"]}).json()
+        client.post(f"/experiments/{proposal['id']}/claim", json={"actor": "pr2"})
+        posted = client.post(f"/experiments/{proposal['id']}/outcome",
+                             json={"actor": "pr2", "success": False})
+        assert posted.status_code == 200, posted.text
+        started = time.perf_counter()
+        if args.profile:
+            import cProfile
+            import pstats
+            profiler = cProfile.Profile()
+            updated = profiler.runcall(projection.current)
+            pstats.Stats(profiler).sort_stats("cumulative").print_stats(25)
+        else:
+            updated = projection.current()
+        update = (time.perf_counter() - started) * 1000
+        assert updated.kind == "update" and updated.version == manifest.version + 1
+        print(f"  update (1 outcome){update:7.1f} ms  (target <= 100 ms; state check, copy "
+              "of the snapshot, changed rows re-written, publish)")
+        print(f"                               changed: {updated.changes}")
+        # A change that moves no posterior: a new experiment proposed and claimed.
+        time.sleep(OVERLAP.total_seconds())
+        [other] = client.post("/experiments/select", json={
+            "environment": "toy", "affordances": ["stack"]}).json()
+        client.post(f"/experiments/{other['id']}/claim", json={"actor": "pr2"})
+        started = time.perf_counter()
+        claimed = projection.current()
+        claim = (time.perf_counter() - started) * 1000
+        assert claimed.kind == "update"
+        print(f"  update (1 claim) {claim:7.1f} ms  (no posterior moved: the experiment node "
+              "and its relationships)")
+        started = time.perf_counter()
+        projection.current()
+        check = (time.perf_counter() - started) * 1000
+        print(f"  unchanged check  {check:7.2f} ms  (the store's state in two queries)")
+
+        name = f"gen {args.objects // 2}"
+        print(f"\nqueries (warm, median of {args.repeats}; object {name!r})")
+        print(f"  {'question':<10} {'cypher ms':>10} {'SQL ms':>10} {'grand-cypher':>14}"
+              f" {'SQL/cypher':>11} {'gc/cypher':>10}  rows  same (SQL, gc)")
+        graph = None
+        try:
+            import grandcypher
+        except ImportError:
+            grandcypher = None
+        questions = dict(QUESTIONS)
+        staged = questions["3-hop WITH"]
+        questions["3-hop WITH"] = (staged[0], *questions["3-hop"][1:])
+        for label, (cypher, sql, grand) in questions.items():
+            ms, answer = _median_ms(lambda: reader.run(cypher, {"name": name}, manifest=claimed),
+                                    args.repeats)
+            expected = sorted(tuple(r) for r in answer.rows)
+            same = []
+            sql_ms, sql_rows = None, []
+            if sql is not None:
+                with sessions() as session:
+                    sql_ms, got = _median_ms(
+                        lambda: session.execute(text(sql), {"name": name}).all(), args.repeats)
+                sql_rows = sorted(tuple(r) for r in got)
+                same.append(sql_rows == expected)
+            gc = "not installed"
+            gc_ms = None
+            if grandcypher is not None:
+                if graph is None:
+                    graph = _grand_graph(reader)
+                try:
+                    started = time.perf_counter()
+                    got = _with_alarm(args.gc_timeout, lambda: grandcypher.GrandCypher(
+                        graph).run(grand.replace("{name}", name)))
+                    gc_ms = (time.perf_counter() - started) * 1000
+                    gc = f"{gc_ms:,.0f} ms"
+                    gc_rows = _grand_rows(got)
+                    same.append(gc_rows == expected)
+                    if args.show:
+                        print(label, "grand-cypher", gc_rows[:10])
+                except _Timeout:
+                    gc = f"> {args.gc_timeout} s"
+                    gc_ms = args.gc_timeout * 1000.0
+            ratio_sql = f"{sql_ms / ms:.1f}x" if sql_ms else "-"
+            ratio_gc = (f"{'>' if gc.startswith('>') else ''}{gc_ms / ms:,.0f}x"
+                        if gc_ms else "-")
+            if args.show:
+                print(label, "cypher", expected[:10], "sql", sql_rows[:10] if sql else None)
+            print(f"  {label:<11}{ms:10.2f} {sql_ms if sql_ms is not None else float('nan'):10.2f}"
+                  f" {gc:>14} {ratio_sql:>11} {ratio_gc:>10}  {len(answer.rows):>4}  "
+                  f"{', '.join('yes' if x else 'NO' for x in same)}")
+        print("  (3-hop WITH: the same question in two MATCH clauses, which Ladybug plans from "
+              "the object outwards;\n   aggregate: the store holds no certainties, SQL would "
+              "have to vote each object first)")
+        if args.keep:
+            import shutil
+            shutil.copyfile(projection.root / updated.file, args.keep)
+        reader.close()
+
+
+if __name__ == "__main__":
+    main()
