@@ -250,7 +250,14 @@ def main(argv: list[str] | None = None) -> None:
             "environment": "toy", "affordances": ["stack"]}).json()
         client.post(f"/experiments/{other['id']}/claim", json={"actor": "pr2"})
         started = time.perf_counter()
-        claimed = projection.current()
+        if args.profile:
+            import cProfile
+            import pstats
+            profiler = cProfile.Profile()
+            claimed = profiler.runcall(projection.current)
+            pstats.Stats(profiler).sort_stats("cumulative").print_stats(30)
+        else:
+            claimed = projection.current()
         claim = (time.perf_counter() - started) * 1000
         assert claimed.kind == "update"
         print(f"  update (1 claim) {claim:7.1f} ms  (no posterior moved: the experiment node "

@@ -241,20 +241,39 @@ def _set_certainties(conn: Any, column: str, ids: np.ndarray, values: np.ndarray
                  f"MATCH (o:Object {{id: id}}) SET o.`{column}` = c")
 
 
-def _save_codes(path: Path, object_ids: np.ndarray, codes: np.ndarray,
-                certainties: dict[str, np.ndarray]) -> None:
-    """Keep the objects' codes and certainties beside a snapshot, for its updates."""
-    arrays = {"object_ids": object_ids, "codes": codes,
-              **{f"c:{name}": values for name, values in certainties.items()}}
-    with open(path, "wb") as handle:
-        np.savez(handle, **arrays)
+def _save_codes(snapshot: Path, object_ids: np.ndarray, codes: np.ndarray,
+                certainties: dict[str, np.ndarray], *, previous: Path | None = None,
+                moved: bool = True) -> None:
+    """Keep the objects' codes and certainties beside a snapshot, for its updates. An
+    update links the previous snapshot's files where nothing in them changed (the codes
+    never do: a change to objects rebuilds)."""
+    def link_or_write(name: str, write) -> None:
+        target = snapshot.with_name(snapshot.stem + name)
+        if previous is not None:
+            try:
+                os.link(previous.with_name(previous.stem + name), target)
+                return
+            except OSError:
+                pass
+        with open(target, "wb") as handle:
+            write(handle)
+    link_or_write(".codes.npz", lambda h: np.savez(h, object_ids=object_ids,
+                                                    codes=codes.astype(np.int32)))
+    if moved:
+        previous = None
+    link_or_write(".certainty.npz", lambda h: np.savez(
+        h, **{f"c:{name}": values for name, values in certainties.items()}))
 
 
-def _load_codes(path: Path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]] | None:
+def _load_codes(snapshot: Path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]] | None:
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with np.load(snapshot.with_name(snapshot.stem + ".codes.npz"),
+                     allow_pickle=False) as data:
+            object_ids, codes = data["object_ids"], data["codes"].astype(np.int64)
+        with np.load(snapshot.with_name(snapshot.stem + ".certainty.npz"),
+                     allow_pickle=False) as data:
             certainties = {k[2:]: data[k] for k in data.files if k.startswith("c:")}
-            return data["object_ids"], data["codes"], certainties
+        return object_ids, codes, certainties
     except (FileNotFoundError, ValueError, KeyError, OSError):
         return None
 
@@ -306,7 +325,7 @@ class Projection:
         snapshots = sorted(p for p in self.root.glob("v*.lbug"))
         for path in snapshots[:-2]:
             if path.name not in keep:
-                for extra in (path, path.with_name(path.name + ".wal"), _codes_path(path)):
+                for extra in (path, path.with_name(path.name + ".wal"), *_kept_files(path)):
                     try:
                         extra.unlink()
                     except FileNotFoundError:
@@ -341,14 +360,14 @@ class Projection:
                     if leftover.exists():
                         leftover.unlink()  # from a build that crashed
                 plan = None if full or manifest is None else self._delta(session, manifest, state)
-                kept = None if plan is None else _load_codes(_codes_path(self.root / manifest.file))  # type: ignore[union-attr]
+                kept = None if plan is None else _load_codes(self.root / manifest.file)  # type: ignore[union-attr]
                 if plan is None or kept is None:
                     changes = {}
                     rows, codes = read_all(session, self.bound)
                     counts = write_snapshot(target, rows)
                     object_ids = np.array([o[0] for o in rows.nodes.get("Object", [])],
                                           dtype=np.int64)
-                    _save_codes(_codes_path(target), object_ids, codes, rows.certainties)
+                    _save_codes(target, object_ids, codes, rows.certainties)
                     kind, columns, models = "full", rows.certainty_columns, rows.models
                 else:
                     assert manifest is not None
@@ -482,7 +501,9 @@ class Projection:
         finally:
             conn.close()
             database.close()
-        _save_codes(_codes_path(target), object_ids, codes, certainties)
+        _save_codes(target, object_ids, codes, certainties,
+                    previous=self.root / manifest.file,
+                    moved=any(bool(m.any()) for m in changed.values()))
         changes = {"actions": len(rows.nodes.get("Action", [])),
                    "experiments": len(rows.nodes.get("Experiment", [])),
                    "models": len(rows.nodes.get("Model", [])) or sum(
@@ -559,8 +580,9 @@ class Projection:
             _unwind_rels(conn, (kind, a, b), items)
 
 
-def _codes_path(snapshot: Path) -> Path:
-    return snapshot.with_name(snapshot.stem + ".codes.npz")
+def _kept_files(snapshot: Path) -> list[Path]:
+    return [snapshot.with_name(snapshot.stem + name) for name in (".codes.npz",
+                                                                  ".certainty.npz")]
 
 
 def count_tables(conn: Any) -> dict[str, int]:

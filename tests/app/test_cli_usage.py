@@ -3,6 +3,7 @@ the terminal free of per-request log lines."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shlex
@@ -67,6 +68,10 @@ class _Service:
             return {"pools": []}
         if path == "/experiments/select":
             return []
+        if path == "/cypher":
+            return {"columns": ["o.name"], "rows": [["Red Cube"]], "truncated": False,
+                    "as_of": {"version": 1, "store": "x", "built_at": "now"},
+                    "elapsed_ms": 1.0}
         if path == "/plans":
             return {"id": 1, "status": "solved", "planner": kwargs["json"]["planner"],
                     "seconds": 0.4, "steps": [], "slots": [[0.0, 0.0]], "validated": True,
@@ -82,6 +87,7 @@ def offline(monkeypatch, tmp_path):
     parsing and set-up run for real."""
     data = tmp_path / "data"
     shutil.copytree(DATA_DIR, data, ignore=shutil.ignore_patterns("streams"))
+    monkeypatch.chdir(tmp_path)  # files the commands write (akg export) land here
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'akg.db'}", data_dir=data)
     monkeypatch.setattr(app.cli, "get_settings", lambda: settings)
     service = _Service()
@@ -121,6 +127,8 @@ def test_every_readme_command_line_runs(offline):
     assert bodies["/predictions"]["environment"] == "breakfast"
     assert bodies["/runs"]["environment"] == "toy"
     assert bodies["/plans"]["environment"] == "breakfast" and bodies["/plans"]["partial"]
+    assert bodies["/cypher"]["parameters"] == {"env": "toy"}
+    assert json.loads((data.parent / "akg.json").read_text())["format"] == "akg"
 
 
 def test_k_has_a_short_and_a_long_form(offline):
