@@ -241,27 +241,27 @@ def _set_certainties(conn: Any, column: str, ids: np.ndarray, values: np.ndarray
                  f"MATCH (o:Object {{id: id}}) SET o.`{column}` = c")
 
 
-def _save_codes(snapshot: Path, object_ids: np.ndarray, codes: np.ndarray,
-                certainties: dict[str, np.ndarray], *, previous: Path | None = None,
+def _save_codes(snapshot: Path, object_ids: np.ndarray | None, codes: np.ndarray | None,
+                certainties: dict[str, np.ndarray] | None, *, previous: Path | None = None,
                 moved: bool = True) -> None:
     """Keep the objects' codes and certainties beside a snapshot, for its updates. An
-    update links the previous snapshot's files where nothing in them changed (the codes
-    never do: a change to objects rebuilds)."""
-    def link_or_write(name: str, write) -> None:
+    update links (or copies) the previous snapshot's files where nothing in them changed:
+    the codes never do (a change to objects rebuilds); ``None`` arrays mean unchanged."""
+    def keep(name: str, write) -> None:
         target = snapshot.with_name(snapshot.stem + name)
-        if previous is not None:
+        source = None if previous is None else previous.with_name(previous.stem + name)
+        if write is None or (source is not None and name == ".codes.npz"):
+            assert source is not None
             try:
-                os.link(previous.with_name(previous.stem + name), target)
-                return
+                os.link(source, target)
             except OSError:
-                pass
+                shutil.copyfile(source, target)
+            return
         with open(target, "wb") as handle:
             write(handle)
-    link_or_write(".codes.npz", lambda h: np.savez(h, object_ids=object_ids,
-                                                    codes=codes.astype(np.int32)))
-    if moved:
-        previous = None
-    link_or_write(".certainty.npz", lambda h: np.savez(
+    keep(".codes.npz", None if codes is None else lambda h: np.savez(
+        h, object_ids=object_ids, codes=codes.astype(np.int32)))
+    keep(".certainty.npz", None if certainties is None or not moved else lambda h: np.savez(
         h, **{f"c:{name}": values for name, values in certainties.items()}))
 
 
@@ -360,7 +360,13 @@ class Projection:
                     if leftover.exists():
                         leftover.unlink()  # from a build that crashed
                 plan = None if full or manifest is None else self._delta(session, manifest, state)
-                kept = None if plan is None else _load_codes(self.root / manifest.file)  # type: ignore[union-attr]
+                previous = None if manifest is None else self.root / manifest.file
+                kept = None
+                if plan is not None and plan["affordances"]:
+                    # Certainties move with posteriors: the objects' codes are needed.
+                    kept = _load_codes(previous)  # type: ignore[arg-type]
+                elif plan is not None and all(f.exists() for f in _kept_files(previous)):  # type: ignore[arg-type]
+                    kept = "linked"
                 if plan is None or kept is None:
                     changes = {}
                     rows, codes = read_all(session, self.bound)
@@ -464,15 +470,19 @@ class Projection:
         return ids
 
     def _apply(self, target: Path, session: Session, manifest: Manifest,
-               plan: dict[str, Any], kept: tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]
+               plan: dict[str, Any],
+               kept: tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]] | str
                ) -> tuple[dict[str, list[int]], dict[str, int], dict[str, int]]:
         """Re-write the changed actions, experiments and models in ``target`` (a copy of
         the last snapshot) and the certainties that moved; keep the new codes file."""
         rows = Rows()
         read_actions(session, rows, ids=plan["actions"])
         read_experiments(session, rows, ids=plan["experiments"])
-        object_ids, codes, certainties = kept
-        certainties = dict(certainties)
+        if isinstance(kept, tuple):
+            object_ids, codes, certainties = kept
+            certainties = dict(certainties)
+        else:  # no posterior moved: the codes and certainties files are linked as they are
+            object_ids = codes = certainties = None  # type: ignore[assignment]
         changed: dict[str, np.ndarray] = {}
         models: dict[str, list[int]] = {}
         if plan["affordances"]:

@@ -47,7 +47,7 @@ from learning.universe import Universe
 
 __all__ = ["StoreState", "ModelBound", "Rows", "store_state", "certainty_column",
            "read_nodes", "read_all", "read_actions", "read_experiments", "read_models",
-           "loaded_beliefs", "has_values", "object_codes", "certainties_of"]
+           "loaded_beliefs", "heaviest", "has_values", "object_codes", "certainties_of"]
 
 
 @dataclass(frozen=True)
@@ -281,6 +281,20 @@ def loaded_beliefs(session: Session, affordance_ids: Sequence[int] | None):
         return {}
 
 
+def heaviest(weights: np.ndarray, bound: ModelBound) -> np.ndarray:
+    """Indices of the models within ``bound``, heaviest first, ties by index: what a
+    stable sort of every weight gives, for the cost of a partition (a million-model pool
+    costs 10 ms, not the sort's 125 ms)."""
+    candidates = np.flatnonzero(weights >= bound.floor)
+    if len(candidates) > bound.cap:
+        key = -weights[candidates]
+        kth = np.partition(key, bound.cap - 1)[bound.cap - 1]
+        better = candidates[key < kth]
+        tied = candidates[key == kth][: bound.cap - len(better)]
+        candidates = np.concatenate([better, tied])
+    return candidates[np.lexsort((candidates, -weights[candidates]))]
+
+
 def read_models(session: Session, rows: Rows, bound: ModelBound, *,
                 affordance_ids: Sequence[int] | None = None, loaded=None) -> None:
     """Model nodes, their MODEL_OF and REQUIRES relationships, within ``bound``."""
@@ -294,8 +308,7 @@ def read_models(session: Session, rows: Rows, bound: ModelBound, *,
             if pool is None:
                 continue
             weights = belief.model_weights(role).reshape(-1)
-            order = np.lexsort((np.arange(len(weights)), -weights))[:bound.cap]
-            order = order[weights[order] >= bound.floor]
+            order = heaviest(weights, bound)
             rows.models[f"{name}/{role}"] = [int(len(order)), int(len(weights))]
             ids = model_ids(session, pool.id, order.tolist()) if len(order) else {}
             space = belief.space(role)

@@ -246,6 +246,16 @@ def test_the_projection_follows_the_store(client):
     assert after["rows"] != first["rows"]
     status = client.get("/cypher").json()
     assert status["kind"] == "update" and status["as_of"] == after["as_of"]
+    assert status["changes"]["experiments"] == 1 and status["changes"]["actions"] == 1
+    assert status["counts"]["RESULTED_IN"] == 1
+    # The objects' certainties moved with the posterior, as POST /predictions says.
+    votes = client.post("/predictions", json={"environment": "toy",
+                                               "affordances": ["carry"]}).json()
+    expected = {o["name"]: o["certainty"] for o in votes["affordances"][0]["objects"]}
+    got = _cypher(client, "MATCH (o:Object)-[:IN]->(:Environment {name: 'toy'}) "
+                          "RETURN o.name, o.certainty_carry")
+    assert {n: pytest.approx(c, abs=1e-12) for n, c in got["rows"]} == expected
+    assert status["changes"]["certainties"] > 0
     done = _cypher(client, "MATCH (x:Experiment {id: $id})-[:RESULTED_IN]->(a:Action) "
                            "RETURN x.status, a.success", parameters={"id": proposal["id"]})
     assert done["rows"] == [["done", False]]

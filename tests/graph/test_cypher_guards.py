@@ -74,3 +74,4 @@ def test_the_in_relationship_type_works_as_written():
         "MATCH (a)-[r:TOOL|`IN`]->(b) RETURN r"
     assert is_explain("  explain MATCH (n) RETURN n") == "EXPLAIN"
     assert is_explain("MATCH (n) RETURN 'EXPLAIN'") is None
+
