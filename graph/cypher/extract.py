@@ -193,10 +193,12 @@ def read_nodes(session: Session, rows: Rows) -> np.ndarray:
         rows.node("Environment", id=e.id, name=e.name, description=e.description,
                   revision=e.revision, created_at=e.created_at, updated_at=e.updated_at)
     # Objects and their values scale with the store: plain tuples, no per-row objects.
-    objects = session.execute(select(Object.id, Object.name, Object.environment_id,
-                                     Object.attributes, Object.created_at, Object.updated_at)
-                              .order_by(Object.id)).all()
-    rows.nodes["Object"] = [(o[0], o[1], environments[o[2]], _json(o[3]), o[4], o[5])
+    objects = _driver_rows(session, "SELECT id, name, environment_id, attributes, "
+                                    "created_at, updated_at FROM object ORDER BY id")
+    # SQLite hands back the stored JSON text and timestamps (UTC) as text, which the
+    # projection takes as they are; PostgreSQL hands back a document and datetimes.
+    rows.nodes["Object"] = [(o[0], o[1], environments[o[2]],
+                             o[3] if isinstance(o[3], str) else _json(o[3]), o[4], o[5])
                             for o in objects]
     rows.rels[("IN", "Object", "Environment")] = [(o[0], o[2]) for o in objects]
     has_value = has_values(session)
@@ -330,17 +332,21 @@ def read_models(session: Session, rows: Rows, bound: ModelBound, *,
                             rows.rel("REQUIRES", ("Model", model_id), ("PropertyValue", value_id))
 
 
-def has_values(session: Session) -> np.ndarray:
-    """The ``has_value`` rows as an ``(n, 3)`` array: object, category, value ids. Read
-    through the driver's cursor in the session's transaction: a million rows as
-    SQLAlchemy rows would cost seconds of attribute lookups."""
+def _driver_rows(session: Session, sql: str) -> list[tuple]:
+    """Rows of ``sql`` as the driver's tuples, in the session's transaction: a million
+    rows as SQLAlchemy rows would cost seconds of attribute lookups and type processing."""
     cursor = session.connection().connection.cursor()
     try:
-        cursor.execute("SELECT object_id, category_id, property_value_id FROM has_value "
-                       "ORDER BY object_id, category_id")
-        rows = cursor.fetchall()
+        cursor.execute(sql)
+        return cursor.fetchall()
     finally:
         cursor.close()
+
+
+def has_values(session: Session) -> np.ndarray:
+    """The ``has_value`` rows as an ``(n, 3)`` array: object, category, value ids."""
+    rows = _driver_rows(session, "SELECT object_id, category_id, property_value_id "
+                                 "FROM has_value ORDER BY object_id, category_id")
     return np.array(rows, dtype=np.int64).reshape(-1, 3)
 
 
