@@ -113,20 +113,41 @@ class Reader:
         self.projection = projection
         self.connections = connections
         self._handles: dict[str, _Handle] = {}
+        self._current: str | None = None
         self._lock = threading.Lock()
 
-    def _handle(self, manifest: Manifest) -> _Handle:
+    def _acquire(self, manifest: Manifest | None) -> tuple[_Handle, Any]:
+        """A connection to ``manifest``'s snapshot (the current one when not given). A
+        snapshot another process has cleaned away since its manifest was read is replaced
+        by the current one."""
+        for attempt in range(2):
+            chosen = manifest or self.projection.current()
+            with self._lock:
+                handle = self._handles.get(chosen.file)
+                if handle is None:
+                    path = str(self.projection.root / chosen.file)
+                    try:
+                        handle = _Handle(chosen, path, self.connections)
+                    except RuntimeError:
+                        if attempt or manifest is not None:
+                            raise
+                        continue
+                    self._handles[chosen.file] = handle
+                    self._current = chosen.file
+                    for name, old in list(self._handles.items()):
+                        if name != chosen.file and old.in_use == 0:
+                            old.close()
+                            del self._handles[name]
+                return handle, handle.take()
+        raise AssertionError("unreachable")
+
+    def _release(self, handle: _Handle, conn: Any) -> None:
         with self._lock:
-            handle = self._handles.get(manifest.file)
-            if handle is None:
-                path = str(self.projection.root / manifest.file)
-                handle = _Handle(manifest, path, self.connections)
-                self._handles[manifest.file] = handle
-                for name, old in list(self._handles.items()):
-                    if name != manifest.file and old.in_use == 0:
-                        old.close()
-                        del self._handles[name]
-            return handle
+            handle.give(conn)
+            stale = handle.manifest.file != self._current
+            if stale and handle.in_use == 0 and self._handles.get(handle.manifest.file) is handle:
+                handle.close()
+                del self._handles[handle.manifest.file]
 
     def close(self) -> None:
         with self._lock:
@@ -137,13 +158,11 @@ class Reader:
     @contextmanager
     def snapshot(self, manifest: Manifest | None = None) -> Iterator[tuple[Manifest, Any]]:
         """(manifest, a read-only connection) of the current snapshot, for exports."""
-        manifest = manifest or self.projection.current()
-        handle = self._handle(manifest)
-        conn = handle.take()
+        handle, conn = self._acquire(manifest)
         try:
-            yield manifest, conn
+            yield handle.manifest, conn
         finally:
-            handle.give(conn)
+            self._release(handle, conn)
 
     def run(self, query: str, parameters: dict[str, Any] | None = None, *,
             limit: int = MAX_ROWS, timeout_ms: int = DEFAULT_TIMEOUT_MS,
@@ -157,9 +176,8 @@ class Reader:
             if not _PARAMETER.match(name):
                 raise InvalidQuery(f"{name!r} is not a parameter name (letters, digits, _).",
                                    field=f"parameters.{name}")
-        manifest = manifest or self.projection.current()
-        handle = self._handle(manifest)
-        conn = handle.take()
+        handle, conn = self._acquire(manifest)
+        manifest = handle.manifest
         started = time.perf_counter()
         try:
             conn.set_query_timeout(int(timeout_ms))
@@ -178,7 +196,7 @@ class Reader:
                 rows.append([_json(v, handle, conn) for v in result.get_next()])
             result.close()
         finally:
-            handle.give(conn)
+            self._release(handle, conn)
         elapsed = (time.perf_counter() - started) * 1000
         return Answer(columns, rows, truncated, manifest.as_of, round(elapsed, 3))
 

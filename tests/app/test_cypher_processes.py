@@ -84,3 +84,51 @@ def test_export_then_import_on_the_command_line(tmp_path):
     graphml = tmp_path / "akg.graphml"
     assert akg("export", "--format", "graphml", "--out", str(graphml), url=source).returncode == 0
     assert b"<graphml" in graphml.read_bytes()[:500]
+
+
+def test_queries_keep_answering_while_outcomes_arrive(tmp_path, monkeypatch):
+    """Readers in threads of two servers while a robot posts outcomes: every query
+    answers, and each reader's snapshots only move forward."""
+    import threading
+
+    monkeypatch.setenv("AKG_CYPHER_DIR", str(tmp_path / "cypher"))
+    url = f"sqlite:///{tmp_path / 'akg.db'}"
+    assert akg("migrate", url=url).returncode == 0
+    assert akg("load-data", url=url).returncode == 0
+    with servers(url, count=2) as bases:
+        assert httpx.post(f"{bases[0]}/hypotheses/generate", json={},
+                          timeout=120).status_code == 200
+        errors, versions, done = [], {}, threading.Event()
+
+        def read(index):
+            base = bases[index % 2]
+            seen = versions.setdefault(index, [])
+            while not done.is_set():
+                answer = httpx.post(f"{base}/cypher", json={"query": WEIGHTS}, timeout=60)
+                if answer.status_code != 200:
+                    errors.append(answer.text)
+                    return
+                seen.append(answer.json()["as_of"]["version"])
+
+        readers = [threading.Thread(target=read, args=(i,)) for i in range(4)]
+        for thread in readers:
+            thread.start()
+        try:
+            for _ in range(5):
+                [proposal] = httpx.post(f"{bases[1]}/experiments/select", json={
+                    "environment": "toy", "affordances": ["carry", "place"]}).json()
+                httpx.post(f"{bases[1]}/experiments/{proposal['id']}/claim",
+                           json={"actor": "pr2"})
+                posted = httpx.post(f"{bases[1]}/experiments/{proposal['id']}/outcome",
+                                    json={"actor": "pr2", "success": True})
+                assert posted.status_code == 200, posted.text
+        finally:
+            done.set()
+            for thread in readers:
+                thread.join(timeout=120)
+        assert not errors, errors[:3]
+        for seen in versions.values():
+            assert seen and seen == sorted(seen)
+        final = _ask(bases[0], WEIGHTS)["as_of"]["version"]
+        assert final == _ask(bases[1], WEIGHTS)["as_of"]["version"]
+        assert final > min(min(v) for v in versions.values())
