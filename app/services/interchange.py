@@ -6,6 +6,7 @@ import tempfile
 from collections.abc import Iterator
 from typing import IO, Any
 
+from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.services.cypher import reader_of
@@ -24,7 +25,10 @@ FILENAMES = {"json": "akg.json", "graphml": "akg.graphml", "neo4j-csv": "akg-neo
 
 def _store_chunks(sessions: sessionmaker[Session]) -> Iterator[bytes]:
     with sessions() as session:
-        if session.get_bind().dialect.name == "postgresql":
+        bind = session.get_bind()
+        if isinstance(bind, Engine) and bind.dialect.name == "postgresql":
+            # One snapshot for every table (a session joined to an outer transaction,
+            # as in tests, reads in that one).
             session.connection(execution_options={"isolation_level": "REPEATABLE READ"})
         for chunk in export_store(session):
             yield chunk.encode()
