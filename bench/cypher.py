@@ -182,7 +182,8 @@ def main(argv: list[str] | None = None) -> None:
     from sqlalchemy import text
     from sqlalchemy.orm import sessionmaker
 
-    from graph.cypher.build import Projection, write_snapshot
+    from graph.cypher.build import Projection
+    from graph.cypher.snapshot import write_snapshot
     from graph.cypher.extract import read_all
     from graph.cypher.query import Reader
     from tests.backends import fresh_database

@@ -12,7 +12,8 @@ from sqlalchemy.engine import make_url
 from app.config import Settings
 from app.exceptions import InvalidSetting
 from app.schemas.cypher import CypherIn
-from graph.cypher.build import Projection, count_tables
+from graph.cypher.build import Projection
+from graph.cypher.snapshot import count_tables
 from graph.cypher.extract import ModelBound
 from graph.cypher.query import Reader
 

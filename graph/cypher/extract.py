@@ -33,7 +33,6 @@ from graph.models import (
     Belief,
     Environment,
     Experiment,
-    HasValue,
     Model,
     Object,
     Pool,

@@ -25,7 +25,8 @@ from uuid import UUID
 
 import ladybug
 
-from graph.cypher.build import Manifest, Projection, open_database
+from graph.cypher.build import Manifest, Projection
+from graph.cypher.snapshot import open_database
 from graph.cypher.guards import GuardError, check_query, quote_reserved_types, strip_literals
 from graph.cypher.schema import NODE_TABLES, REL_TABLES, node_columns
 from graph.errors import GraphError, InvalidQuery, QueryTimeout

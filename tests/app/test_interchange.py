@@ -21,7 +21,7 @@ from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
 from app.worker import execute_run
 from graph import beliefs
-from graph.interchange.store_json import export_store, import_store
+from graph.interchange.store_json import export_store
 from tests.backends import BACKENDS, fresh_database
 from tests.conftest import DATA_DIR
 from tests.factories import assert_problem
