@@ -18,6 +18,11 @@ services:
     environment:
       AKG_DATABASE_URL: postgresql+psycopg://akg:akg@db:5432/akg
       AKG_LOG_LEVEL: info
+      # The Cypher projection's snapshots: kept across re-created containers, shared by
+      # the server processes (one builds, the others read).
+      AKG_CYPHER_DIR: /var/lib/akg/cypher
+    volumes:
+      - akg-cypher:/var/lib/akg/cypher
     ports:
       - "127.0.0.1:8000:8000"
     depends_on:
@@ -25,3 +30,4 @@ services:
         condition: service_healthy
 volumes:
   akg-db:
+  akg-cypher:
