@@ -140,66 +140,180 @@ def _empty(session: Session) -> list[str]:
     return held
 
 
-def import_store(session: Session, source: IO[str] | IO[bytes] | str) -> dict[str, int]:
-    """Restore an akg JSON export into this (empty) store; returns rows per table. The
-    caller commits; on any error nothing is written (the caller rolls back)."""
+class _Layout(Exception):
+    """The text does not follow the export's one-row-per-line layout."""
+
+
+def _streamed(lines: Iterator[str]) -> tuple[dict[str, Any], Iterator[tuple[dict, Iterator]]]:
+    """The header and, lazily, ``(table entry, rows)`` of a document in the layout
+    :func:`export_store` writes, read line by line (``_Layout`` when it is not)."""
+    def parse(text: str) -> Any:
+        try:
+            return json.loads(text)
+        except ValueError:
+            raise _Layout from None
+
+    first = next(lines, "")
+    if not first.rstrip().endswith('"tables":['):
+        raise _Layout
+    header = parse(first.rstrip()[:-len('"tables":[')].rstrip().rstrip(",") + "}")
+
+    def tables() -> Iterator[tuple[dict, Iterator]]:
+        for line in lines:
+            line = line.strip()
+            if not line:
+                continue
+            if line == "]}":
+                return
+            line = line.lstrip(",")
+            if not line.endswith('"rows":['):
+                raise _Layout
+            entry = parse(line[:-len(',"rows":[')] + "}")
+            yield entry, rows()
+
+    def rows() -> Iterator[list[Any]]:
+        for line in lines:
+            line = line.strip()
+            if not line:
+                continue  # an empty table's rows
+            if line == "]}":
+                return
+            yield parse(line.rstrip(","))
+        raise _Layout
+
+    return header, tables()
+
+
+def _whole(text: str) -> tuple[dict[str, Any], Iterator[tuple[dict, Iterator]]]:
     try:
-        document = json.loads(source) if isinstance(source, str) else json.load(source)
+        document = json.loads(text)
     except ValueError as error:
         raise ImportRejected(f"Not JSON: {error}", field="body") from None
-    if not isinstance(document, dict) or document.get("format") != FORMAT:
+    if not isinstance(document, dict):
         raise ImportRejected("Not an akg export: its 'format' is not 'akg'.", field="format")
-    if document.get("version") != VERSION:
-        raise ImportRejected(f"Export format version {document.get('version')!r}; this akg "
-                             f"reads version {VERSION}.", field="version")
-    ours = schema_revision(session)
-    if document.get("schema") != ours:
-        raise ImportRejected(
-            f"The export is of schema revision {document.get('schema')!r}, this store is at "
-            f"{ours!r}: import it into an akg of the same version (then migrate).",
-            field="schema")
-    held = _empty(session)
-    if held:
-        raise NodeInUse(f"The store is not empty ({', '.join(held[:5])} hold rows): import "
-                        "into a fresh, migrated database.", field="store")
-    tables = {t.name: t for t in _tables()}
-    counts: dict[str, int] = {}
     entries = document.get("tables")
     if not isinstance(entries, list):
-        raise ImportRejected("'tables' must be a list.", field="tables")
-    for i, entry in enumerate(entries):
-        name = entry.get("table") if isinstance(entry, dict) else None
-        table = tables.get(name)  # type: ignore[arg-type]
-        if table is None:
-            raise ImportRejected(f"Unknown table {name!r}.", field=f"tables.{i}.table")
-        columns = entry.get("columns")
-        rows = entry.get("rows")
-        if not isinstance(rows, list) or not isinstance(columns, list):
-            raise ImportRejected("Each table needs 'columns' and 'rows' lists.",
-                                 field=f"tables.{i}")
-        if name == Model.__tablename__:
-            counts[name] = _insert_models(session, rows)
-            continue
-        known = {c.name: c for c in table.columns}
-        unknown = [c for c in columns if c not in known]
-        if unknown:
-            raise ImportRejected(f"Unknown columns of {name}: {', '.join(unknown)}.",
-                                 field=f"tables.{i}.columns")
-        decoders = [_decoder(known[c]) for c in columns]
-        if name in SEEDED:
-            session.execute(delete(table))
-        for start in range(0, len(rows), _BATCH):
-            batch = [{c: d(v) for c, d, v in zip(columns, decoders, row)}
-                     for row in rows[start:start + _BATCH]]
-            if batch:
-                session.execute(insert(table), batch)
-        counts[name] = len(rows)
+        entries = None
+    header = {k: v for k, v in document.items() if k != "tables"}
+    header["_tables_ok"] = entries is not None
+    return header, iter([] if entries is None else [
+        (e, iter(e.get("rows") if isinstance(e, dict) and isinstance(e.get("rows"), list)
+                 else [None])) for e in entries])
+
+
+def import_store(session: Session, source: IO[str] | IO[bytes] | str) -> dict[str, int]:
+    """Restore an akg JSON export into this (empty) store; returns rows per table. The
+    caller commits; on any error nothing is written (the caller rolls back).
+
+    A document in the export's own layout (one row per line) is read as it streams, so
+    a large store is restored without holding the document in memory; any other JSON
+    (pretty-printed, edited) is parsed whole."""
+    if isinstance(source, str):
+        text_lines: Iterator[str] = iter(source.splitlines())
+        rewind = lambda: source  # noqa: E731
+    else:
+        if hasattr(source, "seek"):
+            source.seek(0)
+        raw = source
+        text_lines = (line.decode("utf-8") if isinstance(line, bytes) else line for line in raw)
+
+        def rewind() -> str:
+            raw.seek(0)
+            data = raw.read()
+            return data.decode("utf-8") if isinstance(data, bytes) else data
+    try:
+        header, entries = _streamed(text_lines)
+        streamed = True
+    except (_Layout, UnicodeDecodeError):
+        header, entries = _whole(rewind())
+        streamed = False
+    _check_header(session, header)
+    tables = {t.name: t for t in _tables()}
+    counts: dict[str, int] = {}
+    try:
+        for i, (entry, rows) in enumerate(entries):
+            counts.update(_restore_table(session, tables, i, entry, rows))
+    except _Layout:
+        if not streamed:
+            raise
+        # The layout broke part way (the caller rolls back what was written).
+        raise ImportRejected("The document breaks the export's layout part way; import "
+                             "the file as exported, or as plain JSON.", field="body") from None
     session.flush()
     _advance_sequences(session)
     return counts
 
 
-def _insert_models(session: Session, runs: list[list[int]]) -> int:
+def _check_header(session: Session, header: dict[str, Any]) -> None:
+    if header.get("format") != FORMAT:
+        raise ImportRejected("Not an akg export: its 'format' is not 'akg'.", field="format")
+    if header.get("version") != VERSION:
+        raise ImportRejected(f"Export format version {header.get('version')!r}; this akg "
+                             f"reads version {VERSION}.", field="version")
+    ours = schema_revision(session)
+    if header.get("schema") != ours:
+        raise ImportRejected(
+            f"The export is of schema revision {header.get('schema')!r}, this store is at "
+            f"{ours!r}: import it into an akg of the same version (then migrate).",
+            field="schema")
+    if header.get("_tables_ok") is False:
+        raise ImportRejected("'tables' must be a list.", field="tables")
+    held = _empty(session)
+    if held:
+        raise NodeInUse(f"The store is not empty ({', '.join(held[:5])} hold rows): import "
+                        "into a fresh, migrated database.", field="store")
+
+
+def _restore_table(session: Session, tables: dict[str, Table], i: int, entry: Any,
+                   rows: Iterator[Any]) -> dict[str, int]:
+    name = entry.get("table") if isinstance(entry, dict) else None
+    table = tables.get(name)  # type: ignore[arg-type]
+    if table is None:
+        raise ImportRejected(f"Unknown table {name!r}.", field=f"tables.{i}.table")
+    columns = entry.get("columns")
+    if not isinstance(columns, list):
+        raise ImportRejected("Each table needs 'columns' and 'rows' lists.", field=f"tables.{i}")
+    if name == Model.__tablename__:
+        runs = list(_checked_rows(rows, 4, i))
+        if not all(isinstance(v, int) for run in runs for v in run):
+            raise ImportRejected("Model runs are [pool_id, first_id, first_flat_index, count] "
+                                 "integers.", field=f"tables.{i}.rows")
+        return {name: _insert_models(session, runs)}
+    known = {c.name: c for c in table.columns}
+    unknown = [c for c in columns if c not in known]
+    if unknown:
+        raise ImportRejected(f"Unknown columns of {name}: {', '.join(unknown)}.",
+                             field=f"tables.{i}.columns")
+    decoders = [_decoder(known[c]) for c in columns]
+    if name in SEEDED:
+        session.execute(delete(table))
+    count = 0
+    batch: list[dict[str, Any]] = []
+    for n, row in enumerate(_checked_rows(rows, len(columns), i)):
+        try:
+            batch.append({c: d(v) for c, d, v in zip(columns, decoders, row)})
+        except (ValueError, TypeError) as error:
+            raise ImportRejected(f"Row {n} of {name}: {error}",
+                                 field=f"tables.{i}.rows.{n}") from None
+        if len(batch) >= _BATCH:
+            session.execute(insert(table), batch)
+            count += len(batch)
+            batch = []
+    if batch:
+        session.execute(insert(table), batch)
+        count += len(batch)
+    return {name: count}
+
+
+def _checked_rows(rows: Iterator[Any], width: int, i: int) -> Iterator[list[Any]]:
+    for n, row in enumerate(rows):
+        if not isinstance(row, list) or len(row) != width:
+            raise ImportRejected(f"Row {n} of table {i} is not a list of {width} values.",
+                                 field=f"tables.{i}.rows.{n}")
+        yield row
+
+
+def _insert_models(session: Session, runs: Iterable[list[int]]) -> int:
     total = 0
     for pool_id, first_id, first_flat, count in runs:
         for start in range(0, count, 50_000):

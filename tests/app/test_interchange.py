@@ -21,7 +21,8 @@ from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
 from app.worker import execute_run
 from graph import beliefs
-from graph.interchange.store_json import export_store
+from graph.errors import ImportRejected
+from graph.interchange.store_json import export_store, import_store
 from tests.backends import BACKENDS, fresh_database
 from tests.conftest import DATA_DIR
 from tests.factories import assert_problem
@@ -153,3 +154,34 @@ def test_graph_formats_hold_the_projection(client, tmp_path):
             seen_rels += len(body)
     assert (seen_nodes, seen_rels) == (nodes, rels)
     assert_problem(client.get("/export", params={"format": "xml"}), 422, field="format")
+
+
+def test_an_export_imports_as_exported_or_as_plain_json(tmp_path):
+    """The export's own layout is read as it streams; the same document pretty-printed
+    is parsed whole and restores the same store; a bad row is refused by name."""
+    with fresh_database("sqlite", tmp_path) as (source, _):
+        upgrade(source)
+        with sessionmaker(bind=source)() as session:
+            load_bundled_data(session=session, data_dir=DATA_DIR)
+        text = _export(source)
+    pretty = json.dumps(json.loads(text), indent=2)
+    for name, body in (("as-exported", text), ("pretty", pretty)):
+        with fresh_database("sqlite", tmp_path) as (target, _):
+            upgrade(target)
+            with sessionmaker(bind=target)() as session:
+                handle = io.BytesIO(body.encode())
+                counts = import_store(session, handle)
+                session.commit()
+            assert counts["object"] == 53, name
+            assert _export(target) == text, name
+    document = json.loads(text)
+    objects = next(t for t in document["tables"] if t["table"] == "object")
+    objects["rows"][3][objects["columns"].index("created_at")] = "not a time"
+    with fresh_database("sqlite", tmp_path) as (target, _):
+        upgrade(target)
+        with sessionmaker(bind=target)() as session:
+            with pytest.raises(ImportRejected) as refused:
+                import_store(session, json.dumps(document))
+            session.rollback()
+            assert refused.value.field.endswith(".rows.3")
+            assert _export(target).count("\n") < text.count("\n") // 2
