@@ -94,9 +94,9 @@ _STATE = select(
     select(func.count()).select_from(PropertyValue).scalar_subquery(),
     *_count_max(Environment, Environment.id, Environment.updated_at),
     select(func.sum(Environment.revision)).scalar_subquery(),
-    # An object's values changing, or one created, moved or deleted, counts in its
-    # environment's revision.
-    *_count_max(Object, Object.id, Object.updated_at),
+    # An object created, edited, moved or deleted counts in its environment's revision
+    # (graph.repositories.objects): the object table itself is not scanned.
+    select(func.max(Object.id)).scalar_subquery(),
     *_count_max(Affordance, Affordance.id, Affordance.updated_at),
     *_count_max(Actor, Actor.id, Actor.updated_at),
     select(func.count()).select_from(Pool).scalar_subquery(),

@@ -259,3 +259,19 @@ def test_the_projection_follows_the_store(client):
     done = _cypher(client, "MATCH (x:Experiment {id: $id})-[:RESULTED_IN]->(a:Action) "
                            "RETURN x.status, a.success", parameters={"id": proposal["id"]})
     assert done["rows"] == [["done", False]]
+
+    # Objects edited, created and deleted through the API: the projection is rebuilt.
+    cube = client.get("/objects", params={"name": "Red Cube"}).json()["items"][0]
+    edited = client.patch(f"/objects/{cube['id']}", json={"name": "Crimson Cube"})
+    assert edited.status_code == 200, edited.text
+    names = "MATCH (o:Object)-[:IN]->(:Environment {name: 'toy'}) RETURN o.name ORDER BY o.name"
+    seen = [r[0] for r in _cypher(client, names)["rows"]]
+    assert "Crimson Cube" in seen and "Red Cube" not in seen
+    assert client.get("/cypher").json()["kind"] == "full"
+    made = client.post("/objects", json={**{k: cube[k] for k in ("properties", "attributes")},
+                                         "name": "Twin Cube", "environment_id":
+                                         cube["environment_id"]})
+    assert made.status_code == 201, made.text
+    assert "Twin Cube" in [r[0] for r in _cypher(client, names)["rows"]]
+    assert client.delete(f"/objects/{made.json()['id']}").status_code == 204
+    assert "Twin Cube" not in [r[0] for r in _cypher(client, names)["rows"]]
