@@ -128,6 +128,20 @@ def _median_ms(run, repeats: int) -> tuple[float, object]:
     return statistics.median(times), answer
 
 
+def _timed(run, profile: bool):
+    """(result, milliseconds) of ``run()``; with ``profile``, its profile is printed."""
+    started = time.perf_counter()
+    if profile:
+        import cProfile
+        import pstats
+        profiler = cProfile.Profile()
+        result = profiler.runcall(run)
+        pstats.Stats(profiler).sort_stats("cumulative").print_stats(30)
+    else:
+        result = run()
+    return result, (time.perf_counter() - started) * 1000
+
+
 class _Timeout(Exception):
     pass
 
@@ -231,16 +245,7 @@ def main(argv: list[str] | None = None) -> None:
         posted = client.post(f"/experiments/{proposal['id']}/outcome",
                              json={"actor": "pr2", "success": False})
         assert posted.status_code == 200, posted.text
-        started = time.perf_counter()
-        if args.profile:
-            import cProfile
-            import pstats
-            profiler = cProfile.Profile()
-            updated = profiler.runcall(projection.current)
-            pstats.Stats(profiler).sort_stats("cumulative").print_stats(25)
-        else:
-            updated = projection.current()
-        update = (time.perf_counter() - started) * 1000
+        updated, update = _timed(projection.current, args.profile)
         assert updated.kind == "update" and updated.version == manifest.version + 1
         print(f"  update (1 outcome){update:7.1f} ms  (target <= 100 ms; state check, copy "
               "of the snapshot, changed rows re-written, publish)")
@@ -250,16 +255,7 @@ def main(argv: list[str] | None = None) -> None:
         [other] = client.post("/experiments/select", json={
             "environment": "toy", "affordances": ["stack"]}).json()
         client.post(f"/experiments/{other['id']}/claim", json={"actor": "pr2"})
-        started = time.perf_counter()
-        if args.profile:
-            import cProfile
-            import pstats
-            profiler = cProfile.Profile()
-            claimed = profiler.runcall(projection.current)
-            pstats.Stats(profiler).sort_stats("cumulative").print_stats(30)
-        else:
-            claimed = projection.current()
-        claim = (time.perf_counter() - started) * 1000
+        claimed, claim = _timed(projection.current, args.profile)
         assert claimed.kind == "update"
         print(f"  update (1 claim) {claim:7.1f} ms  (no posterior moved: the experiment node "
               "and its relationships)")

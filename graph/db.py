@@ -22,6 +22,7 @@ __all__ = [
     "make_engine",
     "make_sessionmaker",
     "schema_change",
+    "read_one_snapshot",
 ]
 
 #: The embedded default: a SQLite file under ``var/`` in the working directory.
@@ -93,6 +94,15 @@ def _configure_sqlite(engine: Engine) -> None:
         # write lock is taken at BEGIN, so two of them serialise instead of deadlocking.
         mode = connection.get_execution_options().get("sqlite_begin", "DEFERRED")
         connection.exec_driver_sql(f"BEGIN {mode}")
+
+
+def read_one_snapshot(session: Session) -> None:
+    """Make every read of ``session``'s next transaction see one snapshot of the store:
+    REPEATABLE READ on PostgreSQL (SQLite's transactions already read one). A session
+    joined to an outer transaction (as in tests) reads in that one, unchanged."""
+    bind = session.get_bind()
+    if isinstance(bind, Engine) and bind.dialect.name == "postgresql":
+        session.connection(execution_options={"isolation_level": "REPEATABLE READ"})
 
 
 def make_sessionmaker(engine: Engine, *, immediate: bool = False) -> sessionmaker[Session]:

@@ -6,11 +6,11 @@ import tempfile
 from collections.abc import Iterator
 from typing import IO, Any
 
-from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.services.cypher import reader_of
 from graph.cypher.query import Reader
+from graph.db import read_one_snapshot
 from graph.interchange import graph_formats
 from graph.interchange.store_json import export_store, import_store
 
@@ -25,11 +25,7 @@ FILENAMES = {"json": "akg.json", "graphml": "akg.graphml", "neo4j-csv": "akg-neo
 
 def _store_chunks(sessions: sessionmaker[Session]) -> Iterator[bytes]:
     with sessions() as session:
-        bind = session.get_bind()
-        if isinstance(bind, Engine) and bind.dialect.name == "postgresql":
-            # One snapshot for every table (a session joined to an outer transaction,
-            # as in tests, reads in that one).
-            session.connection(execution_options={"isolation_level": "REPEATABLE READ"})
+        read_one_snapshot(session)
         for chunk in export_store(session):
             yield chunk.encode()
 

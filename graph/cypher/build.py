@@ -32,7 +32,7 @@ from typing import Any, Iterator
 
 import ladybug
 import numpy as np
-from sqlalchemy import Engine, or_, select
+from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
 from graph.cypher.extract import (
@@ -50,6 +50,7 @@ from graph.cypher.extract import (
 from graph.cypher.changes import set_certainties, write_changes
 from graph.cypher.codes import kept_files, load_codes, save_codes
 from graph.cypher.snapshot import open_database, write_snapshot
+from graph.db import read_one_snapshot
 from graph.models import Action, Experiment
 
 __all__ = ["Manifest", "Projection", "ProjectionBusy", "OVERLAP"]
@@ -227,9 +228,7 @@ class Projection:
     @contextmanager
     def _snapshot_session(self) -> Iterator[Session]:
         with self.open_session() as session:
-            bind = session.get_bind()
-            if isinstance(bind, Engine) and bind.dialect.name == "postgresql":
-                session.connection(execution_options={"isolation_level": "REPEATABLE READ"})
+            read_one_snapshot(session)
             try:
                 yield session
             finally:
