@@ -96,7 +96,9 @@ def _stop(session: Session, run: Run) -> StopDecision:
     beliefs = {name: item.belief for name, item in load_all(session).items()}
     objects = session.scalars(objects_of(run.environment)).all()
     codes = object_codes(current_universe(session), objects)
-    return should_stop(beliefs, codes, run.min_gain)
+    exclude = experiment_service.exhausted_cases(session, run.environment, objects,
+                                                 run.max_trials)
+    return should_stop(beliefs, codes, run.min_gain, exclude)
 
 
 def execute_run(sessions, run_id: int) -> str:
@@ -127,7 +129,8 @@ def execute_run(sessions, run_id: int) -> str:
             chosen = experiment_service.select_experiments(
                 session=session, run_id=run.id,
                 data=SelectIn(environment=run.environment.name, strategy=run.strategy, k=1,
-                              seed=run.seed + run.experiments_done))
+                              seed=run.seed + run.experiments_done,
+                              max_trials=run.max_trials))
             if not chosen:
                 run = session.get(Run, run_id)
                 _finish(session, run, "done", "stopping rule: the strategy proposes nothing")

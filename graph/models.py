@@ -490,6 +490,8 @@ class Run(Base):
     executor: Mapped[str] = mapped_column(String(32))
     max_experiments: Mapped[int]
     min_gain: Mapped[float]
+    #: How often the run may try one case (affordance, tool, affected); None: no cap.
+    max_trials: Mapped[int | None]
     noise: Mapped[float] = mapped_column(default=0.0)
     seed: Mapped[int] = mapped_column(default=0)
     status: Mapped[str] = mapped_column(String(16), default="queued")

@@ -4,6 +4,12 @@ A candidate experiment is (affordance, tool, affected or none) over the availabl
 objects: every object for single-role affordances, every ordered pair of distinct
 objects for two-role ones. Ties are broken by affordance name, then tool index, then
 affected index, so the ranking is deterministic.
+
+A caller may set cases aside (``exclude``: per affordance, the (tool, affected) index
+pairs, affected -1 for single-role ones), as the service does with cases already tried
+as often as a run allows: where no hypothesis fits the evidence, the posterior can stay
+split on a few cases for good, and their information gain (which only sees the vote)
+never falls, so without a cap the loop would repeat them to its budget.
 """
 
 from __future__ import annotations
@@ -19,7 +25,11 @@ from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
 
 __all__ = ["RankedExperiment", "IdealRequest", "candidate_table", "select_experiments",
-           "ideal_experiment", "best_gain"]
+           "ideal_experiment", "best_gain", "Excluded", "open_cases"]
+
+#: Per affordance, cases set aside: an ``(m, 2)`` array of (tool, affected) object
+#: indices, affected -1 for single-role affordances.
+Excluded = Mapping[str, np.ndarray]
 
 _TIE_DECIMALS = 12
 
@@ -53,27 +63,47 @@ def _informs(belief: AffordanceBelief) -> tuple[str, ...]:
     return tuple(f"{belief.name}/{role}" for role in belief.pool_names())
 
 
-def candidate_table(belief: AffordanceBelief, objects: np.ndarray):
-    """Arrays (tool, affected, vote) of every candidate experiment of one affordance."""
+def open_cases(tool: np.ndarray, affected: np.ndarray, excluded: np.ndarray | None
+               ) -> np.ndarray:
+    """Which of the candidates (``tool``, ``affected``) are not among ``excluded``."""
+    if excluded is None or len(excluded) == 0:
+        return np.ones(len(tool), dtype=bool)
+    excluded = np.asarray(excluded, dtype=np.int64).reshape(-1, 2)
+    width = int(max(tool.max(initial=0), affected.max(initial=0), excluded.max())) + 2
+    key = lambda t, a: t * width + (a + 1)  # noqa: E731 (affected -1 maps to 0)
+    return ~np.isin(key(tool, affected), key(excluded[:, 0], excluded[:, 1]))
+
+
+def candidate_table(belief: AffordanceBelief, objects: np.ndarray,
+                    excluded: np.ndarray | None = None):
+    """Arrays (tool, affected, vote) of every candidate experiment of one affordance,
+    less the ``excluded`` (tool, affected) cases."""
     objects = np.asarray(objects, dtype=np.int64)
     n = len(objects)
     if not belief.two_role:
-        return np.arange(n), np.full(n, -1), belief.vote(objects)
-    votes = belief.vote_pairs(objects, objects)
-    tool, affected = np.nonzero(~np.eye(n, dtype=bool))
-    return tool, affected, votes[tool, affected]
+        tool, affected, vote = np.arange(n), np.full(n, -1), belief.vote(objects)
+    else:
+        votes = belief.vote_pairs(objects, objects)
+        tool, affected = np.nonzero(~np.eye(n, dtype=bool))
+        vote = votes[tool, affected]
+    if excluded is not None and len(excluded):
+        keep = open_cases(tool, affected, excluded)
+        tool, affected, vote = tool[keep], affected[keep], vote[keep]
+    return tool, affected, vote
 
 
 def select_experiments(
-    beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray, k: int = 1
+    beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray, k: int = 1,
+    exclude: Excluded | None = None,
 ) -> list[RankedExperiment]:
-    """The ``k`` candidate experiments of largest information gain, over all affordances."""
+    """The ``k`` candidate experiments of largest information gain, over all affordances
+    (less the ``exclude`` cases)."""
     if not isinstance(k, int) or k < 1:
         raise InvalidParameter(f"k must be a positive integer, not {k!r}", field="k")
     rows = []
     for index, name in enumerate(sorted(beliefs)):
         belief = beliefs[name]
-        tool, affected, vote = candidate_table(belief, objects)
+        tool, affected, vote = candidate_table(belief, objects, (exclude or {}).get(name))
         gain = gain_from_vote(vote, belief.epsilon)
         rows.append((np.full(len(tool), index), tool, affected, vote, gain))
     if not rows:
@@ -91,8 +121,9 @@ def select_experiments(
     return out
 
 
-def best_gain(beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray) -> float:
-    best = select_experiments(beliefs, objects, 1) if beliefs and len(objects) else []
+def best_gain(beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray,
+              exclude: Excluded | None = None) -> float:
+    best = select_experiments(beliefs, objects, 1, exclude) if beliefs and len(objects) else []
     return best[0].gain if best else 0.0
 
 

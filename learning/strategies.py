@@ -24,7 +24,8 @@ from learning.belief import visible
 from learning.errors import InvalidParameter
 from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
-from learning.selection import RankedExperiment, candidate_table, select_experiments
+from learning.selection import (Excluded, RankedExperiment, candidate_table, open_cases,
+                                select_experiments)
 
 __all__ = ["Strategy", "InfoGain", "RandomStrategy", "Linear", "LearningProgress", "Step",
            "make_strategy", "learning_progress", "smoothed_accuracy", "STRATEGIES", "REGISTRY",
@@ -35,8 +36,8 @@ class Strategy(Protocol):
     name: str
 
     def choose(self, beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray,
-               k: int = 1) -> list[RankedExperiment]:
-        """Up to ``k`` experiments to run next."""
+               k: int = 1, exclude: Excluded | None = None) -> list[RankedExperiment]:
+        """Up to ``k`` experiments to run next, none of them among ``exclude``."""
         ...
 
 
@@ -51,8 +52,8 @@ def _ranked(belief: AffordanceBelief, tool: int, affected: int, vote: float) -> 
 class InfoGain:
     name: str = "info_gain"
 
-    def choose(self, beliefs, objects, k=1):
-        return select_experiments(beliefs, objects, k)
+    def choose(self, beliefs, objects, k=1, exclude=None):
+        return select_experiments(beliefs, objects, k, exclude)
 
 
 @dataclass
@@ -64,10 +65,11 @@ class RandomStrategy:
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
 
-    def choose(self, beliefs, objects, k=1):
+    def choose(self, beliefs, objects, k=1, exclude=None):
         table = []
         for name in sorted(beliefs):
-            tool, affected, vote = candidate_table(beliefs[name], objects)
+            tool, affected, vote = candidate_table(beliefs[name], objects,
+                                                   (exclude or {}).get(name))
             table += [(name, t, a, v) for t, a, v in zip(tool, affected, vote)]
         if not table:
             return []
@@ -118,13 +120,18 @@ def _first_model_prediction(belief: AffordanceBelief, objects: np.ndarray) -> np
 class Linear:
     name: str = "linear"
 
-    def choose(self, beliefs, objects, k=1):
+    def choose(self, beliefs, objects, k=1, exclude=None):
         objects = np.asarray(objects, dtype=np.int64)
         for name in sorted(beliefs):
             belief = beliefs[name]
             tool, affected, vote = candidate_table(belief, objects)
             prediction = _first_model_prediction(belief, objects)
-            if prediction is None or len(vote) == 0:
+            if prediction is None:
+                continue
+            keep = open_cases(tool, affected, (exclude or {}).get(name))
+            tool, affected, vote, prediction = (x[keep] for x in (tool, affected, vote,
+                                                                  prediction))
+            if len(vote) == 0:
                 continue
             difference = np.round(np.abs(prediction - vote), 12)
             if difference.max() <= 0:
@@ -210,14 +217,14 @@ class LearningProgress:
                                       self.tau, self.theta) for name in names}
         return max(names, key=lambda name: (lp[name], -names.index(name)))
 
-    def choose(self, beliefs, objects, k=1):
+    def choose(self, beliefs, objects, k=1, exclude=None):
         objects = np.asarray(objects, dtype=np.int64)
         names = sorted(beliefs)
         if not names or len(objects) == 0:
             return []
         name = self._affordance(names)
         belief = beliefs[name]
-        tool, affected, vote = candidate_table(belief, objects)
+        tool, affected, vote = candidate_table(belief, objects, (exclude or {}).get(name))
         if len(tool) == 0:
             return []
         explored = self.history.get(name, ())

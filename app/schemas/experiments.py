@@ -8,6 +8,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.schemas.common import Id, JSONObject, Name, ReadSchema, Schema
+from learning.stopping import MAX_TRIALS
 from learning.strategies import STRATEGIES
 
 __all__ = ["SelectIn", "ExperimentRead", "ClaimIn", "ClaimNextIn", "OutcomeIn", "OutcomeRead"]
@@ -24,6 +25,10 @@ class SelectIn(Schema):
     k: int = Field(1, ge=1, le=100)
     affordances: list[Name] | None = Field(None, min_length=1)
     seed: int = Field(0, ge=0, le=2**31 - 1, description="For the random strategy.")
+    max_trials: int | None = Field(
+        MAX_TRIALS, ge=1, le=100_000,
+        description="Leave out cases (affordance, tool, affected) with this many recorded "
+        "outcomes of experiments already; null: no cap.")
 
 
 class ExperimentRead(ReadSchema):

@@ -9,6 +9,7 @@ from pydantic import Field
 
 from app.schemas.common import Name, ReadSchema, Schema
 from learning.executors import EXECUTORS, MAX_POSE_NOISE
+from learning.stopping import MAX_TRIALS
 from learning.strategies import STRATEGIES
 
 __all__ = ["RunIn", "RunRead"]
@@ -24,6 +25,11 @@ class RunIn(Schema):
         "experiment preceded by its set-up plan.")
     max_experiments: int = Field(50, ge=1, le=100_000)
     min_gain: float = Field(0.01, ge=0, le=1, allow_inf_nan=False)
+    max_trials: int | None = Field(
+        MAX_TRIALS, ge=1, le=100_000,
+        description="How often one case (affordance, tool, affected) may be tried, outcomes "
+        "recorded before the run included; null: no cap. Where no hypothesis fits the "
+        "evidence, information gain can stay high on a few cases for good.")
     noise: float = Field(0.0, ge=0, le=0.5, allow_inf_nan=False,
                          description="table: probability of flipping an outcome; sim: pose "
                                      "noise of the objects' start positions in metres "
@@ -40,6 +46,7 @@ class RunRead(ReadSchema):
     executor: str
     max_experiments: int
     min_gain: float
+    max_trials: int | None
     noise: float
     seed: int
     status: str

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from datetime import timedelta
 
+import numpy as np
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -60,6 +61,21 @@ def _history(session: Session, environment: Environment, universe, run_id: int |
     return history
 
 
+def exhausted_cases(session: Session, environment: Environment, objects: Sequence[Object],
+                    max_trials: int | None) -> dict[str, np.ndarray]:
+    """Per affordance, the (tool, affected) indices into ``objects`` of the cases already
+    tried ``max_trials`` times (affected -1 for single-role ones); none without a cap."""
+    if max_trials is None:
+        return {}
+    index = {o.id: i for i, o in enumerate(objects)}
+    out: dict[str, list[tuple[int, int]]] = {}
+    for name, tool, affected in repo.tried_cases(session, environment.id, max_trials):
+        if tool in index and (affected is None or affected in index):
+            out.setdefault(name, []).append(
+                (index[tool], -1 if affected is None else index[affected]))
+    return {name: np.array(pairs, dtype=np.int64) for name, pairs in out.items()}
+
+
 def select_experiments(*, session: Session, data: SelectIn,
                        run_id: int | None = None) -> list[ExperimentRead]:
     """Rank candidate experiments with a strategy and store the top ``k`` as proposed."""
@@ -86,7 +102,8 @@ def select_experiments(*, session: Session, data: SelectIn,
         history = (_history(session, environment, universe, run_id)
                    if data.strategy in NEEDS_HISTORY else None)
         strategy = make_strategy(data.strategy, seed=data.seed, history=history)
-        for choice in strategy.choose(beliefs, codes, data.k):
+        exclude = exhausted_cases(session, environment, objects, data.max_trials)
+        for choice in strategy.choose(beliefs, codes, data.k, exclude):
             created.append(Experiment(
                 affordance=loaded[choice.affordance].row.affordance,
                 environment_id=environment.id, tool=objects[choice.tool],

@@ -41,7 +41,8 @@ RETRY_AFTER_SECONDS = 30
 def run_read(run: Run) -> RunRead:
     return RunRead(id=run.id, environment=run.environment.name, actor=run.actor.name,
                    strategy=run.strategy, executor=run.executor,
-                   max_experiments=run.max_experiments, min_gain=run.min_gain, noise=run.noise,
+                   max_experiments=run.max_experiments, min_gain=run.min_gain,
+                   max_trials=run.max_trials, noise=run.noise,
                    seed=run.seed, status=run.status, cancel_requested=run.cancel_requested,
                    experiments_done=run.experiments_done, last_gain=run.last_gain,
                    result=run.result, error=run.error, created_at=run.created_at,
@@ -71,7 +72,8 @@ def create_run(*, session: Session, data: RunIn, max_active: int) -> Run:
     _check_capacity(session, max_active)
     run = Run(environment=environment, actor=actor, strategy=data.strategy,
               executor=data.executor, max_experiments=data.max_experiments,
-              min_gain=data.min_gain, noise=data.noise, seed=data.seed,
+              min_gain=data.min_gain, max_trials=data.max_trials, noise=data.noise,
+              seed=data.seed,
               pace_seconds=data.pace_seconds, heartbeat_at=utcnow())
     session.add(run)
     session.commit()

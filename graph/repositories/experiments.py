@@ -14,7 +14,7 @@ from typing import Any
 from sqlalchemy import ColumnElement, Select, and_, func, or_, select
 from sqlalchemy.orm import Session
 
-from graph.models import Action, Experiment, Snapshot
+from graph.models import Action, Affordance, Experiment, Snapshot
 
 __all__ = [
     "is_open",
@@ -28,6 +28,7 @@ __all__ = [
     "experiment_of_action",
     "experiments_of_action",
     "done_with_actions",
+    "tried_cases",
 ]
 
 
@@ -111,3 +112,15 @@ def done_with_actions(session: Session, environment_id: int, run_id: int | None 
     if run_id is not None:
         stmt = stmt.where(Experiment.run_id == run_id)
     return [(e, a) for e, a in session.execute(stmt).all()]
+
+
+def tried_cases(session: Session, environment_id: int, at_least: int
+                ) -> list[tuple[str, int, int | None]]:
+    """The cases (affordance name, tool id, affected id) of an environment with at least
+    ``at_least`` outcomes of experiments recorded (whoever proposed them)."""
+    stmt = (select(Affordance.name, Action.tool_id, Action.affected_id)
+            .join(Affordance, Affordance.id == Action.affordance_id)
+            .where(Action.environment_id == environment_id, Action.source == "experiment")
+            .group_by(Affordance.name, Action.tool_id, Action.affected_id)
+            .having(func.count() >= at_least))
+    return [(name, tool, affected) for name, tool, affected in session.execute(stmt).all()]
