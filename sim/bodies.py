@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pybullet as pb
 
-__all__ = ["BodySpec", "spec_of", "bodies_of", "build", "FRICTION", "DEPTH", "COLOURS"]
+__all__ = ["BodySpec", "spec_of", "bodies_of", "build", "axis_of", "round_section", "FRICTION", "DEPTH", "COLOURS"]
 
 FRICTION = {"smooth": 0.4, "medium": 0.7, "rough": 1.0}
 #: Depth of the opening as a share of the height, by concavity.
@@ -127,7 +127,7 @@ def _solid(spec: BodySpec, client: int) -> tuple[int, int]:
     return _hull(points, client), -1
 
 
-def _axis(dimensions: Sequence[float], shape: str) -> int:
+def axis_of(dimensions: Sequence[float], shape: str) -> int:
     """The axis a cylinder runs along: a pole's longest side; otherwise upright unless one
     side is clearly the longest (a tube lying on the table)."""
     order = sorted(range(3), key=lambda a: -dimensions[a])
@@ -137,13 +137,20 @@ def _axis(dimensions: Sequence[float], shape: str) -> int:
     return 2
 
 
+def round_section(dimensions: Sequence[float], axis: int) -> bool:
+    """Whether a cylinder along ``axis`` is round across (its two other sides within 5 %):
+    Bullet's cylinder; otherwise an elliptic prism."""
+    a, b = (float(dimensions[k]) for k in range(3) if k != axis)
+    return abs(a - b) <= 0.05 * max(a, b)
+
+
 def _cylinder(spec: BodySpec, client: int) -> tuple[int, int]:
-    """A cylinder along :func:`_axis`; a round cross-section is Bullet's cylinder, an oval
+    """A cylinder along :func:`axis_of`; a round cross-section is Bullet's cylinder, an oval
     one the convex hull of an elliptic prism (so it fills its bounding box)."""
     half = np.array(spec.dimensions) / 2
-    axis = _axis(spec.dimensions, spec.shape)
+    axis = axis_of(spec.dimensions, spec.shape)
     across = [a for a in range(3) if a != axis]
-    if abs(half[across[0]] - half[across[1]]) > 0.05 * max(half[across]):
+    if not round_section(spec.dimensions, axis):
         ring = _ring()
         points = np.zeros((2 * len(ring), 3))
         for k, end in enumerate((-1, 1)):

@@ -22,7 +22,9 @@ MAX_RANKED_PAIRS = 250_000
 
 
 class AdHocObject(Schema):
-    """An object unknown to the store, given by its properties."""
+    """An object unknown to the store, given by its properties (``base`` and ``top``, when
+    left out, are derived from its shape: a pole rolls, a sphere too, a cube is steady and
+    level; an object lying along the table needs them given)."""
 
     name: Name
     properties: dict[Name, Name]

@@ -22,6 +22,7 @@ from app.schemas.evaluation import LabelIn
 from app.schemas.objects import ObjectAttributes
 from app.services.evaluation import resolve_labels
 from app.services.evidence import evidence_changed
+from app.services.objects import with_derived
 from graph.errors import GraphError, InvalidReference
 from graph.models import Action, Actor, Affordance, Environment, GroundTruth, Object
 from graph.names import name_key
@@ -170,7 +171,8 @@ def _load_environment(session: Session, doc: _Environment, report: LoadReport,
                 object_repo.update_object(session, kept, values=values)
             continue
         try:
-            values = index.resolve(obj.properties, complete=True)
+            values = index.resolve(with_derived(index, obj.properties,
+                                                obj.attributes.as_document()), complete=True)
         except InvalidReference as error:
             raise error.at(f"objects.{i}")
         object_repo.create_object(
@@ -215,6 +217,23 @@ def _load_named(session: Session, model: type, items: list[Any], counts: Counter
             counts["created"] += 1
 
 
+def _derive_added(session: Session, new_categories: set[str]) -> None:
+    """Objects already stored get the derived categories this load added (``base``,
+    ``top``) from their own shape and attributes instead of the category's default;
+    bundled objects then get their file's value."""
+    if not new_categories:
+        return
+    index = schema_repo.load_schema_index(session)
+    for obj in session.scalars(select(Object)):
+        held = {c: v for c, v in object_repo.properties_of(obj).items()
+                if c not in new_categories}
+        derived = {c: v for c, v in with_derived(index, held, obj.attributes).items()
+                   if c in new_categories}
+        if derived:
+            object_repo.update_object(session, obj, values=index.resolve(derived,
+                                                                          complete=False))
+
+
 def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
     new_categories = _load_schema(session, _read(data_dir / "property_schema.json", _Schema),
                                   report)
@@ -229,6 +248,7 @@ def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
         lambda a: agent_repo.create_actor(
             session, name=a.name, kind=a.kind, embodiment=a.embodiment),
     )
+    _derive_added(session, new_categories)
     for path in sorted((data_dir / "environments").glob("*.json")):
         _with_file(path, lambda: _load_environment(session, _read(path, _Environment), report,
                                                    new_categories))

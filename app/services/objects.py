@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from sqlalchemy.orm import Session
 
@@ -13,8 +14,11 @@ from graph.models import Environment, Object
 from graph.repositories import objects as repo
 from graph.repositories.common import get_node, get_node_by_name
 from graph.repositories.property_schema import SchemaIndex, load_schema_index
+from sim.embodiment import DERIVED, derived_values
 
 __all__ = [
+    "with_derived",
+    "rederived",
     "object_read",
     "list_objects",
     "create_object",
@@ -72,9 +76,31 @@ def list_objects(
     return Page(items=[object_read(r) for r in rows], total=total, limit=limit, offset=offset)
 
 
+def with_derived(index: SchemaIndex, properties: Mapping[str, str],
+                 attributes: Mapping[str, Any] | None) -> dict[str, str]:
+    """``properties`` with the values of the schema's derived categories (``base``, ``top``:
+    :data:`sim.embodiment.DERIVED`) it leaves out, from its shape and the attributes."""
+    return {**properties, **derived_values(properties, attributes, index.categories)}
+
+
+def rederived(index: SchemaIndex, obj: Object, changes: Mapping[str, str],
+              attributes: Mapping[str, Any] | None) -> dict[str, str]:
+    """The derived values an update must follow: when it changes what they are derived
+    from (shape, concavity, the attributes) and does not give them itself."""
+    if not ({"shape", "concavity"} & set(changes) or attributes is not None):
+        return {}
+    merged = {**repo.properties_of(obj), **changes}
+    for name in DERIVED:
+        if name not in changes:
+            merged.pop(name, None)
+    return derived_values(merged, obj.attributes if attributes is None else attributes,
+                          [c for c in index.categories if c not in changes])
+
+
 def _create(session: Session, index: SchemaIndex, data: ObjectCreate) -> Object:
     environment = get_node(session, Environment, data.environment_id, field="environment_id")
-    values = index.resolve(data.properties, complete=True)
+    values = index.resolve(with_derived(index, data.properties,
+                                        data.attributes.as_document()), complete=True)
     return repo.create_object(
         session, environment=environment, name=data.name, values=values,
         attributes=data.attributes.as_document(),
@@ -108,12 +134,14 @@ def update_object(*, session: Session, obj: Object, data: ObjectUpdate) -> Objec
     if "environment_id" in changes:
         environment = get_node(session, Environment, changes["environment_id"],
                                field="environment_id")
-    values = None
-    if "properties" in changes:
-        values = load_schema_index(session).resolve(changes["properties"], complete=False)
+    index = load_schema_index(session)
+    attributes = data.attributes.as_document() if "attributes" in changes else None
+    properties = dict(changes.get("properties") or {})
+    properties.update(rederived(index, obj, properties, attributes))
+    values = index.resolve(properties, complete=False) if properties else None
     repo.update_object(
         session, obj, name=changes.get("name"), environment=environment, values=values,
-        attributes=data.attributes.as_document() if "attributes" in changes else None,
+        attributes=attributes,
     )
     session.commit()
     return object_read(obj)

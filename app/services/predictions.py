@@ -23,6 +23,7 @@ from graph.repositories.objects import objects_of
 from learning.errors import LearningError
 from learning.explanations import explain_pair_texts, explain_texts
 from learning.voting import label
+from sim.embodiment import derived_values
 
 __all__ = ["body_digest", "cached_answer", "compute_answer", "top_pairs", "pair_explanations"]
 
@@ -34,7 +35,10 @@ def _candidates(session: Session, data: PredictIn, universe):
         return [o.name for o in objects], [o.id for o in objects], object_codes(universe, objects)
     assert data.objects is not None
     try:
-        codes = universe.encode_many([dict(o.properties) for o in data.objects])
+        names = [c.name for c in universe.categories]
+        codes = universe.encode_many([
+            {**o.properties, **derived_values(o.properties, None, names)}
+            for o in data.objects])
     except LearningError as error:
         raise InvalidReference(error.detail, field=error.field) from error
     return [o.name for o in data.objects], [None] * len(data.objects), codes

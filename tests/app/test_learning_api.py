@@ -3,6 +3,8 @@ and the stored posterior against the learning core's replay of the same evidence
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 
@@ -39,7 +41,7 @@ def test_generate_reports_counts_per_pool(client):
                           ("stack", "affected"), ("stack", "relation"), ("insert", "tool"),
                           ("insert", "affected"), ("insert", "relation")}
     carry = pools[("carry", "tool")]
-    assert carry["power_set"] == 2 ** 54 and carry["consistent"] == carry["size"] == 8
+    assert carry["power_set"] == 2 ** 58 and carry["consistent"] == carry["size"] == 8
     assert carry["salient_super_set"] > carry["consistent"]
     assert client.get("/pools").json() == response.json()["pools"]
     models = client.get("/pools/carry/tool/models").json()
@@ -473,3 +475,46 @@ def test_learning_progress_selects_from_the_recorded_experiments(client):
         assert _run_outcome(client, e, toy).status_code == 200
     assert_problem(client.post("/experiments/select", json={
         "environment": "toy", "strategy": "curiosity"}), 422, "strategy")
+
+
+def test_selection_leaves_out_cases_tried_max_trials_times(client):
+    client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    toy = _objects(client, "toy")
+    [first] = client.post("/experiments/select", json={"environment": "toy",
+                                                        "max_trials": 1}).json()
+    assert client.post(f"/experiments/{first['id']}/claim",
+                       json={"actor": "pr2"}).status_code == 200
+    assert _run_outcome(client, first, toy).status_code == 200
+    ranked = client.post("/experiments/select", json={"environment": "toy", "k": 15,
+                                                       "max_trials": 1}).json()
+    assert first["tool_id"] not in {e["tool_id"] for e in ranked}
+    uncapped = client.post("/experiments/select", json={"environment": "toy", "k": 15,
+                                                         "max_trials": None}).json()
+    assert first["tool_id"] in {e["tool_id"] for e in uncapped}
+    before = counts(client)
+    for bad in (0, -1, "three"):
+        assert_problem(client.post("/experiments/select", json={
+            "environment": "toy", "max_trials": bad}), 422, "max_trials")
+        assert_problem(client.post("/runs", json={"environment": "toy", "max_trials": bad}),
+                       422, "max_trials")
+    assert counts(client) == before
+
+
+def test_a_run_tries_no_case_more_often_than_its_max_trials(client, sessions):
+    """The worker's loop, in this process with the table executor: every case at most
+    once, and the run stops by the rule (or the budget) instead of repeating one."""
+    from app.schemas.runs import RunIn
+    from app.services import runs as run_service
+    from app.worker import execute_run
+
+    client.post("/hypotheses/generate", json={})
+    with sessions() as session:
+        run_id = run_service.create_run(session=session, max_active=1, data=RunIn(
+            environment="toy", max_trials=1, max_experiments=40)).id
+    assert execute_run(sessions, run_id) == "done"
+    run = client.get(f"/runs/{run_id}").json()
+    assert run["max_trials"] == 1 and run["experiments_done"] > 0
+    page = client.get("/actions", params={"source": "experiment", "limit": 1000}).json()
+    cases = Counter((a["affordance"], a["tool_id"], a["affected_id"]) for a in page["items"])
+    assert sum(cases.values()) == run["experiments_done"]
+    assert max(cases.values()) == 1

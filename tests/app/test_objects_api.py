@@ -15,7 +15,8 @@ def env(client):
 def test_object_round_trip(client, env):
     made = obj(client, env["id"], name="Cup",
                attributes={"dimensions_m": [0.08, 0.08, 0.1], "mass_kg": 0.3, "colour_hex": "#fff"})
-    assert made["properties"] == RED_CUBE
+    # base and top, left out, are derived from the shape (a cube: steady, level)
+    assert made["properties"] == {**RED_CUBE, "base": "steady", "top": "level"}
     assert made["environment"] == env["name"]
     assert made["attributes"] == {"dimensions_m": [0.08, 0.08, 0.1], "mass_kg": 0.3,
                                   "colour_hex": "#fff"}
@@ -29,7 +30,8 @@ def test_object_round_trip(client, env):
     assert patched.status_code == 200, patched.text
     patched = patched.json()
     assert patched["name"] == "Mug" and patched["environment_id"] == other["id"]
-    assert patched["properties"] == {**RED_CUBE, "size": "medium", "concavity": "high"}
+    assert patched["properties"] == {**RED_CUBE, "size": "medium", "concavity": "high",
+                                     "base": "steady", "top": "level"}
     assert patched["attributes"] == {"mass_kg": 0.35}
     assert client.get(f"/objects/{made['id']}").json() == patched
 
@@ -61,7 +63,8 @@ def test_missing_category_is_422(client, env):
     body = assert_problem(client.post("/objects", json={
         "name": "X", "environment_id": env["id"], "properties": properties}),
         422, "properties.shape")
-    assert body["missing"] == ["shape"]
+    # base and top would follow from the shape; without it they are missing too
+    assert body["missing"] == ["shape", "base", "top"]
 
 
 def test_duplicate_name_in_one_environment_is_409_but_other_environments_may_reuse_it(client, env):
@@ -198,3 +201,40 @@ def test_object_referenced_by_an_action_cannot_be_deleted(client):
     body = assert_problem(client.delete(f"/objects/{cube['id']}"), 409, "id")
     assert body["references"]["actions"] > 0
     assert counts(client) == before
+
+
+def test_base_and_top_follow_the_shape_and_attributes_unless_given(client, env):
+    """A client written for the 9-category schema still creates objects: base and top are
+    derived from shape, concavity and dimensions (sim/embodiment.py); what it gives is kept,
+    and an update of what they follow from derives them again."""
+    tube = {**RED_CUBE, "shape": "cylinder"}
+    lying = obj(client, env["id"], name="Tube", properties=tube,
+                attributes={"dimensions_m": [0.2, 0.04, 0.04]})
+    assert (lying["properties"]["base"], lying["properties"]["top"]) == ("rolls", "uneven")
+    standing = obj(client, env["id"], name="Glass", properties=tube,
+                   attributes={"dimensions_m": [0.04, 0.04, 0.2]})
+    assert (standing["properties"]["base"], standing["properties"]["top"]) == (
+        "steady", "level")
+    given = obj(client, env["id"], name="Wheel",
+                properties={**tube, "base": "steady", "top": "level"},
+                attributes={"dimensions_m": [0.2, 0.04, 0.04]})
+    assert (given["properties"]["base"], given["properties"]["top"]) == ("steady", "level")
+    # the tube stood up: it no longer rolls
+    moved = client.patch(f"/objects/{lying['id']}", json={
+        "attributes": {"dimensions_m": [0.04, 0.04, 0.2]}})
+    assert moved.status_code == 200, moved.text
+    assert moved.json()["properties"]["base"] == "steady"
+    # made a ball, it rolls; an explicit value in the same update wins
+    ball = client.patch(f"/objects/{lying['id']}", json={"properties": {"shape": "sphere"}})
+    assert ball.json()["properties"]["base"] == "rolls"
+    kept = client.patch(f"/objects/{lying['id']}", json={
+        "properties": {"shape": "pole", "base": "steady"}})
+    assert kept.json()["properties"]["base"] == "steady"
+    assert kept.json()["properties"]["top"] == "level"   # a pole standing on its end
+    # other edits leave them alone
+    renamed = client.patch(f"/objects/{given['id']}", json={"name": "Wheel 2"})
+    assert renamed.json()["properties"]["base"] == "steady"
+    # a bad explicit value is refused by name
+    assert_problem(client.post("/objects", json={
+        "name": "Bad", "environment_id": env["id"],
+        "properties": {**tube, "base": "wobbly"}}), 422, "properties.base")

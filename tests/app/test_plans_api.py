@@ -111,8 +111,13 @@ def test_a_trust_override_forces_a_predicate(client, sessions):
                                          "overrides": overrides})
     assert forced.status_code == 422   # at most 200 overrides
     overrides = [o for o in overrides if o["affordance"] == "place"] + [overrides[-1]]
+    # nothing else goes on the butter, and the apple goes nowhere else
+    overrides += [{"affordance": a, "tool": t, "affected": b, "certainty": 0.0}
+                  for a in ("stack", "insert") for t in names for b in names
+                  if t != b and (b == "Butter") != (t == "Apple")]
     overrides += [{"affordance": "insert", "tool": "Apple", "affected": "Butter",
                    "certainty": 0.0}]
+    assert len(overrides) <= 200
     plan = client.post("/plans", json={"environment": "breakfast", "trust": TRUST,
                                        "overrides": overrides}).json()
     rests = [(s["action"], s["tool"], s["affected"]) for s in _rests(plan)]

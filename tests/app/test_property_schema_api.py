@@ -8,7 +8,8 @@ from tests.factories import assert_problem, counts, created, environment, obj, u
 def test_schema_is_listed_in_order(client):
     schema = client.get("/property-categories").json()
     assert [c["name"] for c in schema] == ["size", "weight", "color", "material", "rigidity",
-                                           "concavity", "surface", "shape", "height"]
+                                           "concavity", "surface", "shape", "height", "base",
+                                           "top"]
     size = schema[0]
     assert size["ordinal"] is True
     assert [v["name"] for v in size["values"]] == ["small", "medium", "large"]

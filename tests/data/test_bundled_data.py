@@ -13,7 +13,8 @@ from sqlalchemy.orm import sessionmaker
 from app.migrate import upgrade
 from app.services.bundled_data import BundledDataError, load_bundled_data
 from graph.models import Action, Actor, Affordance, Environment, HasValue, Object, PropertyCategory, PropertyValue
-from graph.repositories.objects import properties_of
+from graph.repositories.objects import create_object, properties_of
+from graph.repositories.property_schema import load_schema_index
 from tests.backends import BACKENDS, fresh_database
 from tests.conftest import DATA_DIR
 
@@ -26,9 +27,10 @@ FIG_6E = {
     ("chemistry", "Pipette"): ["medium", "medium", "white", "plastic", "hard", "none", "smooth",
                                "pole"],
 }
-#: The paper's 8 categories, then akg's one extension (data/README.md).
+#: The paper's 8 categories, then akg's three extensions (data/README.md).
 PAPER = ["size", "weight", "color", "material", "rigidity", "concavity", "surface", "shape"]
-CATEGORIES = [*PAPER, "height"]
+EXTENSIONS = ["height", "base", "top"]
+CATEGORIES = [*PAPER, *EXTENSIONS]
 
 
 def _environments():
@@ -41,18 +43,20 @@ def _counts(session) -> dict[str, int]:
                           Affordance, Actor, Action)}
 
 
-def test_schema_is_the_papers_8_categories_and_52_values_and_height(client):
+def test_schema_is_the_papers_8_categories_and_52_values_and_three_extensions(client):
     schema = client.get("/property-categories").json()
     assert [c["name"] for c in schema] == CATEGORIES
     paper = [c for c in schema if c["name"] in PAPER]
     assert sum(len(c["values"]) for c in paper) == 52
     assert 2 ** 52 == pytest.approx(4.5e15, rel=0.01)  # the paper's power-set size
-    # akg's one documented extension: height, flat or raised
-    assert [c["name"] for c in schema][8:] == ["height"]
-    assert sum(len(c["values"]) for c in schema) == 54
+    # akg's documented extensions: height (flat or raised), base (rolls or steady) and top
+    # (uneven or level); base and top are nominal, so pairs gain no relation on them
+    assert [c["name"] for c in schema][8:] == EXTENSIONS
+    assert sum(len(c["values"]) for c in schema) == 58
     ordinal = {c["name"] for c in schema if c["ordinal"]}
     assert ordinal == {"size", "weight", "rigidity", "concavity", "surface", "height"}
     by_name = {c["name"]: [v["name"] for v in c["values"]] for c in schema}
+    assert by_name["base"] == ["rolls", "steady"] and by_name["top"] == ["uneven", "level"]
     assert by_name["size"] == ["small", "medium", "large"]
     assert by_name["weight"] == ["light", "medium", "heavy"]
 
@@ -87,6 +91,7 @@ def test_toy_objects_cover_the_property_variations():
     assert seen["surface"] == {"smooth", "medium", "rough"}
     assert seen["concavity"] == {"none", "low", "medium", "high"}
     assert seen["height"] == {"flat", "raised"}
+    assert seen["base"] == {"rolls", "steady"} and seen["top"] == {"uneven", "level"}
     assert {"cube", "cuboid", "cylinder", "sphere", "cone", "pole", "disc", "irregular"} <= \
         seen["shape"]
     assert len(seen["shape"]) >= 4 and len(seen["color"]) >= 6 and len(seen["material"]) >= 4
@@ -95,8 +100,9 @@ def test_toy_objects_cover_the_property_variations():
 @pytest.mark.parametrize("environment", ["toy", "breakfast", "bathroom", "chemistry"])
 def test_physical_attributes_agree_with_the_qualitative_values(environment):
     """size and weight follow from the attributes relative to the PR2 (sim/embodiment.py):
-    what the hand makes of the object and the arm's payload."""
-    from sim.embodiment import height_of, size_of, weight_of
+    what the hand makes of the object and the arm's payload; base and top from the shape
+    and the pose the simulator builds."""
+    from sim.embodiment import base_of, height_of, size_of, top_of, weight_of
 
     for obj in _environments()[environment]["objects"]:
         dims, mass = obj["attributes"]["dimensions_m"], obj["attributes"]["mass_kg"]
@@ -105,6 +111,9 @@ def test_physical_attributes_agree_with_the_qualitative_values(environment):
         assert values["size"] == size_of(dims, values["concavity"]), (obj["name"], dims)
         assert values["weight"] == weight_of(mass), (obj["name"], mass)
         assert values["height"] == height_of(dims), (obj["name"], dims)
+        geometry = (values["shape"], values["concavity"], dims)
+        assert values["base"] == base_of(*geometry), (obj["name"], geometry)
+        assert values["top"] == top_of(*geometry), (obj["name"], geometry)
 
 
 def test_demonstrations_cover_all_four_affordances_in_a_small_set(client):
@@ -137,45 +146,58 @@ def test_loading_twice_leaves_the_same_counts(backend, tmp_path):
         assert all(c["created"] == 0 and c["updated"] == 0 for c in second.values())
         assert {k: c["kept"] for k, c in second.items()} == {
             k: c["created"] for k, c in first.items()}
-        assert after_first["property_category"] == 9 and after_first["property_value"] == 54
-        assert after_first["has_value"] == 9 * after_first["object"]
+        assert after_first["property_category"] == 11 and after_first["property_value"] == 58
+        assert after_first["has_value"] == 11 * after_first["object"]
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_a_database_loaded_before_height_gains_it_with_each_objects_own_value(backend, tmp_path):
-    """A database loaded with the paper's 8 categories (before akg added height) gets the
-    category from the next load: objects a user added hold its default, bundled objects
-    their own value; nothing else of a kept object changes."""
+def test_a_database_loaded_before_the_extensions_gains_them_with_each_objects_own_value(
+        backend, tmp_path):
+    """A database loaded with the paper's 8 categories (before akg added height, base and
+    top) gets the categories from the next load: bundled objects their own values, an
+    object a user added height's default and base and top derived from its own shape;
+    nothing else of a kept object changes."""
     import shutil
 
     old = tmp_path / "old"
     shutil.copytree(DATA_DIR, old)
     schema = json.loads((old / "property_schema.json").read_text())
-    schema["categories"] = [c for c in schema["categories"] if c["name"] != "height"]
+    schema["categories"] = [c for c in schema["categories"] if c["name"] not in EXTENSIONS]
     (old / "property_schema.json").write_text(json.dumps(schema))
     for path in (old / "environments").glob("*.json"):
         env = json.loads(path.read_text())
         for o in env["objects"]:
-            o["properties"].pop("height")
+            for name in EXTENSIONS:
+                o["properties"].pop(name)
         path.write_text(json.dumps(env))
     with fresh_database(backend, tmp_path) as (engine, _):
         upgrade(engine)
         sessions = sessionmaker(bind=engine)
         with sessions() as session:
             load_bundled_data(session=session, data_dir=old)
+            toy = session.scalars(select(Environment).filter_by(name="toy")).one()
+            index = load_schema_index(session)
+            create_object(session, environment=toy, name="User's Ball", values=index.resolve(
+                {"size": "small", "weight": "light", "color": "red", "material": "rubber",
+                 "rigidity": "medium", "concavity": "none", "surface": "rough",
+                 "shape": "sphere"}, complete=True), attributes={})
             session.commit()
         client_objects = {}
         with sessions() as session:
             report = load_bundled_data(session=session, data_dir=DATA_DIR)
-            assert report["property categories"]["created"] == 1
-            assert _counts(session)["has_value"] == 9 * _counts(session)["object"]
+            assert report["property categories"]["created"] == 3
+            assert _counts(session)["has_value"] == 11 * _counts(session)["object"]
             for obj in session.scalars(select(Object)).all():
                 client_objects[obj.name] = properties_of(obj)
+        users = client_objects.pop("User's Ball")
+        assert (users["height"], users["base"], users["top"]) == ("raised", "rolls", "uneven")
         files = {o["name"]: o["properties"] for p in (DATA_DIR / "environments").glob("*.json")
                  for o in json.loads(p.read_text())["objects"]}
         assert client_objects == files
         assert client_objects["Spoon"]["height"] == "flat"
         assert client_objects["Red Cube"]["height"] == "raised"
+        assert (client_objects["Drumstick"]["base"], client_objects["Toy Cone"]["top"]) == (
+            "rolls", "uneven")
 
 
 def test_a_bad_file_writes_nothing(tmp_path, session):

@@ -41,7 +41,8 @@ def test_a_model_outvoted_ten_times_comes_back_when_the_evidence_turns():
     carry = beliefs["carry"]
     large = universe.encode({"size": "large", "weight": "light", "color": "red",
                              "material": "plastic", "rigidity": "hard", "concavity": "none",
-                             "surface": "smooth", "shape": "cube", "height": "raised"})
+                             "surface": "smooth", "shape": "cube", "height": "raised",
+                             "base": "steady", "top": "level"})
     # The pool both accepts and rejects large objects before any outcome.
     assert 0 < carry.vote(large[None])[0] < 1
     for _ in range(10):
