@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 PIP_VERSION := 26.3
 
-.PHONY: install run test migrate load-data lint-imports bench clean
+.PHONY: install browser run test migrate load-data lint-imports bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -15,12 +15,22 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
+# The dashboard's browser tests drive Debian's chromium (Playwright's own browser download
+# does not work here); without root or apt-get they are skipped and say why.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing Debian's chromium for the browser tests" >&2; \
+	    apt-get install -y -q chromium >/dev/null 2>&1 || \
+	      { apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null; }; \
+	  else echo "chromium is missing and cannot be installed here (needs root and apt-get)" >&2; fi; }
+
 run: install
 	$(BIN)/akg migrate
 	$(BIN)/akg load-data
 	$(BIN)/akg serve
 
-test: install
+test: install browser
 	$(BIN)/pytest $(PYTEST_ARGS)
 
 migrate: install

@@ -33,6 +33,9 @@ class Settings(BaseSettings):
         2, ge=1, le=1000,
         description="Learning runs queued or running at once (each is a worker process).")
     data_dir: Path = Field(PROJECT_ROOT / "data", description="Folder of the bundled data.")
+    reports_dir: Path = Field(PROJECT_ROOT / "reports", description="Folder of the "
+                              "evaluation reports (`akg evaluate --out`) the API and the "
+                              "dashboard list.")
     cypher_dir: Path | None = Field(
         None, description="Folder of the Cypher projection's snapshots (default: beside a "
         "SQLite file as <name>.cypher/, else var/cypher/<database>/). Processes sharing "

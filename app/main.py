@@ -29,9 +29,11 @@ from app.api.routes import (
     plans,
     predictions,
     property_schema,
+    reports,
     runs,
 )
 from app.config import Settings, get_settings
+from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
 from app.middleware import RequestIdMiddleware
 from app.openapi import document_request_models
@@ -108,7 +110,8 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, cypher, interchange, events, home):
+                   plans, cypher, interchange, reports, events, home):
         app.include_router(module.router)
+    mount_dashboard(app)
     document_request_models(app)
     return app

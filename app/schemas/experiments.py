@@ -49,6 +49,7 @@ class ExperimentRead(ReadSchema):
     claimed_by: str | None
     lease_expires_at: datetime | None
     action_id: int | None
+    success: bool | None = Field(None, description="The outcome, once there is one.")
     created_at: datetime
 
 

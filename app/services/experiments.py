@@ -15,38 +15,41 @@ from collections.abc import Mapping, Sequence
 from datetime import timedelta
 
 import numpy as np
+from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.exceptions import IdempotencyConflict
-from app.schemas.common import Schema
+from app.schemas.common import Page, Schema
 from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
 from graph.beliefs import current_universe, load, load_all
 from graph.errors import InvalidReference, NodeInUse, NodeNotFound
 from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update
-from graph.models import Actor, Environment, Experiment, IdempotencyKey, Object, Snapshot
+from graph.models import (Action, Actor, Environment, Experiment, IdempotencyKey, Object,
+                          Snapshot)
 from graph.repositories import actions as action_repo
 from graph.repositories import experiments as repo
-from graph.repositories.common import get_node, get_node_by_name
+from graph.repositories.common import get_node, get_node_by_name, page
 from graph.repositories.events import emit
 from graph.types import utcnow
 from graph.repositories.objects import objects_of
 from learning.selection import ideal_experiment
 from learning.strategies import NEEDS_HISTORY, Step, make_strategy
 
-__all__ = ["experiment_read", "select_experiments", "claim", "claim_next", "record_outcome",
+__all__ = ["experiment_read", "list_experiments", "select_experiments", "claim", "claim_next", "record_outcome",
            "snapshot_kinds", "snapshot_png"]
 
 
-def experiment_read(e: Experiment) -> ExperimentRead:
+def experiment_read(e: Experiment, success: bool | None = None) -> ExperimentRead:
     return ExperimentRead(
         id=e.id, affordance=e.affordance.name, environment_id=e.environment_id,
         tool_id=e.tool_id, tool=e.tool.name if e.tool else None, affected_id=e.affected_id,
         affected=e.affected.name if e.affected else None, ideal=e.ideal, strategy=e.strategy,
         mode=e.mode, gain=e.gain, p_success=e.p_success, informs=e.informs, status=e.status,
         claimed_by=e.claimed_by.name if e.claimed_by else None,
-        lease_expires_at=e.lease_expires_at, action_id=e.action_id, created_at=e.created_at)
+        lease_expires_at=e.lease_expires_at, action_id=e.action_id, success=success,
+        created_at=e.created_at)
 
 
 def _history(session: Session, environment: Environment, universe, run_id: int | None):
@@ -59,6 +62,25 @@ def _history(session: Session, environment: Environment, universe, run_id: int |
         correct = (experiment.p_success >= 0.5) == action.success
         history.setdefault(experiment.affordance.name, []).append(Step(correct, tool, affected))
     return history
+
+
+def list_experiments(*, session: Session, status: str | None, environment: str | None,
+                     run_id: int | None, limit: int, offset: int) -> Page[ExperimentRead]:
+    """Experiments, newest first, by status, environment and run."""
+    stmt = select(Experiment).order_by(Experiment.id.desc())
+    if status is not None:
+        stmt = stmt.where(Experiment.status == status)
+    if environment is not None:
+        env = get_node_by_name(session, Environment, environment, field="environment")
+        stmt = stmt.where(Experiment.environment_id == env.id)
+    if run_id is not None:
+        stmt = stmt.where(Experiment.run_id == run_id)
+    rows, total = page(session, stmt, limit=limit, offset=offset)
+    ids = [e.action_id for e in rows if e.action_id is not None]
+    outcomes = dict(session.execute(select(Action.id, Action.success)
+                                    .where(Action.id.in_(ids))).all()) if ids else {}
+    return Page(items=[experiment_read(e, outcomes.get(e.action_id)) for e in rows],
+                total=total, limit=limit, offset=offset)
 
 
 def exhausted_cases(session: Session, environment: Environment, objects: Sequence[Object],

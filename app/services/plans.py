@@ -6,22 +6,24 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.schemas.common import Page
 from app.schemas.plans import PlanIn, PlanRead
 from graph.beliefs import current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.models import Environment, Object, Plan
 from graph.names import name_key
-from graph.repositories.common import get_node_by_name
+from graph.repositories.common import get_node_by_name, page
 from graph.repositories.events import emit
 from graph.repositories.objects import objects_of, properties_of
 from learning.explanations import explain_pair_texts, explain_texts
 from planner.task import TRAY_SIZE, Item, Layout, Prediction, TrayTask
 from sim.bodies import spec_of
 
-__all__ = ["create_plan", "plan_read", "tray_of", "task_of", "replan", "AFFORDANCES"]
+__all__ = ["create_plan", "list_plans", "plan_read", "tray_of", "task_of", "replan", "AFFORDANCES"]
 
 AFFORDANCES = ("carry", "place", "stack", "insert")
 
@@ -182,6 +184,17 @@ def replan(*, session: Session, parent: Plan, layout: Layout, blocked: frozenset
              "blocked": [list(b) for b in sorted(blocked, key=str)]}
     return _store(session, parent.environment, data, task, plan, tray, parent=parent,
                   extra=extra)
+
+
+def list_plans(*, session: Session, environment: str | None, limit: int, offset: int
+               ) -> Page[PlanRead]:
+    """Plans, newest first (replans included: ``parent_id`` names the plan replaced)."""
+    stmt = select(Plan).order_by(Plan.id.desc())
+    if environment is not None:
+        env = get_node_by_name(session, Environment, environment, field="environment")
+        stmt = stmt.where(Plan.environment_id == env.id)
+    rows, total = page(session, stmt, limit=limit, offset=offset)
+    return Page(items=[plan_read(p) for p in rows], total=total, limit=limit, offset=offset)
 
 
 def plan_read(plan: Plan) -> PlanRead:

@@ -14,19 +14,21 @@ import sys
 from collections.abc import Callable
 from datetime import timedelta
 
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.exceptions import InvalidSetting, TooManyRuns
+from app.schemas.common import Page
 from app.schemas.runs import RunIn, RunRead
 from graph.errors import NodeInUse
 from graph.models import Actor, Environment, Run
 from graph.repositories import runs as repo
-from graph.repositories.common import get_node_by_name
+from graph.repositories.common import get_node_by_name, page
 from graph.repositories.experiments import done_count
 from graph.types import utcnow
 from learning.executors import MAX_POSE_NOISE
 
-__all__ = ["run_read", "create_run", "launch_worker", "start_run", "read_run", "cancel_run",
+__all__ = ["run_read", "list_runs", "create_run", "launch_worker", "start_run", "read_run", "cancel_run",
            "resume_run", "mark_stale_runs", "worker_gone", "STALE_SECONDS", "HOST",
            "RETRY_AFTER_SECONDS",
            "Launcher"]
@@ -132,6 +134,21 @@ def mark_stale_runs(*, session: Session) -> int:
             count += 1
     session.commit()
     return count
+
+
+def list_runs(*, session: Session, status: str | None, limit: int, offset: int
+              ) -> Page[RunRead]:
+    """Runs, newest first (workers that died marked interrupted first)."""
+    mark_stale_runs(session=session)
+    stmt = select(Run).order_by(Run.id.desc())
+    if status is not None:
+        stmt = stmt.where(Run.status == status)
+    rows, total = page(session, stmt, limit=limit, offset=offset)
+    items = []
+    for run in rows:
+        run.experiments_done = done_count(session, run.id)
+        items.append(run_read(run))
+    return Page(items=items, total=total, limit=limit, offset=offset)
 
 
 def read_run(*, session: Session, run: Run) -> RunRead:

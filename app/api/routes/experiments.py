@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Header, Response, status
+from fastapi import APIRouter, Header, Query, Response, status
 
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from app.deps import CurrentExperiment, SessionDep
+from app.deps import CurrentExperiment, Limit, Offset, SessionDep
+from app.schemas.common import Id, Name, Page
 from app.schemas.experiments import (
     ClaimIn,
     ClaimNextIn,
@@ -22,6 +23,19 @@ from app.services import experiments as service
 router = APIRouter(prefix="/experiments", tags=["experiments"])
 IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", min_length=1,
                                               max_length=128, pattern=r"^[\x21-\x7e]+$")]
+
+
+@router.get("", summary="Experiments, newest first, with their outcome once recorded")
+def list_experiments(
+    session: SessionDep,
+    status: Annotated[Literal["proposed", "claimed", "done", "cancelled"] | None,
+                      Query()] = None,
+    environment: Annotated[Name | None, Query()] = None,
+    run_id: Annotated[Id | None, Query()] = None,
+    limit: Limit = 50, offset: Offset = 0,
+) -> Page[ExperimentRead]:
+    return service.list_experiments(session=session, status=status, environment=environment,
+                                    run_id=run_id, limit=limit, offset=offset)
 
 
 @router.post("/select", status_code=status.HTTP_201_CREATED,

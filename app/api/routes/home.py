@@ -1,4 +1,4 @@
-"""The service root: sends people to the API docs until the dashboard exists."""
+"""The service root: sends people to the dashboard (the API docs are at ``/docs``)."""
 
 from __future__ import annotations
 
@@ -10,5 +10,5 @@ router = APIRouter()
 
 @router.get("/", include_in_schema=False)
 def home() -> RedirectResponse:
-    # 307, not 301/308: the dashboard will take this address, so browsers must not cache it.
-    return RedirectResponse("/docs", status_code=307)
+    # 307, not 301/308: browsers must not cache where the root sends them.
+    return RedirectResponse("/dashboard/", status_code=307)

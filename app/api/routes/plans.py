@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, Response, status
 
-from app.deps import CurrentPlan, SessionDep
+from app.deps import CurrentPlan, Limit, Offset, SessionDep
+from app.schemas.common import Name, Page
 from app.schemas.plans import ExecuteIn, PddlRead, PlanIn, PlanRead
 from app.services import plan_execution as execution
 from app.services import plans as service
@@ -21,6 +22,13 @@ router = APIRouter(prefix="/plans", tags=["planning"])
                          "cannot handle are listed in `left_out` with the causal explanation.")
 def create(data: PlanIn, session: SessionDep) -> PlanRead:
     return service.plan_read(service.create_plan(session=session, data=data))
+
+
+@router.get("", summary="Plans, newest first")
+def list_plans(session: SessionDep, environment: Annotated[Name | None, Query()] = None,
+               limit: Limit = 50, offset: Offset = 0) -> Page[PlanRead]:
+    return service.list_plans(session=session, environment=environment, limit=limit,
+                              offset=offset)
 
 
 @router.get("/{plan_id}", summary="A plan, its steps and its execution trace")

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request, status
+from typing import Annotated, Literal
 
-from app.deps import CurrentRun, SessionDep
+from fastapi import APIRouter, Query, Request, status
+
+from app.deps import CurrentRun, Limit, Offset, SessionDep
+from app.schemas.common import Page
 from app.schemas.runs import RunIn, RunRead
 from app.services import runs as service
 from graph.models import Run
@@ -31,6 +34,15 @@ _REFUSED = {429: {"description": "As many runs are active as AKG_MAX_ACTIVE_RUNS
 def create(data: RunIn, request: Request, session: SessionDep) -> RunRead:
     return _start(request, session, service.create_run(session=session, data=data,
                                                        max_active=_max_active(request)))
+
+
+RunStatus = Literal["queued", "running", "done", "cancelled", "interrupted", "failed"]
+
+
+@router.get("", summary="Runs, newest first")
+def list_runs(session: SessionDep, status: Annotated[RunStatus | None, Query()] = None,
+              limit: Limit = 50, offset: Offset = 0) -> Page[RunRead]:
+    return service.list_runs(session=session, status=status, limit=limit, offset=offset)
 
 
 @router.get("/{run_id}", summary="Progress and result of a run")

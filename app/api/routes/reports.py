@@ -1,0 +1,23 @@
+"""Routes of the evaluation reports that ``akg evaluate`` writes (``AKG_REPORTS_DIR``)."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request
+from fastapi.responses import FileResponse
+
+from app.schemas.reports import ReportRead
+from app.services import reports as service
+
+router = APIRouter(prefix="/reports", tags=["evaluation"])
+
+
+@router.get("", summary="The evaluation reports, newest first")
+def list_reports(request: Request) -> list[ReportRead]:
+    return service.list_reports(request.app.state.settings.reports_dir)
+
+
+@router.get("/{name}/{file}", summary="A report's file: report.md, report.json or a figure",
+            response_class=FileResponse)
+def report_file(name: str, file: str, request: Request) -> FileResponse:
+    path, media_type = service.report_file(request.app.state.settings.reports_dir, name, file)
+    return FileResponse(path, media_type=media_type)

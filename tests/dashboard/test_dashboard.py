@@ -1,0 +1,210 @@
+"""The dashboard in a real browser: Playwright driving Debian's Chromium (``make test``
+installs it; Playwright's own browser download does not work here) against a real
+``akg serve`` on a fresh SQLite database with the bundled data. Every view loads with
+data and without console errors, at 1280x800 and at a phone's width; a Cypher query fills
+the table; a learning run started from the page moves its progress bar and the pool chart;
+a prediction cell shows its explanation; the plan view shows the tray task's steps.
+Screenshots of each view go to ``test-artifacts/dashboard/`` (not committed)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import httpx2 as httpx
+import pytest
+from sqlalchemy.orm import sessionmaker
+
+from app.migrate import upgrade
+from app.services.bundled_data import load_bundled_data
+from graph.db import make_engine
+from tests.app.servers import servers
+from tests.conftest import DATA_DIR
+
+CHROMIUM = os.environ.get("AKG_CHROMIUM") or shutil.which("chromium")
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "dashboard"
+VIEWS = ["overview", "explorer", "learning", "experiments", "predictions", "plans", "cypher",
+         "reports"]
+
+if CHROMIUM is None:
+    if os.environ.get("AKG_TEST_BROWSER_REQUIRED"):
+        raise RuntimeError("AKG_TEST_BROWSER_REQUIRED is set but no chromium was found "
+                           "(make test installs Debian's chromium; or set AKG_CHROMIUM)")
+    pytest.skip("no chromium (make test installs Debian's package)", allow_module_level=True)
+
+from playwright.sync_api import expect, sync_playwright  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory):
+    path = tmp_path_factory.mktemp("dashboard") / "akg.db"
+    engine = make_engine(f"sqlite:///{path}")
+    upgrade(engine)
+    with sessionmaker(bind=engine)() as session:
+        load_bundled_data(session=session, data_dir=DATA_DIR)
+        session.commit()
+    engine.dispose()
+    with servers(f"sqlite:///{path}", count=1) as [url]:
+        with httpx.Client(base_url=url, timeout=120) as http:
+            assert http.post("/hypotheses/generate", json={}).status_code == 200
+            # something in every list: proposed experiments, one with its outcome, a plan
+            [done, *_] = http.post("/experiments/select", json={"environment": "toy",
+                                                                 "k": 3}).json()
+            assert http.post(f"/experiments/{done['id']}/claim",
+                             json={"actor": "pr2"}).status_code == 200
+            assert http.post(f"/experiments/{done['id']}/outcome",
+                             json={"actor": "pr2", "success": True}).status_code == 200
+            assert http.post("/plans", json={"environment": "breakfast"}).status_code == 201
+        yield url
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser):
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    page = context.new_page()
+    page.errors = []
+    page.on("console", lambda m: m.type == "error" and page.errors.append(m.text))
+    page.on("pageerror", lambda e: page.errors.append(str(e)))
+    yield page
+    context.close()
+
+
+def _open(page, base: str, name: str) -> None:
+    page.goto(f"{base}/dashboard/#{name}")
+    expect(page.locator(f'main[data-view="{name}"][data-ready="true"]')).to_be_attached(
+        timeout=30_000)
+
+
+@pytest.mark.parametrize("width, height", [(1280, 800), (390, 844)])
+def test_every_view_loads_with_data_and_without_console_errors(browser, base, width, height):
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    context = browser.new_context(viewport={"width": width, "height": height})
+    page = context.new_page()
+    errors = []
+    page.on("console", lambda m: m.type == "error" and errors.append(m.text))
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(f"{base}/")
+        assert page.url.endswith("/dashboard/")
+        for name in VIEWS:
+            _open(page, base, name)
+            main = page.locator("main")
+            expect(main.locator("h2")).to_be_visible()
+            assert not main.locator(".error").count(), (name, main.inner_text())
+            # with data: a table with rows, or the graph with nodes
+            if name == "explorer":
+                expect(main.locator("#graph g.node").nth(1)).to_be_attached()
+            else:
+                expect(main.locator("tbody tr").first).to_be_attached()
+            page.screenshot(path=ARTIFACTS / f"{name}-{width}.png", full_page=True)
+        assert errors == []
+        # every control has a name a keyboard or screen-reader user can find
+        for name in VIEWS:
+            _open(page, base, name)
+            for control in page.locator("main select, main input, main textarea").all():
+                assert control.evaluate(
+                    "el => !!(el.labels && el.labels.length) || !!el.getAttribute('aria-label')"
+                ), (name, control.evaluate("el => el.outerHTML"))
+    finally:
+        context.close()
+
+
+def test_a_cypher_query_returns_rows_in_the_table(page, base):
+    _open(page, base, "cypher")
+    page.fill("#cypher-query", "MATCH (o:Object)-[:IN]->(e:Environment {name: $env}) "
+                               "RETURN o.name ORDER BY o.name")
+    page.fill("#cypher-params", '{"env": "toy"}')
+    page.click("#cypher-form button[type=submit]")
+    rows = page.locator("#cypher-result tbody tr")
+    expect(rows).to_have_count(15)
+    expect(rows.first).to_have_text("Beach Ball")
+    assert page.errors == []
+    # a write is refused, and the page says so (the browser logs the 400 it was answered)
+    page.fill("#cypher-query", "MATCH (o:Object) DELETE o")
+    page.click("#cypher-form button[type=submit]")
+    expect(page.locator("#cypher-result .error")).to_contain_text("400")
+    assert all("400" in e for e in page.errors)
+
+
+def test_a_table_run_moves_the_progress_bar_and_the_pool_chart(browser, page, base):
+    _open(page, base, "learning")
+    chart = page.locator("#pool-chart polyline[data-series='carry/tool']")
+    before = chart.get_attribute("points")
+    runner = browser.new_page()
+    try:
+        _open(runner, base, "experiments")
+        runner.select_option("#run-environment", "toy")
+        runner.select_option("#run-executor", "table")
+        runner.fill("#run-max", "12")
+        runner.fill("#run-pace", "0.3")
+        runner.click("#run-form button[type=submit]")
+        progress = runner.locator("#run-progress")
+        runner.wait_for_function(
+            "() => document.querySelector('#run-progress').value >= 2", timeout=60_000)
+        first = float(progress.evaluate("el => el.value"))
+        runner.wait_for_function(
+            f"() => document.querySelector('#run-progress').value > {first}", timeout=60_000)
+        expect(runner.locator("#experiment-list tbody tr").first).to_be_attached()
+        # the learning page, open all along, redrew its chart from the events
+        page.wait_for_function(
+            "before => { const l = document.querySelector(\"#pool-chart polyline[data-series='carry/tool']\");"
+            " return l && l.getAttribute('points') !== before; }", arg=before, timeout=60_000)
+        runner.click("#run-cancel")
+        expect(runner.locator("#run-info")).to_contain_text("run ")
+    finally:
+        runner.close()
+    assert page.errors == []
+
+
+def test_a_prediction_cell_shows_its_explanation(page, base):
+    _open(page, base, "predictions")
+    page.select_option("#prediction-environment", "breakfast")
+    cell = page.locator("#prediction-matrix td.cell").first
+    expect(cell).to_be_visible()
+    cell.click()
+    explanation = page.locator("#explanation")
+    expect(explanation).to_be_visible()
+    expect(explanation).to_contain_text("certainty")
+    # the threshold slider relabels every cell without asking again
+    def labels():
+        return [t.split() for t in page.locator("#prediction-matrix td.cell").all_inner_texts()]
+    def agree(cells, t):  # a cell shown at the threshold may fall either side of it
+        return all(abs(float(c) - t) < 0.006 or (m == "✓") == (float(c) >= t) for c, m in cells)
+    low = labels()
+    assert agree(low, 0.33)
+    page.locator("#threshold").fill("0.95")
+    page.wait_for_function("() => document.querySelector('#threshold').value === '0.95'")
+    high = labels()
+    assert agree(high, 0.95)
+    assert sum(m == "✓" for _, m in high) < sum(m == "✓" for _, m in low)
+    # ask about a new object: choices come from the schema
+    for category, value in {"size": "small", "weight": "light", "color": "red",
+                            "material": "plastic", "rigidity": "hard", "concavity": "none",
+                            "surface": "smooth", "shape": "cube", "height": "raised"}.items():
+        page.select_option(f"#ask-form select[name={category}]", value)
+    page.click("#ask-form button[type=submit]")
+    expect(page.locator("#ask-answer tbody tr")).to_have_count(4)
+    assert page.errors == []
+
+
+def test_the_plan_view_shows_the_tray_tasks_steps(page, base):
+    _open(page, base, "plans")
+    page.select_option("#plan-environment", "breakfast")
+    page.click("#plan-form button[type=submit]")
+    heading = page.locator("#plan-view h3").first
+    expect(heading).to_contain_text("Plan", timeout=60_000)
+    expect(heading).to_contain_text("solved")
+    steps = page.locator("#plan-view table").first.locator("tbody tr")
+    expect(steps.first).to_be_attached()
+    assert steps.count() >= 2
+    expect(page.locator("#plan-view pre").first).to_contain_text("define")
+    assert page.errors == []
