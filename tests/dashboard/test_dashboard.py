@@ -128,6 +128,15 @@ def test_a_cypher_query_returns_rows_in_the_table(page, base):
     expect(rows).to_have_count(15)
     expect(rows.first).to_have_text("Beach Ball")
     assert page.errors == []
+    # nodes in the answer are drawn as a graph too, and show their properties on click
+    page.fill("#cypher-query", "MATCH (o:Object {name: $name})-[r:HAS_VALUE]->(v) RETURN o, r, v")
+    page.fill("#cypher-params", '{"name": "Red Cube"}')
+    page.click("#cypher-form button[type=submit]")
+    expect(page.locator("#cypher-result tbody tr")).to_have_count(11)
+    expect(page.locator("#cypher-graph g.node")).to_have_count(12)
+    expect(page.locator("#cypher-graph line")).to_have_count(11)
+    page.locator("#cypher-graph g.node[data-id^='Object:']").click()
+    expect(page.locator("#cypher-result")).to_contain_text("Object Red Cube")
     # a write is refused, and the page says so (the browser logs the 400 it was answered)
     page.fill("#cypher-query", "MATCH (o:Object) DELETE o")
     page.click("#cypher-form button[type=submit]")

@@ -140,6 +140,42 @@ views.overview = async () => {
   ];
 };
 
+// --- graphs (the explorer, Cypher answers) ---------------------------------------------
+function nodeTitle(n) { const p = n.properties || {}; return p.name || p.logic || p.external_id || n.id; }
+function drawGraph(svg, nodes, edges, onNode) {
+  fill(svg);
+  for (const e of edges.values()) {
+    const a = nodes.get(e.start); const b = nodes.get(e.end);
+    if (a && b) svg.append(s("line", { x1: a.x, y1: a.y, x2: b.x, y2: b.y, stroke: "#b6bec6" }),
+      s("text", { x: (a.x + b.x) / 2, y: (a.y + b.y) / 2, style: "fill: #6e7781" }, e.type));
+  }
+  for (const n of nodes.values()) {
+    const lab = n.labels[0];
+    const g = s("g", { tabindex: 0, role: "button", class: "node", "data-id": n.id,
+      "aria-label": `${lab} ${nodeTitle(n)}` });
+    g.append(s("circle", { cx: n.x, cy: n.y, r: n.depth ? 9 : 13, fill: COLOURS[lab] || "#999" }),
+      s("text", { x: n.x + 12, y: n.y + 4 }, String(nodeTitle(n)).slice(0, 40)));
+    g.addEventListener("click", () => onNode(n));
+    g.addEventListener("keydown", (ev) => { if (ev.key === "Enter" || ev.key === " ") { ev.preventDefault(); onNode(n); } });
+    svg.append(g);
+  }
+}
+function graphOf(rows) { // the nodes and relationships in a Cypher answer, placed on a circle
+  const nodes = new Map(); const edges = new Map();
+  const visit = (v) => {
+    if (!v || typeof v !== "object") return;
+    if (Array.isArray(v)) { v.forEach(visit); return; }
+    if (v.labels && v.id) nodes.set(v.id, v);
+    else if (v.type && v.start && v.end) edges.set(v.id, v);
+    else if (v.nodes || v.relationships) { visit(v.nodes); visit(v.relationships); }
+  };
+  rows.forEach(visit);
+  const list = [...nodes.values()].slice(0, 200);
+  list.forEach((n, i) => { const a = (2 * Math.PI * i) / list.length;
+    n.x = 450 + 260 * Math.cos(a); n.y = 300 + 260 * Math.sin(a); n.depth = 1; });
+  return { nodes: new Map(list.map((n) => [n.id, n])), edges };
+}
+
 // --- knowledge-graph explorer ----------------------------------------------------------
 const LABELS = ["Object", "PropertyValue", "Affordance", "Model", "Experiment", "Environment", "Actor", "Action"];
 const NEIGHBOURS_CAP = 40;
@@ -168,28 +204,11 @@ views.explorer = async () => {
     say(answer.rows.length > NEIGHBOURS_CAP ? `${node.id}: first ${NEIGHBOURS_CAP} neighbours shown (cap)` : `${node.id}: ${rows.length} neighbours`);
     draw();
   }
-  function title(n) { const p = n.properties || {}; return p.name || p.logic || p.external_id || n.id; }
-  function draw() {
-    fill(svg);
-    for (const e of edges.values()) {
-      const a = nodes.get(e.start); const b = nodes.get(e.end);
-      if (a && b) svg.append(s("line", { x1: a.x, y1: a.y, x2: b.x, y2: b.y, stroke: "#b6bec6" }),
-        s("text", { x: (a.x + b.x) / 2, y: (a.y + b.y) / 2, fill: "#6e7781" }, e.type));
-    }
-    for (const n of nodes.values()) {
-      const lab = n.labels[0];
-      const g = s("g", { tabindex: 0, role: "button", class: "node", "data-id": n.id,
-        "aria-label": `${lab} ${title(n)}` });
-      g.append(s("circle", { cx: n.x, cy: n.y, r: n.depth ? 9 : 13, fill: COLOURS[lab] || "#999" }),
-        s("text", { x: n.x + 12, y: n.y + 4 }, String(title(n)).slice(0, 40)));
-      const act = () => { fill(details, h("h3", {}, `${lab} ${title(n)}`),
-        table(["property", "value"], Object.entries(n.properties || {}).map(([k, v]) => ({ property: k, value: v }))));
-        if (!n.expanded) neighbours(n).catch((e) => details.append(errorBox(e))); };
-      g.addEventListener("click", act);
-      g.addEventListener("keydown", (ev) => { if (ev.key === "Enter" || ev.key === " ") { ev.preventDefault(); act(); } });
-      svg.append(g);
-    }
-  }
+  const draw = () => drawGraph(svg, nodes, edges, (n) => {
+    fill(details, h("h3", {}, `${n.labels[0]} ${nodeTitle(n)}`),
+      table(["property", "value"], Object.entries(n.properties || {}).map(([k, v]) => ({ property: k, value: v }))));
+    if (!n.expanded) neighbours(n).catch((e) => details.append(errorBox(e)));
+  });
   async function start(ev) {
     if (ev) ev.preventDefault();
     nodes.clear(); edges.clear();
@@ -409,8 +428,12 @@ views.plans = async () => {
   }
   function traceTable(plan) {
     const entries = plan.trace && plan.trace.steps ? plan.trace.steps : [];
+    const pictures = (t) => (t.evidence && t.evidence.experiment ? h("span", { class: "snapshots" },
+      ["before", "after"].map((k) => h("img", { src: `/experiments/${t.evidence.experiment}/snapshots/${k}`,
+        alt: `${k} attempt ${t.n}`, loading: "lazy", width: 160, onerror: (e) => e.target.remove() }))) : "");
     return [h("p", { class: "muted" }, `Execution: ${plan.execution_status || "not started"}${plan.trace && plan.trace.replans ? `, ${plan.trace.replans.length} replans` : ""}.`),
-      entries.length ? table(["#", "step"], entries.map((t, i) => ({ "#": i + 1, step: t }))) : null];
+      entries.length ? table(["n", "action", "tool", "affected", "success", "failure", "pictures"], entries,
+        (t, c) => (c === "pictures" ? pictures(t) : t[c])) : null];
   }
   const form = h("form", { id: "plan-form", onsubmit: async (ev) => {
     ev.preventDefault();
@@ -442,9 +465,18 @@ views.cypher = async () => {
     try { parameters = params.value.trim() ? JSON.parse(params.value) : {}; } catch (e) { fill(out, errorBox(new Error(`parameters: ${e.message}`))); return; }
     try {
       const r = await api("/cypher", { json: { query: query.value, parameters, limit: Number(limit.value), timeout_ms: Number(timeout.value) } });
+      const graph = graphOf(r.rows);
+      let drawn = null;
+      if (graph.nodes.size) {
+        drawn = s("svg", { viewBox: "0 0 900 600", width: 900, height: 600, role: "img", "aria-label": "The answer as a graph", id: "cypher-graph" });
+        const props = h("div", {});
+        drawGraph(drawn, graph.nodes, graph.edges, (n) => fill(props, h("h3", {}, `${n.labels[0]} ${nodeTitle(n)}`),
+          table(["property", "value"], Object.entries(n.properties || {}).map(([k, v]) => ({ property: k, value: v })))));
+        drawn = [h("h3", {}, `As a graph (${graph.nodes.size} nodes${graph.nodes.size >= 200 ? ", the first 200" : ""})`), h("div", { class: "split" }, h("div", { class: "scroll" }, drawn), props)];
+      }
       fill(out, h("p", { class: "muted" }, `${r.rows.length} rows${r.truncated ? " (truncated at the row cap)" : ""}, ${r.elapsed_ms.toFixed(1)} ms, snapshot ${r.as_of.version}`),
         table(r.columns, r.rows, (row, c) => { const v = row[r.columns.indexOf(c)];
-          return v && typeof v === "object" && v.labels ? `(${v.labels[0]} ${v.properties.name || v.properties.logic || v.id})` : v; }));
+          return v && typeof v === "object" && v.labels ? `(${v.labels[0]} ${nodeTitle(v)})` : v; }), drawn);
     } catch (e) { fill(out, errorBox(e)); }
   }
   await run();   // the first example, so the console opens with an answer
