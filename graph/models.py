@@ -35,7 +35,7 @@ from sqlalchemy import (
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship, validates
 
 from graph.names import name_key, normal_name
-from graph.types import JSONDocument, UTCDateTime, utcnow
+from graph.types import BigCount, JSONDocument, UTCDateTime, utcnow
 
 __all__ = [
     "Base",
@@ -342,8 +342,8 @@ class Pool(Base):
     #: Per category (by name), the allowed-value bitmasks of its options; a model's
     #: REQUIRES edges are the values of its options.
     options: Mapped[dict[str, Any]] = mapped_column()
-    power_set: Mapped[int] = mapped_column(BigInteger)
-    salient_super_set: Mapped[int] = mapped_column(BigInteger)
+    power_set: Mapped[int] = mapped_column(BigCount)
+    salient_super_set: Mapped[int] = mapped_column(BigCount)
     consistent: Mapped[int] = mapped_column(BigInteger)
     size: Mapped[int] = mapped_column(BigInteger)
     entropy_bits: Mapped[float]

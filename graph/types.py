@@ -5,11 +5,11 @@ from __future__ import annotations
 from datetime import datetime, timezone
 from typing import Any
 
-from sqlalchemy import JSON, DateTime
+from sqlalchemy import JSON, DateTime, Text
 from sqlalchemy.dialects.postgresql import JSONB
 from sqlalchemy.types import TypeDecorator
 
-__all__ = ["UTCDateTime", "JSONDocument", "utcnow"]
+__all__ = ["UTCDateTime", "JSONDocument", "BigCount", "utcnow"]
 
 
 def utcnow() -> datetime:
@@ -44,3 +44,19 @@ class UTCDateTime(TypeDecorator[datetime]):
 
 # JSONB on PostgreSQL (indexable, compact), JSON text elsewhere.
 JSONDocument = JSON().with_variant(JSONB(), "postgresql")
+
+
+class BigCount(TypeDecorator[int]):
+    """A non-negative integer of any size, stored exactly as decimal text: the power set of
+    a schema's values has 2^(number of values) members, past 64 bits once a schema has 64
+    values (the bundled one has 58). Counts of this type are shown, never compared in SQL.
+    """
+
+    impl = Text
+    cache_ok = True
+
+    def process_bind_param(self, value: int | None, dialect: Any) -> str | None:
+        return None if value is None else str(int(value))
+
+    def process_result_value(self, value: Any, dialect: Any) -> int | None:
+        return None if value is None else int(value)

@@ -13,7 +13,7 @@ from graph.models import Action, Affordance
 from learning.pools import Demonstration, Outcome
 from learning.replay import replay
 from tests import rules
-from tests.factories import assert_problem, copy_of, counts
+from tests.factories import assert_problem, copy_of, counts, created
 
 AFFORDANCES = {"carry": ("tool",), "place": ("tool",), "stack": ("tool", "affected"),
                "insert": ("tool", "affected")}
@@ -518,3 +518,16 @@ def test_a_run_tries_no_case_more_often_than_its_max_trials(client, sessions):
     cases = Counter((a["affordance"], a["tool_id"], a["affected_id"]) for a in page["items"])
     assert sum(cases.values()) == run["experiments_done"]
     assert max(cases.values()) == 1
+
+
+def test_pool_counts_past_64_bits_are_stored_exactly(client):
+    """Three more binary categories take the schema to 64 values: the power set (2^64)
+    no longer fits a 64-bit integer, and generation still answers with it exactly."""
+    for k in range(3):
+        created(client.post("/property-categories", json={
+            "name": f"extra{k}", "values": ["a", "b"], "default_value": "a"}))
+    response = client.post("/hypotheses/generate", json={"affordances": ["carry"]})
+    assert response.status_code == 200, response.text
+    [pool] = response.json()["pools"]
+    assert pool["power_set"] == 2 ** 64
+    assert client.get("/pools").json()[0]["power_set"] == 2 ** 64

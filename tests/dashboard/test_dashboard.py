@@ -217,3 +217,51 @@ def test_the_plan_view_shows_the_tray_tasks_steps(page, base):
     assert steps.count() >= 2
     expect(page.locator("#plan-view pre").first).to_contain_text("define")
     assert page.errors == []
+
+
+@pytest.fixture(scope="module")
+def big_pool(tmp_path_factory):
+    """A store whose one pool holds 2^20 = 1,048,576 models: 9 binary categories added to
+    the 11, and three demonstrations alike in every value, so every category can be
+    constrained."""
+    path = tmp_path_factory.mktemp("big") / "akg.db"
+    engine = make_engine(f"sqlite:///{path}")
+    upgrade(engine)
+    with sessionmaker(bind=engine)() as session:
+        load_bundled_data(session=session, data_dir=DATA_DIR)
+        session.commit()
+    engine.dispose()
+    with servers(f"sqlite:///{path}", count=1) as [url]:
+        with httpx.Client(base_url=url, timeout=300) as http:
+            for k in range(9):
+                assert http.post("/property-categories", json={
+                    "name": f"extra{k}", "values": ["a", "b"],
+                    "default_value": "a"}).status_code == 201
+            assert http.post("/affordances", json={"name": "lift",
+                                                   "roles": ["tool"]}).status_code == 201
+            for demo in ("toy-lift-1", "toy-lift-2", "toy-lift-3"):
+                assert http.post("/demonstrations", json={
+                    "affordance": "lift", "actor": "human-teleop", "environment": "toy",
+                    "tool": "Red Cube", "external_id": demo}).status_code == 201
+            generated = http.post("/hypotheses/generate", json={"affordances": ["lift"]})
+            assert generated.status_code == 200, generated.text
+            assert generated.json()["pools"][0]["size"] == 2 ** 20
+        yield url
+
+
+def test_the_dashboard_stays_usable_with_a_million_model_pool(page, big_pool):
+    """The pages list a page of models and cap the graph; none waits on the whole pool."""
+    _open(page, big_pool, "learning")
+    expect(page.locator("#models")).to_contain_text("1048576 models listed")
+    expect(page.locator("#models tbody tr")).to_have_count(10)
+    # a value thousands of the pool's projected models require: at most 40 neighbours drawn
+    last = httpx.get(f"{big_pool}/property-categories").json()[-1]
+    _open(page, big_pool, "explorer")
+    page.select_option("#explore-label", "PropertyValue")
+    page.fill("#explore-name", str(last["values"][0]["id"]))
+    page.click("main form button[type=submit]")
+    expect(page.locator("#status")).to_contain_text("cap", timeout=30_000)
+    assert page.locator("#graph g.node").count() == 41
+    _open(page, big_pool, "overview")
+    expect(page.locator("main .card").nth(4)).to_contain_text("1")
+    assert page.errors == []
