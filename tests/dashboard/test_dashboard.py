@@ -208,9 +208,11 @@ def test_a_prediction_cell_shows_its_explanation(page, base):
 def test_the_plan_view_shows_the_tray_tasks_steps(page, base):
     _open(page, base, "plans")
     page.select_option("#plan-environment", "breakfast")
+    before = page.locator("#plan-view h3").first.inner_text()   # the newest plan, shown
     page.click("#plan-form button[type=submit]")
+    page.wait_for_function("before => document.querySelector('#plan-view h3').textContent"
+                           " !== before", arg=before, timeout=60_000)
     heading = page.locator("#plan-view h3").first
-    expect(heading).to_contain_text("Plan", timeout=60_000)
     expect(heading).to_contain_text("solved")
     steps = page.locator("#plan-view table").first.locator("tbody tr")
     expect(steps.first).to_be_attached()
@@ -264,4 +266,22 @@ def test_the_dashboard_stays_usable_with_a_million_model_pool(page, big_pool):
     assert page.locator("#graph g.node").count() == 41
     _open(page, big_pool, "overview")
     expect(page.locator("main .card").nth(4)).to_contain_text("1")
+    assert page.errors == []
+
+
+@pytest.mark.slow
+def test_a_plan_executed_from_the_page_shows_its_trace_with_pictures(page, base):
+    """The simulated PR2 runs the plan in a worker process; the page follows the trace."""
+    _open(page, base, "plans")
+    page.select_option("#plan-environment", "breakfast")
+    before = page.locator("#plan-view h3").first.inner_text()   # the newest plan, shown
+    page.click("#plan-form button[type=submit]")
+    page.wait_for_function("before => document.querySelector('#plan-view h3').textContent"
+                           " !== before", arg=before, timeout=60_000)
+    expect(page.locator("#plan-view h3").first).to_contain_text("solved")
+    page.click("#plan-execute")
+    rows = page.locator("#plan-trace tbody tr")
+    expect(rows.first).to_be_attached(timeout=240_000)
+    expect(rows.first.locator("img").first).to_be_visible(timeout=30_000)
+    assert page.locator("#plan-trace img").first.evaluate("img => img.naturalWidth") > 0
     assert page.errors == []
