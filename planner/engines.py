@@ -23,7 +23,8 @@ from unified_planning.engines import ValidationResultStatus
 from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.model import Problem
 from unified_planning.plans import SequentialPlan
-from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_environment
+from unified_planning.shortcuts import PlanValidator, get_environment
+from up_fast_downward import FastDownwardPDDLPlanner
 
 from learning.errors import InvalidParameter
 from planner.options import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
@@ -77,8 +78,19 @@ def _actions(plan: SequentialPlan) -> list[tuple[str, tuple[str, ...]]]:
     return [(a.action.name, tuple(str(p) for p in a.actual_parameters)) for a in plan.actions]
 
 
+class _FastDownward(FastDownwardPDDLPlanner):
+    """Fast Downward with its translator output in the call's own temporary folder (where
+    unified-planning writes the domain, problem and plan): the driver's default is
+    ``output.sas`` in the working directory, so two plans made at once there (two requests
+    to one server, two servers in one folder) read each other's task."""
+
+    def _base_cmd(self, plan_filename: str) -> list[str]:
+        sas = os.path.join(os.path.dirname(plan_filename), "output.sas")
+        return [*super()._base_cmd(plan_filename), "--sas-file", sas]
+
+
 def _fast_downward(problem: Problem, timeout: float) -> tuple[str, SequentialPlan | None, str]:
-    with OneshotPlanner(name="fast-downward") as planner:
+    with _FastDownward() as planner:
         result = planner.solve(problem, timeout=timeout)
     if result.status in _SOLVED:
         return "solved", result.plan, ""
