@@ -168,7 +168,7 @@ def test_a_table_run_moves_the_progress_bar_and_the_pool_chart(browser, page, ba
             "before => { const l = document.querySelector(\"#pool-chart polyline[data-series='carry/tool']\");"
             " return l && l.getAttribute('points') !== before; }", arg=before, timeout=60_000)
         runner.click("#run-cancel")
-        expect(runner.locator("#run-info")).to_contain_text("run ")
+        expect(runner.locator("#run-info")).to_contain_text("cancelled", timeout=30_000)
     finally:
         runner.close()
     assert page.errors == []
