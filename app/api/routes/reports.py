@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request
+from typing import Annotated
+
+from fastapi import APIRouter, Path, Request
 from fastapi.responses import FileResponse
 
 from app.schemas.reports import ReportRead
 from app.services import reports as service
 
 router = APIRouter(prefix="/reports", tags=["evaluation"])
+#: A report folder's or file's own name: no separators, so no path outside the folder.
+FileName = Annotated[str, Path(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$", max_length=200)]
 
 
 @router.get("", summary="The evaluation reports, newest first")
@@ -18,6 +22,6 @@ def list_reports(request: Request) -> list[ReportRead]:
 
 @router.get("/{name}/{file}", summary="A report's file: report.md, report.json or a figure",
             response_class=FileResponse)
-def report_file(name: str, file: str, request: Request) -> FileResponse:
+def report_file(name: FileName, file: FileName, request: Request) -> FileResponse:
     path, media_type = service.report_file(request.app.state.settings.reports_dir, name, file)
     return FileResponse(path, media_type=media_type)
