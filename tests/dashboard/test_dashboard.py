@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx2 as httpx
@@ -36,9 +37,10 @@ if CHROMIUM is None:
 from playwright.sync_api import expect, sync_playwright  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def base(tmp_path_factory):
-    path = tmp_path_factory.mktemp("dashboard") / "akg.db"
+@contextmanager
+def _served(tmp_path_factory, name: str):
+    """A real server on a fresh SQLite store with the bundled data; its base URL."""
+    path = tmp_path_factory.mktemp(name) / "akg.db"
     engine = make_engine(f"sqlite:///{path}")
     upgrade(engine)
     with sessionmaker(bind=engine)() as session:
@@ -46,6 +48,12 @@ def base(tmp_path_factory):
         session.commit()
     engine.dispose()
     with servers(f"sqlite:///{path}", count=1) as [url]:
+        yield url
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory):
+    with _served(tmp_path_factory, "dashboard") as url:
         with httpx.Client(base_url=url, timeout=120) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             # something in every list: proposed experiments, one with its outcome, a plan
@@ -69,13 +77,19 @@ def browser():
 
 @pytest.fixture
 def page(browser):
-    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    context, page = _watched(browser, 1280, 800)
+    yield page
+    context.close()
+
+
+def _watched(browser, width: int, height: int):
+    """A new browser context and page whose console errors collect in ``page.errors``."""
+    context = browser.new_context(viewport={"width": width, "height": height})
     page = context.new_page()
     page.errors = []
     page.on("console", lambda m: m.type == "error" and page.errors.append(m.text))
     page.on("pageerror", lambda e: page.errors.append(str(e)))
-    yield page
-    context.close()
+    return context, page
 
 
 def _open(page, base: str, name: str) -> None:
@@ -87,11 +101,7 @@ def _open(page, base: str, name: str) -> None:
 @pytest.mark.parametrize("width, height", [(1280, 800), (390, 844)])
 def test_every_view_loads_with_data_and_without_console_errors(browser, base, width, height):
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    context = browser.new_context(viewport={"width": width, "height": height})
-    page = context.new_page()
-    errors = []
-    page.on("console", lambda m: m.type == "error" and errors.append(m.text))
-    page.on("pageerror", lambda e: errors.append(str(e)))
+    context, page = _watched(browser, width, height)
     try:
         page.goto(f"{base}/")
         assert page.url.endswith("/dashboard/")
@@ -106,7 +116,7 @@ def test_every_view_loads_with_data_and_without_console_errors(browser, base, wi
             else:
                 expect(main.locator("tbody tr").first).to_be_attached()
             page.screenshot(path=ARTIFACTS / f"{name}-{width}.png", full_page=True)
-        assert errors == []
+        assert page.errors == []
         # every control has a name a keyboard or screen-reader user can find
         for name in VIEWS:
             _open(page, base, name)
@@ -226,14 +236,7 @@ def big_pool(tmp_path_factory):
     """A store whose one pool holds 2^20 = 1,048,576 models: 9 binary categories added to
     the 11, and three demonstrations alike in every value, so every category can be
     constrained."""
-    path = tmp_path_factory.mktemp("big") / "akg.db"
-    engine = make_engine(f"sqlite:///{path}")
-    upgrade(engine)
-    with sessionmaker(bind=engine)() as session:
-        load_bundled_data(session=session, data_dir=DATA_DIR)
-        session.commit()
-    engine.dispose()
-    with servers(f"sqlite:///{path}", count=1) as [url]:
+    with _served(tmp_path_factory, "big") as url:
         with httpx.Client(base_url=url, timeout=300) as http:
             for k in range(9):
                 assert http.post("/property-categories", json={
