@@ -61,6 +61,7 @@ from learning.metrics import (
     distinguishable_classes,
     lower_bound,
 )
+from learning.presupposition import whole_action_space
 from learning.space import OptionSpace
 from learning.universe import Universe
 
@@ -441,9 +442,15 @@ def _ceilings(config: StudyConfig, folder: Path) -> dict[str, dict[str, Any]]:
     try:
         with sessions() as session:
             universe = current_universe(session)
+            every = load_all(session)
             pools = {name: {role: loaded.belief.space(role)
                             for role in loaded.belief.pool_names()}
-                     for name, loaded in load_all(session).items()}
+                     for name, loaded in every.items()}
+            for name, loaded in every.items():
+                first = every.get(loaded.belief.presupposes or "")
+                if first is not None:  # scored as the whole action: carry AND its own
+                    pools[name]["tool"] = whole_action_space(first.belief.space("tool"),
+                                                             pools[name]["tool"])
             out: dict[str, dict[str, Any]] = {}
             for env in config.targets:
                 environment = get_node_by_name(session, Environment, env, field="targets")

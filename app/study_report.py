@@ -285,8 +285,9 @@ def _ceiling_lines(report: dict[str, Any]) -> list[str]:
              "each and nearly name single objects, so the ceiling says what can be "
              "expressed on these objects, not what would generalise. The pool ceiling is the "
              f"best model among the pools the `{training}` demonstrations generate (every "
-             "model enumerated): below the ceiling, the demonstrations' hard constraints "
-             "left the best model out.", "",
+             "model enumerated; for an affordance that presupposes carry, every whole-action "
+             "model, a carry model AND one of its own, as its certainty is scored): below "
+             "the ceiling, the demonstrations' hard constraints left the best model out.", "",
              "| environment | affordance | cases | affording % | majority share % | "
              "ceiling acc % | ceiling bal % | best model's tp fp tn fn | "
              f"pool ceiling ({training}'s pools) acc / bal % | models in the pool |",

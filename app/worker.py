@@ -25,6 +25,7 @@ from graph.beliefs import current_universe, load_all
 from graph.db import make_engine, make_sessionmaker
 from graph.learning_store import object_codes
 from graph.models import Experiment, Run
+from graph.repositories.agents import all_affordances
 from graph.repositories.common import get_node
 from graph.repositories.events import emit
 from graph.repositories.experiments import done_count
@@ -58,7 +59,10 @@ def _finish(session: Session, run: Run, status: str, reason: str, error: str | N
 
 
 def _table_executor(session: Session, run: Run):
-    return TableExecutor(labels_by_case(session, run.environment), run.noise, run.seed)
+    presupposes = {a.name: a.presupposes_name for a in all_affordances(session)
+                   if a.presupposes_id is not None}
+    return TableExecutor(labels_by_case(session, run.environment), run.noise, run.seed,
+                         presupposes=presupposes)
 
 
 def _sim_executor(session: Session, run: Run):

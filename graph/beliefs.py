@@ -78,7 +78,8 @@ def current_universe(session: Session, fingerprint: tuple | None = None) -> Univ
 def _loaded(session: Session, row: Belief, universe: Universe) -> Loaded:
     check_universe(row, universe)
     affordance = row.affordance
-    return Loaded(row, load_belief(session, row, name=affordance.name, roles=affordance.roles))
+    return Loaded(row, load_belief(session, row, name=affordance.name, roles=affordance.roles,
+                         presupposes=affordance.presupposes_name))
 
 
 def load(session: Session, affordance: Affordance, *, for_update: bool = False,
@@ -110,7 +111,8 @@ def _cached(session: Session, row: Belief, universe: Universe) -> Loaded:
             _CACHE.move_to_end(key)
             return Loaded(row, belief)
     affordance = row.affordance
-    belief = load_belief(session, row, name=affordance.name, roles=affordance.roles)
+    belief = load_belief(session, row, name=affordance.name, roles=affordance.roles,
+                         presupposes=affordance.presupposes_name)
     with _CACHE_LOCK:
         _CACHE[key] = belief
         while len(_CACHE) > _CACHE_SIZE:

@@ -1,7 +1,8 @@
 """The recorded evidence of an affordance, as the learning core's inputs.
 
 Demonstrations are the successful demonstration actions; every other action (an
-experiment, a failed demonstration) is an outcome. Each action is read with the property
+experiment, a failed demonstration) is an outcome, except, for an affordance that
+presupposes another, an attempt that failed before the tool was let go. Each action is read with the property
 values its objects had when it was observed (``Action.observed``), never their current
 ones: editing an object changes future predictions only. A category added to the schema
 after an action was observed takes the value the object holds now (the value every
@@ -21,9 +22,10 @@ from graph.models import Action, Affordance, Object
 from graph.repositories.objects import properties_of
 from learning.errors import LearningError
 from learning.pools import Demonstration, Outcome
+from learning.presupposition import informs
 from learning.universe import Universe
 
-__all__ = ["evidence_of", "observed_codes", "lock_affordance"]
+__all__ = ["evidence_of", "outcome_count", "observed_codes", "lock_affordance"]
 
 
 def _values(observed: Mapping[str, str] | None, obj: Object) -> dict[str, str]:
@@ -50,17 +52,32 @@ def observed_codes(universe: Universe, action: Action) -> tuple[np.ndarray, np.n
 
 def evidence_of(session: Session, affordance: Affordance,
                 universe: Universe) -> tuple[list[Demonstration], list[Outcome]]:
-    """Demonstrations and outcomes of ``affordance``, in the order they were recorded."""
+    """Demonstrations and outcomes of ``affordance``, in the order they were recorded.
+
+    For an affordance that presupposes another (place presupposes carry), an attempt that
+    failed before the tool was let go is left out: it is not evidence about the models
+    (``learning.presupposition``)."""
     actions: Sequence[Action] = session.scalars(
         select(Action).where(Action.affordance_id == affordance.id).order_by(Action.id)).all()
+    presupposes = affordance.presupposes_name
     demos, outcomes = [], []
     for action in actions:
-        tool, affected = observed_codes(universe, action)
         if action.source == "demonstration" and action.success:
-            demos.append(Demonstration(affordance.name, tool, affected))
-        else:
+            demos.append(Demonstration(affordance.name, *observed_codes(universe, action)))
+        elif informs(presupposes, action.success, action.effects):
+            tool, affected = observed_codes(universe, action)
             outcomes.append(Outcome(affordance.name, tool, affected, action.success))
     return demos, outcomes
+
+
+def outcome_count(session: Session, affordance: Affordance) -> int:
+    """How many outcomes :func:`evidence_of` gives ``affordance`` (without reading objects)."""
+    rows = session.execute(select(Action.source, Action.success, Action.effects)
+                           .where(Action.affordance_id == affordance.id)).all()
+    presupposes = affordance.presupposes_name
+    return sum(1 for source, success, effects in rows
+               if not (source == "demonstration" and success)
+               and informs(presupposes, success, effects))
 
 
 def lock_affordance(session: Session, affordance_id: int) -> None:

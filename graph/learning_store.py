@@ -174,7 +174,8 @@ def save_belief(session: Session, *, affordance_id: int, belief: AffordanceBelie
     return row
 
 
-def load_belief(session: Session, row: Belief, *, name: str, roles: Sequence[str]) -> AffordanceBelief:
+def load_belief(session: Session, row: Belief, *, name: str, roles: Sequence[str],
+                presupposes: str | None = None) -> AffordanceBelief:
     """Rebuild the learning core's belief from its stored arrays and pools."""
     universe = _universe_from(row.universe)
     pools = {p.role: p for p in session.scalars(select(Pool).where(Pool.belief_id == row.id))}
@@ -190,13 +191,15 @@ def load_belief(session: Session, row: Belief, *, name: str, roles: Sequence[str
             "recorded evidence.", field="affordance", affordance=name)
     if "tool_labels" not in arrays:
         single = RoleBelief(spaces["tool"], row.epsilon, row.floor, arrays[_MISTAKES].copy())
-        return AffordanceBelief(name, tuple(roles), universe, counts, single=single)
+        return AffordanceBelief(name, tuple(roles), universe, counts, single=single,
+                                presupposes=presupposes)
     groups = {role: RoleGroups(spaces[role], arrays[f"{role}_labels"].copy(),
                                arrays[f"{role}_counts"].copy())
               for role in ("tool", "affected", "relation")}
     pair = PairBelief(groups["tool"], groups["affected"], groups["relation"], row.epsilon,
                       row.floor, arrays[_MISTAKES].copy())
-    return AffordanceBelief(name, tuple(roles), universe, counts, pair=pair)
+    return AffordanceBelief(name, tuple(roles), universe, counts, pair=pair,
+                            presupposes=presupposes)
 
 
 def is_stale(row: Belief) -> bool:

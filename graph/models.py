@@ -235,6 +235,15 @@ class Affordance(Named, Timestamped, Base):
     #: ``["tool"]`` or ``["tool", "affected"]``.
     roles: Mapped[list[str]] = mapped_column(JSONDocument)
     description: Mapped[str] = mapped_column(Text, default="")
+    #: The single-role affordance this one's action begins with (place, stack and insert
+    #: begin by carrying the tool: ``learning.presupposition``), or NULL.
+    presupposes_id: Mapped[int | None] = mapped_column(
+        ForeignKey("affordance.id", ondelete="RESTRICT"), nullable=True, default=None)
+    presupposes: Mapped[Affordance | None] = relationship(remote_side=[id], lazy="joined")
+
+    @property
+    def presupposes_name(self) -> str | None:
+        return self.presupposes.name if self.presupposes is not None else None
 
 
 class Actor(Named, Timestamped, Base):

@@ -59,12 +59,18 @@ class Executor(Protocol):
 
 @dataclass
 class TableExecutor:
-    """Outcomes from ground-truth labels; each flipped with probability ``noise``."""
+    """Outcomes from ground-truth labels; each flipped with probability ``noise``.
+
+    ``presupposes`` maps an affordance to the one its attempts begin with (place ->
+    carry): a failure the labels give (not a flipped outcome) of a tool whose presupposed
+    label is false is reported as failing before the tool was let go (``effects["failure"]
+    = "not_held"``), as the calibration attempts it replays failed."""
 
     labels: Mapping[Case, bool]
     noise: float = 0.0
     seed: int = 0
     name: str = "table"
+    presupposes: Mapping[str, str] = field(default_factory=dict)
     rng: np.random.Generator = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -80,5 +86,9 @@ class TableExecutor:
                                      field="executor")
         truth = bool(self.labels[key])
         flipped = bool(self.rng.random() < self.noise)
-        return Execution(truth != flipped, {"executor": "table", "label": truth,
-                                            "flipped": flipped})
+        effects: dict[str, Any] = {"executor": "table", "label": truth, "flipped": flipped}
+        first = self.presupposes.get(affordance)
+        if not truth and not flipped and first is not None \
+                and self.labels.get((first, tool, None)) is False:
+            effects["failure"] = "not_held"
+        return Execution(truth != flipped, effects)

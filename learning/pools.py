@@ -65,6 +65,9 @@ class AffordanceBelief:
     single: RoleBelief | None = None
     pair: PairBelief | None = None
     history: list[Outcome] = field(default_factory=list)
+    #: The affordance whose action this one's begins with (place, stack and insert begin
+    #: by carrying the tool), or None: see :mod:`learning.presupposition`.
+    presupposes: str | None = None
 
     @property
     def two_role(self) -> bool:

@@ -23,6 +23,7 @@ from learning.contraction import grid_votes
 from learning.errors import InvalidParameter
 from learning.information import gain_from_vote, predictive
 from learning.pools import AffordanceBelief
+from learning.presupposition import held
 
 __all__ = ["RankedExperiment", "IdealRequest", "candidate_table", "select_experiments",
            "ideal_experiment", "best_gain", "Excluded", "open_cases"]
@@ -94,21 +95,26 @@ def candidate_table(belief: AffordanceBelief, objects: np.ndarray,
 
 def select_experiments(
     beliefs: Mapping[str, AffordanceBelief], objects: np.ndarray, k: int = 1,
-    exclude: Excluded | None = None,
+    exclude: Excluded | None = None, context: Mapping[str, AffordanceBelief] | None = None,
 ) -> list[RankedExperiment]:
     """The ``k`` candidate experiments of largest information gain, over all affordances
-    (less the ``exclude`` cases)."""
+    of ``beliefs`` (less the ``exclude`` cases). ``context``: beliefs of the affordances
+    they presuppose, when ``beliefs`` leaves those out."""
+    context = {**(context or {}), **beliefs}
     if not isinstance(k, int) or k < 1:
         raise InvalidParameter(f"k must be a positive integer, not {k!r}", field="k")
     rows = []
     for index, name in enumerate(sorted(beliefs)):
         belief = beliefs[name]
         tool, affected, vote = candidate_table(belief, objects, (exclude or {}).get(name))
-        gain = gain_from_vote(vote, belief.epsilon)
-        rows.append((np.full(len(tool), index), tool, affected, vote, gain))
+        # An affordance that presupposes carry learns only when the tool is carried: its
+        # expected gain is that probability times the gain given that it was carried.
+        carried = held(context, belief, np.asarray(objects, dtype=np.int64))[tool]
+        gain = carried * gain_from_vote(vote, belief.epsilon)
+        rows.append((np.full(len(tool), index), tool, affected, vote, gain, carried))
     if not rows:
         return []
-    which, tool, affected, vote, gain = (np.concatenate(parts) for parts in zip(*rows))
+    which, tool, affected, vote, gain, carried = (np.concatenate(parts) for parts in zip(*rows))
     order = np.lexsort((affected, tool, which, -np.round(gain, _TIE_DECIMALS)))[:k]
     names = sorted(beliefs)
     out = []
@@ -116,8 +122,8 @@ def select_experiments(
         belief = beliefs[names[which[i]]]
         out.append(RankedExperiment(
             belief.name, int(tool[i]), None if affected[i] < 0 else int(affected[i]),
-            float(gain[i]), float(predictive(vote[i], belief.epsilon)), float(vote[i]),
-            _informs(belief)))
+            float(gain[i]), float(carried[i] * predictive(vote[i], belief.epsilon)),
+            float(carried[i] * vote[i]), _informs(belief)))
     return out
 
 

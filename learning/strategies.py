@@ -51,9 +51,12 @@ def _ranked(belief: AffordanceBelief, tool: int, affected: int, vote: float) -> 
 @dataclass
 class InfoGain:
     name: str = "info_gain"
+    #: Beliefs of presupposed affordances that ``beliefs`` may leave out (carry, when
+    #: only place is asked about): :func:`learning.selection.select_experiments`.
+    context: Mapping[str, AffordanceBelief] | None = None
 
     def choose(self, beliefs, objects, k=1, exclude=None):
-        return select_experiments(beliefs, objects, k, exclude)
+        return select_experiments(beliefs, objects, k, exclude, self.context)
 
 
 @dataclass

@@ -13,6 +13,7 @@ from app.schemas.agents import (
     AffordanceUpdate,
 )
 from app.schemas.common import Page
+from app.services.evidence import evidence_changed
 from graph.models import Actor, Affordance
 from graph.repositories import agents as repo
 
@@ -45,7 +46,12 @@ def create_affordance(*, session: Session, data: AffordanceCreate) -> Affordance
 def update_affordance(
     *, session: Session, affordance: Affordance, data: AffordanceUpdate
 ) -> AffordanceRead:
-    repo.update_affordance(session, affordance, **data.changes())
+    changes = data.changes()
+    before = affordance.presupposes_id
+    repo.update_affordance(session, affordance, **changes)
+    if affordance.presupposes_id != before:
+        # Which outcomes are evidence about its models changed: replay them.
+        evidence_changed(session=session, affordance_ids=[affordance.id])
     session.commit()
     return AffordanceRead.model_validate(affordance)
 

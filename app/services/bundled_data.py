@@ -67,6 +67,7 @@ class _Affordance(_File):
     name: str
     roles: list[str]
     description: str = ""
+    presupposes: str | None = None
 
 
 class _Affordances(_File):
@@ -241,7 +242,8 @@ def _load_all(session: Session, data_dir: Path, report: LoadReport) -> None:
         session, Affordance, _read(data_dir / "affordances.json", _Affordances).affordances,
         report["affordances"],
         lambda a: agent_repo.create_affordance(
-            session, name=a.name, roles=a.roles, description=a.description),
+            session, name=a.name, roles=a.roles, description=a.description,
+            presupposes=a.presupposes),
     )
     _load_named(
         session, Actor, _read(data_dir / "actors.json", _Actors).actors, report["actors"],

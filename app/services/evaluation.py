@@ -18,6 +18,7 @@ from graph.repositories import agents as agent_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.ground_truth import label_of, labels_by_case, labels_of
 from graph.repositories.objects import objects_of
+from learning.presupposition import end_to_end, end_to_end_pairs
 
 __all__ = ["resolve_labels", "store_labels", "list_labels", "evaluate"]
 
@@ -91,6 +92,7 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
         raise InvalidReference(f"No ground-truth labels for {environment.name!r}; give labels.",
                                field="labels")
     loaded = load_all(session, data.affordances)
+    beliefs = {n: e.belief for n, e in load_all(session).items()}
     objects = list(session.scalars(objects_of(environment)))
     index = {o.id: i for i, o in enumerate(objects)}
     codes = object_codes(current_universe(session), objects)
@@ -102,11 +104,12 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
     for name, items in sorted(by_affordance.items()):
         belief = loaded[name].belief
         tools = np.array([index[t] for t, _, _ in items])
+        # The whole action's certainty, as POST /predictions gives it.
         if belief.two_role:
-            votes = belief.vote_pairs(codes, codes)
+            votes = end_to_end_pairs(beliefs, belief, codes, codes)
             certainty = votes[tools, np.array([index[x] for _, x, _ in items])]
         else:
-            certainty = belief.role_vote("tool", codes[tools])
+            certainty = end_to_end(beliefs, belief, codes[tools])
         predicted = certainty >= data.threshold
         truth = np.array([label for _, _, label in items])
         tp = int((predicted & truth).sum())

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 
 from app.exceptions import NoDemonstrations
 from graph.beliefs import current_universe
-from graph.evidence import evidence_of, lock_affordance
+from graph.evidence import evidence_of, lock_affordance, outcome_count
 from graph.learning_store import append_history, is_stale, lock_belief, save_belief
 from graph.models import Affordance, Belief
 from graph.repositories.events import emit
@@ -77,10 +77,12 @@ def evidence_changed(*, session: Session, affordance_ids: Iterable[int]) -> None
 
 def rebuild_stale(*, session: Session) -> list[str]:
     """Rebuild, from the evidence, every belief stored in an older format (an earlier
-    release kept pruned float weights); commits. Returns the affordances rebuilt."""
+    release kept pruned float weights) or replayed from other outcomes than the evidence
+    gives now (an earlier release counted failures before a presupposed carry); commits.
+    Returns the affordances rebuilt."""
     rebuilt = []
     for row in stored_beliefs(session):
-        if is_stale(row):
+        if is_stale(row) or row.evidence != outcome_count(session, row.affordance):
             rebuild(session=session, affordance=row.affordance, event="rebuilt")
             rebuilt.append(row.affordance.name)
     session.commit()

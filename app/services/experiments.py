@@ -26,6 +26,7 @@ from graph.beliefs import current_universe, load, load_all
 from graph.errors import InvalidReference, NodeInUse, NodeNotFound
 from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update
+from learning.presupposition import informs
 from graph.models import (Action, Actor, Environment, Experiment, IdempotencyKey, Object,
                           Snapshot)
 from graph.repositories import actions as action_repo
@@ -124,6 +125,8 @@ def select_experiments(*, session: Session, data: SelectIn,
         history = (_history(session, environment, universe, run_id)
                    if data.strategy in NEEDS_HISTORY else None)
         strategy = make_strategy(data.strategy, seed=data.seed, history=history)
+        if data.affordances is not None and hasattr(strategy, "context"):
+            strategy.context = {n: e.belief for n, e in load_all(session, universe=universe).items()}
         exclude = exhausted_cases(session, environment, objects, data.max_trials)
         for choice in strategy.choose(beliefs, codes, data.k, exclude):
             created.append(Experiment(
@@ -271,9 +274,11 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
         session, affordance=experiment.affordance, actor=who, tool=tool, affected=affected,
         environment=tool.environment, source="experiment", success=data.success,
         effects=data.effects)
-    tool_codes, affected_codes = observed_codes(loaded.belief.universe, action)
-    loaded.belief.update(tool_codes, affected_codes, data.success)
-    store_update(session, loaded.row, loaded.belief)
+    if informs(loaded.belief.presupposes, data.success, data.effects):
+        tool_codes, affected_codes = observed_codes(loaded.belief.universe, action)
+        loaded.belief.update(tool_codes, affected_codes, data.success)
+        store_update(session, loaded.row, loaded.belief)
+    # else: it failed before the tool was let go, which its models do not describe.
     experiment.status = "done"
     experiment.action_id = action.id
     experiment.tool, experiment.affected = tool, affected

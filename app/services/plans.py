@@ -20,6 +20,7 @@ from graph.repositories.common import get_node_by_name, page
 from graph.repositories.events import emit
 from graph.repositories.objects import objects_of, properties_of
 from learning.explanations import explain_pair_texts, explain_texts
+from learning.presupposition import end_to_end, end_to_end_pairs, with_presupposed_texts
 from planner.task import TRAY_SIZE, Item, Layout, Prediction, TrayTask
 from sim.bodies import spec_of
 
@@ -51,16 +52,20 @@ def _predictions(session: Session, objects: list[Object], trust: float
     universe = current_universe(session)
     codes = object_codes(universe, objects)
     loaded = load_all(session, list(AFFORDANCES), universe=universe)
+    beliefs = {n: e.belief for n, e in load_all(session, universe=universe).items()}
     names = [o.name for o in objects]
     out: dict = {}
     for affordance in ("carry", "place"):
         belief = loaded[affordance].belief
-        certainty = belief.role_vote("tool", codes)
-        texts = explain_texts(belief, codes, certainty, role="tool", threshold=trust)
+        certainty = end_to_end(beliefs, belief, codes)
+        texts = with_presupposed_texts(
+            beliefs, belief, codes,
+            explain_texts(belief, codes, certainty, role="tool", threshold=trust),
+            certainty, threshold=trust)
         for name, c, text in zip(names, certainty.tolist(), texts):
             out[(affordance, name, None)] = Prediction(affordance, name, None, c, text)
     for affordance in ("stack", "insert"):
-        votes = loaded[affordance].belief.vote_pairs(codes, codes)
+        votes = end_to_end_pairs(beliefs, loaded[affordance].belief, codes, codes)
         for i, tool in enumerate(names):
             for j, affected in enumerate(names):
                 if i != j:

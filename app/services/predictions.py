@@ -22,6 +22,7 @@ from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import objects_of
 from learning.errors import LearningError
 from learning.explanations import explain_pair_texts, explain_texts
+from learning.presupposition import end_to_end, end_to_end_pairs, with_presupposed_texts
 from learning.voting import label
 from sim.embodiment import derived_values
 
@@ -122,27 +123,35 @@ def _answer(session: Session, data: PredictIn) -> dict:
                 "only single-role affordances", {"objects": len(codes), "pairs": ranked,
                                                  "limit": MAX_RANKED_PAIRS}),
             "loc": (field,), "input": len(codes)}])
-    return _predict(data, names, ids, codes, loaded)
+    # Every belief, for the affordances the asked ones presuppose (cached, read-only).
+    beliefs = {n: e.belief for n, e in load_all(session, universe=universe).items()}
+    return _predict(data, names, ids, codes, loaded, beliefs)
 
 
-def _predict(data: PredictIn, names, ids, codes, loaded) -> dict:
+def _predict(data: PredictIn, names, ids, codes, loaded, beliefs) -> dict:
     """The answer as plain data in the shape of :class:`PredictRead` (built from values
     computed here, so it is serialised without a model per object: this is the hot path)."""
     results = []
     for name, loaded in loaded.items():
         belief = loaded.belief
-        certainty = belief.role_vote("tool", codes)
+        certainty = end_to_end(beliefs, belief, codes)
         labels = label(certainty, data.threshold).tolist()
-        texts = explain_texts(belief, codes, certainty, role="tool", threshold=data.threshold)
+        texts = with_presupposed_texts(
+            beliefs, belief, codes,
+            explain_texts(belief, codes, certainty, role="tool", threshold=data.threshold),
+            certainty, threshold=data.threshold)
         objects = [{"name": n, "object_id": i, "certainty": c, "affords": a, "explanation": t}
                    for n, i, c, a, t in zip(names, ids, certainty.tolist(), labels, texts)]
         pairs = []
         if belief.two_role and len(codes) > 1:
-            votes = belief.vote_pairs(codes, codes)
+            votes = end_to_end_pairs(beliefs, belief, codes, codes)
             tools, affected = np.divmod(top_pairs(votes, data.top_pairs), len(codes))
             chosen = votes[tools, affected]
             whys = pair_explanations(belief, codes[tools], codes[affected], chosen,
                                      threshold=data.threshold)
+            texts = with_presupposed_texts(beliefs, belief, codes[tools], [w[1] for w in whys],
+                                           chosen, threshold=data.threshold)
+            whys = [(w[0], t) for w, t in zip(whys, texts)]
             pairs = [{"tool": names[t], "affected": names[a], "certainty": c, "affords": why[0],
                       "explanation": why[1]}
                      for t, a, c, why in zip(tools.tolist(), affected.tolist(), chosen.tolist(),

@@ -302,7 +302,12 @@ class Projection:
             read_models(session, rows, self.bound, affordance_ids=plan["affordances"],
                         loaded=loaded)
             models = rows.models
-            for name, values in certainties_of(loaded, codes).items():
+            # The changed beliefs' certainties, and those of the affordances presupposing
+            # them (a carry outcome moves every place certainty).
+            every = loaded_beliefs(session, None)
+            moving = {n: e for n, e in every.items()
+                      if n in loaded or e.belief.presupposes in loaded}
+            for name, values in certainties_of(moving, codes, every).items():
                 before = certainties.get(name)
                 if before is None or len(before) != len(values):
                     moved = np.ones(len(values), dtype=bool)

@@ -42,6 +42,7 @@ from graph.models import (
 )
 from graph.cypher.schema import NODE_TABLES, REL_TABLES
 from graph.repositories.pools import model_ids
+from learning.presupposition import end_to_end
 from learning.universe import Universe
 
 __all__ = ["StoreState", "ModelBound", "Rows", "store_state", "certainty_column",
@@ -206,6 +207,8 @@ def read_nodes(session: Session, rows: Rows) -> np.ndarray:
     for a in session.execute(select(Affordance).order_by(Affordance.id)).scalars():
         rows.node("Affordance", id=a.id, name=a.name, roles=list(a.roles),
                   description=a.description)
+        if a.presupposes_id is not None:
+            rows.rel("PRESUPPOSES", ("Affordance", a.id), ("Affordance", a.presupposes_id))
     for a in session.execute(select(Actor).order_by(Actor.id)).scalars():
         rows.node("Actor", id=a.id, name=a.name, kind=a.kind, embodiment=a.embodiment)
     return has_value
@@ -374,15 +377,17 @@ def object_codes(session: Session, universe: Universe, object_ids: np.ndarray,
     return codes
 
 
-def certainties_of(loaded, codes: np.ndarray) -> dict[str, np.ndarray]:
-    """Per affordance, each object's certainty (the tool-role vote of ``POST
-    /predictions``; NaN for an object the belief cannot read)."""
+def certainties_of(loaded, codes: np.ndarray, every=None) -> dict[str, np.ndarray]:
+    """Per affordance of ``loaded``, each object's certainty as the tool (what ``POST
+    /predictions`` gives: the whole action's, with the affordance it presupposes from
+    ``every`` belief, default ``loaded``; NaN for an object the belief cannot read)."""
+    beliefs = {n: e.belief for n, e in (loaded if every is None else every).items()}
     valid = (codes >= 0).all(axis=1)
     out = {}
     for name, entry in loaded.items():
         certainty = np.full(len(codes), np.nan)
         if valid.any():
-            certainty[valid] = entry.belief.role_vote("tool", codes[valid])
+            certainty[valid] = end_to_end(beliefs, entry.belief, codes[valid])
         out[name] = certainty
     return out
 

@@ -48,6 +48,7 @@ REL_TABLES: dict[str, tuple[tuple[tuple[str, str], ...], list[tuple[str, str]]]]
     "REQUIRES": ((("Model", "PropertyValue"),), []),
     "MODEL_OF": ((("Model", "Affordance"),), [("weight", "DOUBLE"), ("role", "STRING")]),
     "TESTS": ((("Experiment", "Affordance"),), []),
+    "PRESUPPOSES": ((("Affordance", "Affordance"),), []),
     "USES": ((("Experiment", "Object"),), [("role", "STRING")]),
     "RESULTED_IN": ((("Experiment", "Action"),), []),
 }

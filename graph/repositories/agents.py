@@ -7,12 +7,13 @@ from collections.abc import Sequence
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from graph.errors import InvalidReference, NodeInUse
+from graph.errors import InvalidReference, NodeInUse, NodeNotFound
 from graph.models import ACTOR_KINDS, ROLES, Action, Actor, Affordance, Experiment, Run
 from graph.names import name_key
 from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
 
 __all__ = [
+    "UNSET",
     "check_roles",
     "list_affordances",
     "all_affordances",
@@ -24,6 +25,9 @@ __all__ = [
     "update_actor",
     "delete_actor",
 ]
+
+#: ``update_affordance``'s "not given" for ``presupposes`` (whose None means "nothing").
+UNSET = object()
 
 
 def check_roles(roles: Sequence[str]) -> list[str]:
@@ -52,11 +56,32 @@ def list_affordances(session: Session, *, name: str | None = None, limit: int, o
     return page(session, stmt, limit=limit, offset=offset)
 
 
+def _presupposed(session: Session, affordance: Affordance, name: str | None) -> Affordance | None:
+    """The affordance named ``name`` as what ``affordance`` presupposes, checked: a
+    single-role affordance other than itself that presupposes nothing itself."""
+    if name is None:
+        return None
+    first = session.scalars(select(Affordance).where(Affordance.name_key == name_key(name))).first()
+    if first is None:
+        raise NodeNotFound(f"No affordance named {name!r} to presuppose.", field="presupposes")
+    if first is affordance or (affordance.id is not None and first.id == affordance.id):
+        raise InvalidReference("An affordance cannot presuppose itself.", field="presupposes")
+    if list(first.roles) != ["tool"]:
+        raise InvalidReference(f"{first.name!r} has roles {first.roles}; only a single-role "
+                               "affordance (the tool's) can be presupposed.", field="presupposes")
+    if first.presupposes_id is not None:
+        raise InvalidReference(f"{first.name!r} presupposes {first.presupposes_name!r} itself; "
+                               "presuppositions are one level deep.", field="presupposes")
+    return first
+
+
 def create_affordance(
-    session: Session, *, name: str, roles: Sequence[str], description: str = ""
+    session: Session, *, name: str, roles: Sequence[str], description: str = "",
+    presupposes: str | None = None,
 ) -> Affordance:
     ensure_unique(session, Affordance, name)
     affordance = Affordance(name=name, roles=check_roles(roles), description=description)
+    affordance.presupposes = _presupposed(session, affordance, presupposes)
     session.add(affordance)
     session.flush()
     return affordance
@@ -69,8 +94,11 @@ def update_affordance(
     name: str | None = None,
     roles: Sequence[str] | None = None,
     description: str | None = None,
+    presupposes: str | None | object = UNSET,
 ) -> Affordance:
-    """Rename or describe an affordance; its roles change only while no action uses it."""
+    """Rename or describe an affordance; its roles change only while no action uses it.
+    ``presupposes``: an affordance's name, or None to presuppose nothing (left alone when
+    not given); the caller rebuilds the belief, whose evidence this reinterprets."""
     if name is not None and name != affordance.name:
         ensure_unique(session, Affordance, name, exclude_id=affordance.id)
         affordance.name = name
@@ -81,15 +109,29 @@ def update_affordance(
                 f"{used} actions are instances of {affordance.name!r}; its roles are fixed.",
                 field="roles",
             )
+        if list(roles) != ["tool"] and session.scalar(
+                select(func.count()).select_from(Affordance)
+                .where(Affordance.presupposes_id == affordance.id)):
+            raise NodeInUse(f"Other affordances presuppose {affordance.name!r}, which needs "
+                            "the single tool role.", field="roles")
         affordance.roles = check_roles(roles)
     if description is not None:
         affordance.description = description
+    if presupposes is not UNSET:
+        if presupposes is not None and session.scalar(
+                select(func.count()).select_from(Affordance)
+                .where(Affordance.presupposes_id == affordance.id)):
+            raise InvalidReference(f"Other affordances presuppose {affordance.name!r}; "
+                                   "presuppositions are one level deep.", field="presupposes")
+        affordance.presupposes = _presupposed(session, affordance, presupposes)  # type: ignore[arg-type]
     session.flush()
     return affordance
 
 
 def delete_affordance(session: Session, affordance: Affordance) -> None:
     ensure_unreferenced(session, affordance, {
+        "affordances that presuppose it": select(func.count()).select_from(Affordance)
+        .where(Affordance.presupposes_id == affordance.id),
         "actions": _actions_of(Action.affordance_id, affordance.id),
         "experiments": select(func.count()).select_from(Experiment)
         .where(Experiment.affordance_id == affordance.id)})

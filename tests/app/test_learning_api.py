@@ -11,6 +11,7 @@ import pytest
 from graph.beliefs import current_universe, load
 from graph.models import Action, Affordance
 from learning.pools import Demonstration, Outcome
+from learning.presupposition import informs
 from learning.replay import replay
 from tests import rules
 from tests.factories import assert_problem, copy_of, counts, created
@@ -120,7 +121,7 @@ def _replayed_posterior(session, name):
                     else None)
         if action.source == "demonstration" and action.success:
             demos.append(Demonstration(name, tool, affected))
-        else:
+        elif informs(affordance.presupposes_name, action.success, action.effects):
             outcomes.append(Outcome(name, tool, affected, action.success))
     beliefs = replay(universe, {name: AFFORDANCES[name]}, demos, outcomes, epsilon=0.05)
     return beliefs[name], affordance

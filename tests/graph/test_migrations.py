@@ -121,14 +121,18 @@ def _named_diff(engine) -> list:
         return item.name if change[0].endswith("_table") else item.table.name
 
     def later(change) -> bool:
-        # Columns a later migration adds to these tables (0007: environment.revision).
+        # Columns (and their foreign keys) a later migration adds to these tables (0007:
+        # environment.revision, 0013: affordance.presupposes_id).
+        if change[0] == "add_fk":
+            return all((change[1].table.name, c.name) in LATER_COLUMNS
+                       for c in change[1].columns)
         return change[0] == "add_column" and (change[2], change[3].name) in LATER_COLUMNS
     return [change for change in _diff(engine)
             if table_of(change) in NAMED and not later(change)]
 
 
 #: (table, column) of the named tables that migrations after 0005 add.
-LATER_COLUMNS = {("environment", "revision")}
+LATER_COLUMNS = {("environment", "revision"), ("affordance", "presupposes_id")}
 
 
 def _uniques(engine, table: str) -> set[tuple[str, ...]]:

@@ -1,0 +1,124 @@
+"""Affordances that presuppose another: place, stack and insert begin by carrying the tool.
+
+Every attempt to place, stack or insert starts with the robot grasping the tool and
+carrying it over the target; only then does the tool meet the surface or the affected
+object. Such an affordance *presupposes* carry, and its models are models of the second
+stage: **given that the tool was carried, does it stay where it was put?** (an object a
+PR2 cannot pick up tells nothing about how it rests). Two things follow, both exact:
+
+- **Evidence by stage.** An attempt whose recorded failure happened before the tool was
+  let go (:data:`HOLD_FAILURES`: no grasp fit, it was too heavy, it slipped, ...) never
+  reached the stage the affordance's models describe, so it is not evidence about them:
+  it is recorded, but it leaves their posterior alone. Any other outcome (a success, a
+  failure after the release, or a failure without a stated reason) updates it as usual.
+- **End-to-end certainty.** "Can the robot place this?" needs both stages. A model of the
+  whole action is a pair (carry model, second-stage model) that accepts an object when
+  both do. The two have independent priors, and each belief is updated by its own
+  affordance's outcomes (carry's by carry attempts, place's by the place attempts that
+  got past the carry), so the posterior over pairs is the product of the two posteriors
+  and the weight of the pairs that accept an object is the product of the two votes,
+  ``carry(tool) × place-given-carried(tool)``: the paper's vote, over pairs. Because the
+  hypothesis language is closed under AND (two conjunctions of per-category value sets
+  make one), the pairs describe nothing the language could not already say: the
+  expressibility ceiling is unchanged. (The carry stage of a place attempt is itself a
+  carry observation; carry's belief does not use it yet, so it is exact for the carry
+  attempts it is given, not for every attempt that carried something.)
+
+Choosing experiments follows the same split: an attempt teaches the second stage only if
+the tool is carried, so its expected information gain about the second stage's models is
+the probability of carrying it times the gain of the outcome given that it was carried.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from learning.explanations import explain_texts
+from learning.pools import AffordanceBelief
+from learning.space import OptionSpace
+
+__all__ = ["HOLD_FAILURES", "informs", "held", "end_to_end", "end_to_end_pairs",
+           "with_presupposed_texts", "whole_action_space"]
+
+#: Failure reasons (``effects["failure"]``) of an attempt that ended before the tool was
+#: let go: the presupposed carry did not happen. ``not_held`` is the generic one, for an
+#: executor that knows the stage but not the cause.
+HOLD_FAILURES = frozenset({"too_wide", "too_thin", "unreachable", "missed", "too_heavy",
+                           "slipped", "not_held"})
+
+
+def informs(presupposes: str | None, success: bool, effects: Mapping[str, Any] | None) -> bool:
+    """Whether an outcome of an affordance that presupposes ``presupposes`` (None: nothing)
+    is evidence about its models: not when it failed before the tool was let go."""
+    if presupposes is None or success or not effects:
+        return True
+    return effects.get("failure") not in HOLD_FAILURES
+
+
+def held(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,
+         tools: np.ndarray) -> np.ndarray:
+    """Per tool: the posterior probability that the affordance ``belief`` presupposes
+    accepts it (ones when it presupposes nothing, or that affordance has no belief yet)."""
+    tools = np.asarray(tools, dtype=np.int64)
+    first = beliefs.get(belief.presupposes) if belief.presupposes else None
+    if first is None or first is belief:
+        return np.ones(len(tools))
+    return first.role_vote("tool", tools)
+
+
+def end_to_end(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,
+               tools: np.ndarray) -> np.ndarray:
+    """Per object: certainty that it affords ``belief``'s whole action as the tool (for a
+    two-role affordance, the tool role's marginal, times the presupposed vote)."""
+    tools = np.asarray(tools, dtype=np.int64)
+    return belief.role_vote("tool", tools) * held(beliefs, belief, tools)
+
+
+def end_to_end_pairs(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,
+                     tools: np.ndarray, affected: np.ndarray) -> np.ndarray:
+    """``(N, M)`` certainty that tool i with affected j affords the whole two-role action."""
+    tools = np.asarray(tools, dtype=np.int64)
+    return belief.vote_pairs(tools, affected) * held(beliefs, belief, tools)[:, None]
+
+
+def with_presupposed_texts(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,
+                           tools: np.ndarray, texts: Sequence[str], certainty: np.ndarray, *,
+                           threshold: float) -> list[str]:
+    """Explanations of the whole action: where the tool is not likely carried (its
+    presupposed vote is under ``threshold``), the reason is that, explained by the
+    presupposed affordance's own models; elsewhere ``texts`` as they are.
+
+    ``texts`` explain ``belief``'s own models with the whole action's ``certainty``."""
+    tools = np.asarray(tools, dtype=np.int64)
+    first = beliefs.get(belief.presupposes) if belief.presupposes else None
+    if first is None or first is belief or len(tools) == 0:
+        return list(texts)
+    carried = first.role_vote("tool", tools)
+    low = np.flatnonzero(carried < threshold)
+    out = list(texts)
+    if len(low) == 0:
+        return out
+    whys = explain_texts(first, tools[low], carried[low], threshold=threshold)
+    for i, why in zip(low.tolist(), whys):
+        out[i] = (f"cannot {belief.name} ({float(certainty[i]):.0%}): it must be "
+                  f"{first.name} first, and {why}")
+    return out
+
+
+def whole_action_space(first: OptionSpace, second: OptionSpace) -> OptionSpace:
+    """The models of the whole action as one space: every (``first`` model, ``second``
+    model) pair accepts where both do, which is the model allowing, per category, the
+    intersection of their values (the language is closed under AND; a pair whose sets
+    do not meet in some category accepts nothing). Distinct intersections only: a
+    ceiling over it is the best whole-action model the two pools can make."""
+    if first.universe != second.universe:
+        raise ValueError("the two spaces must be over one universe")
+    options = []
+    for a, b, n in zip(first.options, second.options, first.universe.sizes):
+        full = (1 << n) - 1
+        masks = sorted({x & y for x in a for y in b}, key=lambda m: (m != full, m))
+        options.append(tuple(masks))
+    return OptionSpace(first.universe, tuple(options))
