@@ -31,6 +31,7 @@ from unified_planning.shortcuts import (
     UserType,
 )
 
+from planner.engines import serialised
 from planner.task import PAIR_AFFORDANCES, Selection, TrayTask, select
 
 __all__ = ["Built", "build", "pddl_name"]
@@ -127,6 +128,7 @@ class Built:
     slot_names: list[str]
 
 
+@serialised
 def build(task: TrayTask, slots: list[tuple[float, float]], selection: Selection | None = None,
           *, name: str = "tray-task") -> Built:
     """The tray problem for ``task`` with ``slots`` cells (their centres, for the executor;

@@ -10,13 +10,17 @@ reader and validated like any other. A planner that answers nothing in time give
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, TypeVar
 
 from unified_planning.engines import PlanGenerationResultStatus as Status
 from unified_planning.engines import ValidationResultStatus
@@ -30,9 +34,26 @@ from learning.errors import InvalidParameter
 from planner.options import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
 
 __all__ = ["ENGINES", "DEFAULT_ENGINE", "Solution", "solve", "pddl_texts", "parse_pddl",
-           "MAX_TIMEOUT"]
+           "MAX_TIMEOUT", "PLANNING_LOCK", "serialised"]
 
 get_environment().credits_stream = None   # no banner on stdout for every planner call
+
+#: unified-planning's global environment is not thread-safe: its walkers memoise in shared
+#: dictionaries, so two threads building or solving problems at once can read each
+#: other's entries (``KeyError: true`` in the substituter, seen with six threads). Every
+#: entry point that touches it holds this lock, so a server's threads plan one at a time.
+PLANNING_LOCK = threading.RLock()
+
+_T = TypeVar("_T", bound=Callable[..., Any])
+
+
+def serialised(function: _T) -> _T:
+    """Run ``function`` holding :data:`PLANNING_LOCK`."""
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        with PLANNING_LOCK:
+            return function(*args, **kwargs)
+    return wrapper  # type: ignore[return-value]
 
 _SOLVED = {Status.SOLVED_SATISFICING, Status.SOLVED_OPTIMALLY}
 _UNSOLVABLE = {Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY}
@@ -48,12 +69,14 @@ class Solution:
     detail: str = ""
 
 
+@serialised
 def pddl_texts(problem: Problem) -> tuple[str, str]:
     """(domain, problem) PDDL text an outside planner accepts."""
     writer = PDDLWriter(problem)
     return writer.get_domain(), writer.get_problem()
 
 
+@serialised
 def parse_pddl(domain: str, problem: str) -> Problem:
     """A problem read back from PDDL text with unified-planning's reader."""
     return PDDLReader().parse_problem_string(domain, problem)
@@ -124,6 +147,7 @@ def _pyperplan(problem: Problem, timeout: float) -> tuple[str, SequentialPlan | 
     return "solved", plan, ""
 
 
+@serialised
 def solve(problem: Problem, *, engine: str = DEFAULT_ENGINE, timeout: float = 30.0) -> Solution:
     """Solve ``problem`` with ``engine`` within ``timeout`` seconds; a plan is returned only
     if the validator accepts it."""

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction, Object, Problem, UserType
 
 from planner.domain import pddl_name
-from planner.engines import DEFAULT_ENGINE, pddl_texts, solve
+from planner.engines import DEFAULT_ENGINE, pddl_texts, solve, serialised
 
 __all__ = ["SetupStep", "SetupPlan", "setup_plan", "preconditions_hold"]
 
@@ -60,6 +60,7 @@ def preconditions_hold(names, stacked: Mapping[str, str], inside: Mapping[str, s
     return all(n not in covered and n not in raised for n in _needed(tool, affected))
 
 
+@serialised
 def setup_plan(names, stacked: Mapping[str, str], inside: Mapping[str, str], tool: str,
                affected: str | None = None, *, engine: str = DEFAULT_ENGINE,
                timeout: float = 30.0) -> SetupPlan:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from planner.domain import Built, build
-from planner.engines import DEFAULT_ENGINE, Solution, pddl_texts, solve
+from planner.engines import DEFAULT_ENGINE, Solution, pddl_texts, solve, serialised
 from planner.slots import slot_centres
 from planner.task import LeftOut, Prediction, TrayTask, select
 
@@ -89,6 +89,7 @@ def _unsolvable_reasons(task: TrayTask, built: Built) -> list[str]:
     return reasons
 
 
+@serialised
 def plan_tray(task: TrayTask, *, engine: str = DEFAULT_ENGINE, timeout: float = 30.0) -> TrayPlan:
     """Plan the tray task; the answer always carries the PDDL and the objects left out."""
     # The objects that may need a slot decide the slots' size; the slots decide which of
