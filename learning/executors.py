@@ -62,9 +62,10 @@ class TableExecutor:
     """Outcomes from ground-truth labels; each flipped with probability ``noise``.
 
     ``presupposes`` maps an affordance to the one its attempts begin with (place ->
-    carry): a failure the labels give (not a flipped outcome) of a tool whose presupposed
-    label is false is reported as failing before the tool was let go (``effects["failure"]
-    = "not_held"``), as the calibration attempts it replays failed."""
+    carry): a failure the labels give (not a flipped outcome) is reported with the stage
+    the tool's presupposed label says it failed at, as the calibration attempts it replays
+    did: before the tool was let go (``effects["failure"] = "not_held"``) where that label
+    is false, after it (``"not_kept"``) where it is true."""
 
     labels: Mapping[Case, bool]
     noise: float = 0.0
@@ -88,7 +89,7 @@ class TableExecutor:
         flipped = bool(self.rng.random() < self.noise)
         effects: dict[str, Any] = {"executor": "table", "label": truth, "flipped": flipped}
         first = self.presupposes.get(affordance)
-        if not truth and not flipped and first is not None \
-                and self.labels.get((first, tool, None)) is False:
-            effects["failure"] = "not_held"
+        carried = self.labels.get((first, tool, None)) if first is not None else None
+        if not truth and not flipped and carried is not None:
+            effects["failure"] = "not_kept" if carried else "not_held"
         return Execution(truth != flipped, effects)

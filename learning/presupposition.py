@@ -11,22 +11,26 @@ PR2 cannot pick up tells nothing about how it rests). Two things follow, both ex
   reached the stage the affordance's models describe, so it is not evidence about them:
   it is recorded, but it leaves their posterior alone. Any other outcome (a success, a
   failure after the release, or a failure without a stated reason) updates it as usual.
+  The first stage is a carry observation in its own right (:func:`carried`): carry's
+  belief counts it, "carried" for a success or a failure after the release
+  (:data:`RELEASE_FAILURES`), "not carried" for a failure before it; a failure whose
+  reason does not say (``not_done``, none) tells carry nothing.
 - **End-to-end certainty.** "Can the robot place this?" needs both stages. A model of the
   whole action is a pair (carry model, second-stage model) that accepts an object when
-  both do. The two have independent priors, and each belief is updated by its own
-  affordance's outcomes (carry's by carry attempts, place's by the place attempts that
-  got past the carry), so the posterior over pairs is the product of the two posteriors
-  and the weight of the pairs that accept an object is the product of the two votes,
-  ``carry(tool) × place-given-carried(tool)``: the paper's vote, over pairs. Because the
+  both do. With independent priors, and each stage's observation depending only on its
+  own model, the exact joint posterior over pairs is the product of the two beliefs
+  updated stage by stage, so the weight of the pairs that accept an object is the
+  product of the two votes, ``carry(tool) × place-given-carried(tool)``: the paper's
+  vote, over pairs (a test checks it against the brute-force joint). Because the
   hypothesis language is closed under AND (two conjunctions of per-category value sets
   make one), the pairs describe nothing the language could not already say: the
-  expressibility ceiling is unchanged. (The carry stage of a place attempt is itself a
-  carry observation; carry's belief does not use it yet, so it is exact for the carry
-  attempts it is given, not for every attempt that carried something.)
+  expressibility ceiling is unchanged.
 
 Choosing experiments follows the same split: an attempt teaches the second stage only if
-the tool is carried, so its expected information gain about the second stage's models is
-the probability of carrying it times the gain of the outcome given that it was carried.
+the tool is carried, so it is ranked by the probability of carrying it times the gain of
+the outcome given that it was carried. What the first stage may teach carry is not
+counted in the ranking: a robot's failure that states no reason does not tell, and
+counting it would prefer every tool's stack and insert attempts to its carry attempts.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ from learning.explanations import explain_texts
 from learning.pools import AffordanceBelief
 from learning.space import OptionSpace
 
-__all__ = ["HOLD_FAILURES", "informs", "held", "end_to_end", "end_to_end_pairs",
+__all__ = ["HOLD_FAILURES", "RELEASE_FAILURES", "informs", "carried", "held", "end_to_end", "end_to_end_pairs",
            "with_presupposed_texts", "whole_action_space"]
 
 #: Failure reasons (``effects["failure"]``) of an attempt that ended before the tool was
@@ -48,6 +52,10 @@ __all__ = ["HOLD_FAILURES", "informs", "held", "end_to_end", "end_to_end_pairs",
 #: executor that knows the stage but not the cause.
 HOLD_FAILURES = frozenset({"too_wide", "too_thin", "unreachable", "missed", "too_heavy",
                            "slipped", "not_held"})
+#: Failure reasons of an attempt that failed after the tool was let go: it was carried.
+#: ``not_kept`` is the generic one (carried, then it did not stay).
+RELEASE_FAILURES = frozenset({"rolled_off", "fell_off", "fell_in", "did_not_fit",
+                              "no_opening", "tipped", "off_target", "not_kept"})
 
 
 def informs(presupposes: str | None, success: bool, effects: Mapping[str, Any] | None) -> bool:
@@ -56,6 +64,18 @@ def informs(presupposes: str | None, success: bool, effects: Mapping[str, Any] |
     if presupposes is None or success or not effects:
         return True
     return effects.get("failure") not in HOLD_FAILURES
+
+
+def carried(success: bool, effects: Mapping[str, Any] | None) -> bool | None:
+    """Whether an attempt of an affordance that presupposes carry carried its tool: yes
+    when it succeeded or failed after the release, no when it failed before, None when
+    its failure states no reason that tells (``not_done``, none)."""
+    if success:
+        return True
+    reason = (effects or {}).get("failure")
+    if reason in HOLD_FAILURES:
+        return False
+    return True if reason in RELEASE_FAILURES else None
 
 
 def held(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,

@@ -60,8 +60,12 @@ class IdealRequest:
     informs: tuple[str, ...]
 
 
-def _informs(belief: AffordanceBelief) -> tuple[str, ...]:
-    return tuple(f"{belief.name}/{role}" for role in belief.pool_names())
+def _informs(belief: AffordanceBelief,
+             context: Mapping[str, AffordanceBelief] | None = None) -> tuple[str, ...]:
+    own = tuple(f"{belief.name}/{role}" for role in belief.pool_names())
+    if context is not None and belief.presupposes in context:
+        return own + (f"{belief.presupposes}/tool",)
+    return own
 
 
 def open_cases(tool: np.ndarray, affected: np.ndarray, excluded: np.ndarray | None
@@ -107,8 +111,10 @@ def select_experiments(
     for index, name in enumerate(sorted(beliefs)):
         belief = beliefs[name]
         tool, affected, vote = candidate_table(belief, objects, (exclude or {}).get(name))
-        # An affordance that presupposes carry learns only when the tool is carried: its
-        # expected gain is that probability times the gain given that it was carried.
+        # An attempt of an affordance that presupposes carry teaches its own models only
+        # if the tool is carried: the chance of that times the gain given that it was.
+        # (What its first stage may teach carry is not counted: a failure that states no
+        # reason does not tell, so carry's own attempts are what resolve carry.)
         carried = held(context, belief, np.asarray(objects, dtype=np.int64))[tool]
         gain = carried * gain_from_vote(vote, belief.epsilon)
         rows.append((np.full(len(tool), index), tool, affected, vote, gain, carried))
@@ -123,7 +129,7 @@ def select_experiments(
         out.append(RankedExperiment(
             belief.name, int(tool[i]), None if affected[i] < 0 else int(affected[i]),
             float(gain[i]), float(carried[i] * predictive(vote[i], belief.epsilon)),
-            float(carried[i] * vote[i]), _informs(belief)))
+            float(carried[i] * vote[i]), _informs(belief, context)))
     return out
 
 

@@ -50,8 +50,9 @@ def update_affordance(
     before = affordance.presupposes_id
     repo.update_affordance(session, affordance, **changes)
     if affordance.presupposes_id != before:
-        # Which outcomes are evidence about its models changed: replay them.
-        evidence_changed(session=session, affordance_ids=[affordance.id])
+        # Which outcomes are evidence about its models changed
+        # (and which attempts the presupposed ones count): replay them.
+        evidence_changed(session=session, affordance_ids=[affordance.id, before])
     session.commit()
     return AffordanceRead.model_validate(affordance)
 

@@ -66,10 +66,17 @@ def rebuild(*, session: Session, affordance: Affordance, event: str,
     return row
 
 
-def evidence_changed(*, session: Session, affordance_ids: Iterable[int]) -> None:
-    """Rebuild the stored beliefs of these affordances after their evidence changed (those
-    without hypotheses yet have nothing to rebuild)."""
-    for affordance_id in sorted(set(affordance_ids)):
+def evidence_changed(*, session: Session, affordance_ids: Iterable[int | None]) -> None:
+    """Rebuild the stored beliefs of these affordances after their evidence changed, and
+    of those they presuppose (whose evidence holds their attempts' first stage); those
+    without hypotheses yet have nothing to rebuild. In id order, the order outcomes lock
+    beliefs in."""
+    ids = {i for i in affordance_ids if i is not None}
+    for affordance_id in list(ids):
+        affordance = session.get(Affordance, affordance_id)
+        if affordance is not None and affordance.presupposes_id is not None:
+            ids.add(affordance.presupposes_id)
+    for affordance_id in sorted(ids):
         affordance = session.get(Affordance, affordance_id)
         if affordance is not None:
             rebuild(session=session, affordance=affordance, event="corrected")

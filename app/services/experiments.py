@@ -22,11 +22,11 @@ from sqlalchemy.orm import Session
 from app.exceptions import IdempotencyConflict
 from app.schemas.common import Page, Schema
 from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
-from graph.beliefs import current_universe, load, load_all
-from graph.errors import InvalidReference, NodeInUse, NodeNotFound
+from graph.beliefs import Loaded, current_universe, load, load_all
+from graph.errors import InvalidReference, MissingBelief, NodeInUse, NodeNotFound
 from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update
-from learning.presupposition import informs
+from learning.presupposition import carried, informs
 from graph.models import (Action, Actor, Environment, Experiment, IdempotencyKey, Object,
                           Snapshot)
 from graph.repositories import actions as action_repo
@@ -269,16 +269,24 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
         raise NodeInUse(f"The lease on experiment {experiment_id} has expired; claim it again.",
                         field="experiment_id")
     tool, affected = _objects_of(session, experiment, data)
+    first = _presupposed_for_update(session, experiment.affordance)
     loaded = load(session, experiment.affordance, for_update=True)
+    if first is not None and first.row.affordance_id > experiment.affordance.id:
+        # Beliefs are locked in affordance id order (as rebuilds do); this one is after.
+        first = load(session, first.row.affordance, for_update=True)
     action = action_repo.create_action(
         session, affordance=experiment.affordance, actor=who, tool=tool, affected=affected,
         environment=tool.environment, source="experiment", success=data.success,
         effects=data.effects)
+    tool_codes, affected_codes = observed_codes(loaded.belief.universe, action)
     if informs(loaded.belief.presupposes, data.success, data.effects):
-        tool_codes, affected_codes = observed_codes(loaded.belief.universe, action)
         loaded.belief.update(tool_codes, affected_codes, data.success)
         store_update(session, loaded.row, loaded.belief)
     # else: it failed before the tool was let go, which its models do not describe.
+    stage = carried(data.success, data.effects) if first is not None else None
+    if stage is not None:  # the first stage is an outcome of the presupposed affordance
+        first.belief.update(tool_codes, None, stage)
+        store_update(session, first.row, first.belief)
     experiment.status = "done"
     experiment.action_id = action.id
     experiment.tool, experiment.affected = tool, affected
@@ -291,12 +299,31 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
     emit(session, "experiment.outcome", experiment=experiment.id, actor=who.name,
          success=data.success, action=action.id)
     emit(session, "pool.changed", affordance=experiment.affordance.name, pools=pools)
+    if stage is not None:
+        append_history(session, first.row, event="outcome", experiment_id=experiment.id)
+        first_pools = [{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
+                       for s in first.belief.summaries()]
+        emit(session, "pool.changed", affordance=first.belief.name, pools=first_pools)
+        pools += first_pools
     body = OutcomeRead(experiment=experiment_read(experiment), action_id=action.id,
                        pools=pools).model_dump_json()
     if key is not None:
         _finish_idempotent(session, key, 200, body)
     session.commit()
     return 200, body
+
+
+def _presupposed_for_update(session: Session, affordance) -> Loaded | None:
+    """The belief of the affordance ``affordance`` presupposes, row-locked when its id is
+    lower (the caller locks it after its own otherwise), or None (nothing presupposed, or
+    no belief of it yet)."""
+    first = affordance.presupposes
+    if first is None:
+        return None
+    try:
+        return load(session, first, for_update=first.id < affordance.id)
+    except MissingBelief:
+        return None
 
 
 def _objects_of(session: Session, experiment: Experiment, data: OutcomeIn):

@@ -100,7 +100,9 @@ def test_eight_robots_post_a_hundred_outcomes(shared):
         for affordance in session.scalars(select(Affordance)):
             replayed, _ = _replayed_posterior(session, affordance.name)
             stored = load(session, affordance).belief
-            assert stored_evidence(session, affordance) == len(replayed_outcomes(session, affordance))
+            # Every outcome the independent replay applied (carry's include the first stage
+            # of the attempts that presuppose it) is counted once.
+            assert stored_evidence(session, affordance) == len(replayed.history)
             for role in stored.pool_names():
                 worst = max(worst, float(np.abs(stored.model_weights(role)
                                                 - replayed.model_weights(role)).max()))
@@ -111,11 +113,6 @@ def stored_evidence(session, affordance) -> int:
     from graph.models import Belief
 
     return session.scalars(select(Belief.evidence).where(Belief.affordance_id == affordance.id)).one()
-
-
-def replayed_outcomes(session, affordance):
-    return session.scalars(select(Action.id).where(Action.affordance_id == affordance.id,
-                                                   Action.source == "experiment")).all()
 
 
 @pytest.mark.slow

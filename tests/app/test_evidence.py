@@ -43,14 +43,17 @@ def _outcomes(client, n, affordance="carry"):
 def test_regenerating_keeps_the_pools_and_their_learning_curve(client, session):
     first = client.post("/hypotheses/generate", json={"affordances": ["carry", "stack"]}).json()
     _outcomes(client, 3)
-    _outcomes(client, 2, "stack")
+    stacked = _outcomes(client, 2, "stack")
+    # A stack begins by carrying the tool: a success is also a carry outcome (a failure
+    # that states no reason does not say whether the tool was carried).
+    carried = sum(client.get(f"/actions/{a}").json()["success"] for a in stacked)
     again = client.post("/hypotheses/generate", json={"affordances": ["carry", "stack"]})
     assert again.status_code == 200
-    assert again.json()["replayed_outcomes"] == {"carry": 3, "stack": 2}
+    assert again.json()["replayed_outcomes"] == {"carry": 3 + carried, "stack": 2}
     before = {(p["affordance"], p["role"]) for p in first["pools"]}
     assert before == {(p["affordance"], p["role"]) for p in again.json()["pools"]}
     carry = [p["event"] for p in client.get("/pools/carry/tool/history").json()]
-    assert carry == ["generated", "outcome", "outcome", "outcome", "generated"]
+    assert carry == ["generated"] + ["outcome"] * (3 + carried) + ["generated"]
     stack = [p["event"] for p in client.get("/pools/stack/relation/history").json()]
     assert stack == ["generated", "outcome", "outcome", "generated"]
     _assert_replayed(session, "carry")

@@ -11,7 +11,7 @@ import pytest
 from graph.beliefs import current_universe, load
 from graph.models import Action, Affordance
 from learning.pools import Demonstration, Outcome
-from learning.presupposition import informs
+from learning.presupposition import carried, informs
 from learning.replay import replay
 from tests import rules
 from tests.factories import assert_problem, copy_of, counts, created
@@ -113,13 +113,21 @@ def _replayed_posterior(session, name):
 
     universe = current_universe(session)
     affordance = session.scalars(select(Affordance).where(Affordance.name == name)).one()
+    # The affordances presupposing this one: their attempts' first stage is its evidence.
+    dependents = set(session.scalars(select(Affordance.id).where(
+        Affordance.presupposes_id == affordance.id)))
     demos, outcomes = [], []
-    for action in session.scalars(select(Action).where(Action.affordance_id == affordance.id)
-                                  .order_by(Action.id)):
+    for action in session.scalars(select(Action).where(
+            Action.affordance_id.in_({affordance.id} | dependents)).order_by(Action.id)):
         tool = universe.encode(action.observed["tool"])
         affected = (universe.encode(action.observed["affected"]) if action.affected_id
                     else None)
-        if action.source == "demonstration" and action.success:
+        demo = action.source == "demonstration" and action.success
+        if action.affordance_id in dependents:
+            stage = None if demo else carried(action.success, action.effects)
+            if stage is not None:
+                outcomes.append(Outcome(name, tool, None, stage))
+        elif demo:
             demos.append(Demonstration(name, tool, affected))
         elif informs(affordance.presupposes_name, action.success, action.effects):
             outcomes.append(Outcome(name, tool, affected, action.success))

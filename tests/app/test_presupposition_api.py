@@ -33,10 +33,14 @@ def _place_outcome(client, seed, effects, success=False):
     return e, done.json()
 
 
-def _place_row(session):
+def _row(session, name):
     session.expire_all()
-    place = session.scalars(select(Affordance).where(Affordance.name == "place")).one()
-    return session.scalars(select(Belief).where(Belief.affordance_id == place.id)).one()
+    affordance = session.scalars(select(Affordance).where(Affordance.name == name)).one()
+    return session.scalars(select(Belief).where(Belief.affordance_id == affordance.id)).one()
+
+
+def _place_row(session):
+    return _row(session, "place")
 
 
 def test_the_bundled_affordances_presuppose_carry(client):
@@ -55,16 +59,27 @@ def test_a_failure_before_the_release_is_recorded_but_leaves_the_posterior(clien
     after = _place_row(session)
     assert (after.version, after.evidence) == (version, 0)
     np.testing.assert_array_equal(load(session, after.affordance).belief.model_weights(), weights)
+    # ... but it is a carry outcome: the tool was not carried.
+    assert _row(session, "carry").evidence == 1
+    assert {p["pool"] for p in done["pools"]} >= {"place/tool", "carry/tool"}
+    assert [p["event"] for p in client.get("/pools/carry/tool/history").json()][-1] == "outcome"
     _assert_replayed(session, "place")
-    # A failure after the release is evidence about place's models.
+    _assert_replayed(session, "carry")
+    # A failure after the release is evidence about place's models (and the tool was carried).
     _place_outcome(client, 1, {"failure": "rolled_off"})
     moved = _place_row(session)
     assert (moved.version, moved.evidence) == (version + 1, 1)
+    assert _row(session, "carry").evidence == 2
     assert not np.array_equal(load(session, moved.affordance).belief.model_weights(), weights)
+    # A failure that does not say when it happened tells carry nothing.
+    _place_outcome(client, 2, {"failure": "not_done"})
+    assert (_place_row(session).evidence, _row(session, "carry").evidence) == (2, 2)
     _assert_replayed(session, "place")
-    # Regenerating replays the same evidence: one outcome, not two.
-    again = client.post("/hypotheses/generate", json={"affordances": ["place"]}).json()
-    assert again["replayed_outcomes"] == {"place": 1}
+    _assert_replayed(session, "carry")
+    # Regenerating replays the same evidence, counted once.
+    again = client.post("/hypotheses/generate", json={"affordances": ["place", "carry"]}).json()
+    assert again["replayed_outcomes"] == {"place": 2, "carry": 2}
+    _assert_replayed(session, "carry")
 
 
 def test_certainty_is_carry_times_the_stage_after_it_everywhere(client, session):
@@ -104,10 +119,13 @@ def test_presupposing_nothing_reinterprets_the_evidence(client, session):
     assert changed.status_code == 200, changed.text
     assert changed.json()["presupposes"] is None
     assert _place_row(session).evidence == 1  # the too-wide failure now counts
+    assert _row(session, "carry").evidence == 0  # and is no longer carry's
     assert [p["event"] for p in client.get("/pools/place/tool/history").json()][-1] == "corrected"
     _assert_replayed(session, "place")
+    _assert_replayed(session, "carry")
     back = client.patch(f"/affordances/{place['id']}", json={"presupposes": "carry"})
     assert back.json()["presupposes"] == "carry" and _place_row(session).evidence == 0
+    assert _row(session, "carry").evidence == 1
 
 
 def test_bad_presuppositions_are_refused_and_change_nothing(client):
@@ -148,7 +166,9 @@ def test_migrating_a_store_rebuilds_beliefs_that_counted_failures_before_the_rel
                          "WHERE name_key IN ('place', 'stack', 'insert')"))
     session.commit()
     session.expire_all()
-    assert rebuild_stale(session=session) == ["place"]
-    assert _place_row(session).evidence == 0
+    # place no longer counts the slip; carry now does (the tool was not carried).
+    assert rebuild_stale(session=session) == ["carry", "place"]
+    assert (_place_row(session).evidence, _row(session, "carry").evidence) == (0, 1)
     _assert_replayed(session, "place")
+    _assert_replayed(session, "carry")
     assert rebuild_stale(session=session) == []

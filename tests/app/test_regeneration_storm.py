@@ -89,12 +89,13 @@ def test_regenerating_during_outcomes_loses_none(database, seed):
 
     with sessionmaker(bind=database)() as session:
         for affordance in session.scalars(select(Affordance)):
-            outcomes = session.scalar(select(func.count()).select_from(Action).where(
-                Action.affordance_id == affordance.id, Action.source == "experiment"))
+            replayed, _ = _replayed_posterior(session, affordance.name)
+            # Every outcome the independent replay applies, counted once (carry's include
+            # the first stage of the attempts that presuppose it).
+            outcomes = len(replayed.history)
             evidence = session.scalar(select(Belief.evidence).where(
                 Belief.affordance_id == affordance.id))
             assert evidence == outcomes, (affordance.name, evidence, outcomes)
-            replayed, _ = _replayed_posterior(session, affordance.name)
             stored = load(session, affordance).belief
             for role in stored.pool_names():
                 np.testing.assert_allclose(stored.model_weights(role),

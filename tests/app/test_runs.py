@@ -81,13 +81,19 @@ def _consistent(engine):
         evidence = session.scalar(select(func.sum(Belief.evidence)))
         done = session.scalar(select(func.count()).select_from(Experiment)
                               .where(Experiment.status == "done"))
-        assert actions == evidence == done
+        assert actions == done
+        replayed_total = 0
         for affordance in session.scalars(select(Affordance)):
             replayed, _ = _replayed_posterior(session, affordance.name)
+            # Counted once: what the independent replay applies (for carry, with the first
+            # stage of the attempts that presuppose it; for those, not the failures
+            # before the tool was let go).
+            replayed_total += len(replayed.history)
             stored = load(session, affordance).belief
             for role in stored.pool_names():
                 np.testing.assert_allclose(stored.model_weights(role),
                                            replayed.model_weights(role), atol=1e-9, rtol=0)
+        assert evidence == replayed_total
         return actions
 
 

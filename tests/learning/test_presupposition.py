@@ -13,8 +13,8 @@ import pytest
 from learning.executors import TableExecutor
 from learning.information import gain_from_vote
 from learning.pools import Demonstration, generate_beliefs
-from learning.presupposition import (HOLD_FAILURES, end_to_end, end_to_end_pairs, held,
-                                     whole_action_space,
+from learning.presupposition import (HOLD_FAILURES, carried, end_to_end, end_to_end_pairs,
+                                     held, whole_action_space,
                                      informs, with_presupposed_texts)
 from learning.selection import select_experiments
 from learning.universe import Universe
@@ -49,6 +49,15 @@ def test_a_failure_before_the_release_is_not_evidence_about_the_second_stage(rea
                                      {"failure": "not_done"}, {}, None])
 def test_a_failure_after_the_release_or_without_a_reason_is_evidence(effects):
     assert informs("carry", False, effects)
+
+
+@pytest.mark.parametrize(("success", "effects", "stage"), [
+    (True, {}, True), (True, {"failure": "slipped"}, True), (False, {"failure": "too_wide"}, False),
+    (False, {"failure": "not_held"}, False), (False, {"failure": "rolled_off"}, True),
+    (False, {"failure": "not_kept"}, True), (False, {"failure": "not_done"}, None),
+    (False, {}, None), (False, None, None)])
+def test_whether_an_attempt_carried_its_tool(success, effects, stage):
+    assert carried(success, effects) is stage
 
 
 def _accepts(belief, role, codes):
@@ -101,8 +110,54 @@ def test_the_gain_of_an_attempt_is_the_chance_of_carrying_times_the_gain_once_ca
             vote = beliefs["place"].vote(OBJECTS)[r.tool]
             assert r.gain == pytest.approx(carried[r.tool] * gain_from_vote(vote, 0.05))
             assert r.vote == pytest.approx(carried[r.tool] * vote)
+            assert r.informs == ("place/tool", "carry/tool")
         elif r.affordance == "carry":
             assert r.gain == pytest.approx(gain_from_vote(carried[r.tool], 0.05))
+
+
+#: A place attempt's observation: (object, carried, stayed or None when not carried).
+ATTEMPTS = [(LARGE_BOX, False, None), (SMALL_BALL, True, False), (SMALL_BOX, True, True),
+            (LARGE_BALL, False, None), (SMALL_BALL, True, False), (LARGE_BOX, True, True)]
+CARRY_OUTCOMES = [(LARGE_BALL, False), (SMALL_BOX, True)]
+
+
+def test_stage_by_stage_updates_equal_the_exact_joint_posterior_over_model_pairs():
+    """Brute force: every (carry model, place model) pair, its likelihood of every carry
+    outcome and of every place attempt seen stage by stage (not carried; carried and
+    stayed; carried and did not stay), as the product of each stage's noisy likelihood."""
+    eps = 0.1
+    beliefs = _beliefs(epsilon=eps)
+    carry, place = beliefs["carry"], beliefs["place"]
+    for codes, ok in CARRY_OUTCOMES:
+        carry.update(np.array(codes), None, ok)
+    for codes, held_it, stayed in ATTEMPTS:
+        effects = {"failure": "slipped"} if not held_it else (
+            {} if stayed else {"failure": "rolled_off"})
+        success = bool(held_it and stayed)
+        stage = carried(success, effects)
+        assert stage is held_it
+        carry.update(np.array(codes), None, stage)
+        if informs("carry", success, effects):
+            place.update(np.array(codes), None, success)
+    cs, ps = _beliefs(epsilon=eps)["carry"].space("tool"), _beliefs()["place"].space("tool")
+
+    def lik(accepts, observed):
+        return 1 - eps if bool(accepts) == bool(observed) else eps
+
+    weights = np.ones((cs.size, ps.size))
+    for codes, ok in CARRY_OUTCOMES:
+        weights *= np.array([lik(a, ok) for a in cs.accepts(codes).reshape(-1)])[:, None]
+    for codes, held_it, stayed in ATTEMPTS:
+        ac, ap = cs.accepts(codes).reshape(-1), ps.accepts(codes).reshape(-1)
+        weights *= np.array([lik(a, held_it) for a in ac])[:, None]
+        if held_it:
+            weights *= np.array([lik(a, stayed) for a in ap])[None, :]
+    weights /= weights.sum()
+    for codes in OBJECTS:
+        ac, ap = cs.accepts(codes).reshape(-1), ps.accepts(codes).reshape(-1)
+        brute = float((weights * np.outer(ac, ap)).sum())
+        assert end_to_end(beliefs, place, codes[None])[0] == pytest.approx(brute, abs=1e-12)
+        assert carry.vote(codes[None])[0] == pytest.approx(float(weights.sum(1) @ ac), abs=1e-12)
 
 
 def test_a_tool_that_cannot_be_carried_teaches_nothing_about_placing_it():
@@ -127,14 +182,14 @@ def test_the_reason_a_tool_is_not_carried_explains_why_it_cannot_be_placed():
     assert texts[0] == "own"  # a small box is carried: its own models explain it
 
 
-def test_the_table_reports_a_failure_before_the_release_where_the_tool_is_not_carried():
+def test_the_table_reports_the_stage_a_failure_happened_at_from_the_carry_label():
     labels = {("carry", "cup", None): True, ("carry", "anvil", None): False,
               ("place", "cup", None): False, ("place", "anvil", None): False,
               ("place", "lamp", None): False}
     table = TableExecutor(labels, presupposes={"place": "carry"})
     assert table.execute("place", "anvil").effects["failure"] == "not_held"
     # The cup is carried, so it failed after the release; the lamp has no carry label.
-    assert "failure" not in table.execute("place", "cup").effects
+    assert table.execute("place", "cup").effects["failure"] == "not_kept"
     assert "failure" not in table.execute("place", "lamp").effects
     assert "failure" not in table.execute("carry", "anvil").effects
     # A flipped outcome is noise, not a stage: it is never reported as not held.
