@@ -165,55 +165,96 @@ def _first_best(gain: np.ndarray) -> int:
     return int(np.flatnonzero(rounded == rounded.max())[0])
 
 
-def ideal_experiment(belief: AffordanceBelief) -> IdealRequest:
+def _first_of(belief: AffordanceBelief, context: Mapping[str, AffordanceBelief] | None):
+    """The single-role belief ``belief`` presupposes, when ``context`` holds it."""
+    first = (context or {}).get(belief.presupposes) if belief.presupposes else None
+    return first if first is not None and first is not belief and first.single else None
+
+
+def ideal_experiment(belief: AffordanceBelief,
+                     context: Mapping[str, AffordanceBelief] | None = None) -> IdealRequest:
     """The property combination (a pair's, for two-role affordances) of largest gain over
-    *every* combination of category values, computed exactly."""
+    *every* combination of category values, computed exactly. For an affordance that
+    presupposes another whose belief ``context`` holds, the gain is, as for available
+    objects, the chance that it accepts the tool times the gain given that it does."""
     universe = belief.universe
+    first = _first_of(belief, context)
     if not belief.two_role:
         single = belief.single
         assert single is not None
-        # Values that no model tells apart give equal votes: search their distinct columns.
-        reduced, representatives = _reduce(single.space.accept)
-        vote = grid_votes(single.weights, reduced) / single.total
-        gain = gain_from_vote(vote, belief.epsilon)
+        # Values that no model (of this pool or the presupposed one) tells apart give
+        # equal votes: search their distinct columns.
+        extra = first.single.space.accept if first is not None else None
+        reduced, representatives = _reduce(_stacked(single.space.accept, extra))
+        vote = grid_votes(single.weights, _rows(reduced, single.space.accept)) / single.total
+        carried = (grid_votes(first.single.weights, _rows(reduced, extra, below=True))
+                   / first.single.total) if first is not None else np.ones(vote.shape)
+        gain = carried * gain_from_vote(vote, belief.epsilon)
         best = _first_best(gain)
         codes = _decode(representatives, best, vote.shape)
         return IdealRequest(belief.name, {"tool": universe.decode(codes)}, None,
                             float(gain.reshape(-1)[best]),
-                            float(predictive(vote.reshape(-1)[best], belief.epsilon)),
-                            _informs(belief))
-    return _ideal_pair(belief)
+                            float(carried.reshape(-1)[best]
+                                  * predictive(vote.reshape(-1)[best], belief.epsilon)),
+                            _informs(belief, context))
+    return _ideal_pair(belief, first, context)
 
 
-def _profiles(groups, universe, ordinal: Sequence[int]):
+def _stacked(accept, extra):
+    """Per category, the acceptance rows of a pool, and below them another pool's."""
+    if extra is None:
+        return list(accept)
+    return [np.vstack([a, b]) for a, b in zip(accept, extra)]
+
+
+def _rows(reduced, accept, *, below: bool = False):
+    """The rows of one pool (the upper ones, or with ``below`` the lower) of
+    :func:`_stacked` acceptance, reduced to the distinct columns."""
+    if accept is None:
+        return reduced
+    out = []
+    for r, a in zip(reduced, accept):
+        n = a.shape[0]
+        out.append(r[-n:] if below else r[:n])
+    return out
+
+
+def _profiles(groups, universe, ordinal: Sequence[int], first: AffordanceBelief | None = None):
     """Distinct (accepted counts per group, ordinal values) over all value combinations,
-    with the lowest combination showing each, as (counts, codes, grid index)."""
-    reduced, representatives = _reduce(groups.space.accept, set(ordinal))
+    with the lowest combination showing each, as (counts, codes, grid index, presupposed
+    vote: ones without ``first``; with it, the profiles also tell its votes apart)."""
+    extra = first.single.space.accept if first is not None else None
+    stacked, representatives = _reduce(_stacked(groups.space.accept, extra), set(ordinal))
+    reduced = _rows(stacked, groups.space.accept if extra is not None else None)
     dense = groups.onehot().toarray().reshape(*groups.space.shape, groups.n_groups)
     counts = grid_votes(dense, reduced)  # (groups, *reduced sizes)
     flat = counts.reshape(groups.n_groups, -1).T
+    carried = (grid_votes(first.single.weights, _rows(stacked, extra, below=True)).reshape(-1)
+               / first.single.total) if first is not None else np.ones(len(flat))
     shape = counts.shape[1:]
     positions = np.indices(shape).reshape(len(shape), -1).T if shape else np.zeros((1, 0), int)
     codes = np.stack([r[positions[:, c]] for c, r in enumerate(representatives)], axis=1) \
         if shape else positions
-    keys = np.concatenate([flat, codes[:, ordinal].astype(np.float64)], axis=1)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    first = np.sort(first)
-    index = np.ravel_multi_index(codes[first].T, universe.sizes) if shape else first
-    return flat[first], codes[first], index
+    keys = np.concatenate([flat, codes[:, ordinal].astype(np.float64), carried[:, None]],
+                          axis=1)
+    _, lowest = np.unique(keys, axis=0, return_index=True)
+    lowest = np.sort(lowest)
+    index = np.ravel_multi_index(codes[lowest].T, universe.sizes) if shape else lowest
+    return flat[lowest], codes[lowest], index, carried[lowest]
 
 
-def _ideal_pair(belief: AffordanceBelief) -> IdealRequest:
+def _ideal_pair(belief: AffordanceBelief, first: AffordanceBelief | None = None,
+                context: Mapping[str, AffordanceBelief] | None = None) -> IdealRequest:
     pair = belief.pair
     assert pair is not None
     universe = belief.universe
     ordinal = [i for i, c in enumerate(universe.categories) if c.ordinal]
-    kt, tool_codes, tool_index = _profiles(pair.tool, universe, ordinal)
-    ka, affected_codes, affected_index = _profiles(pair.affected, universe, ordinal)
+    kt, tool_codes, tool_index, carried = _profiles(pair.tool, universe, ordinal, first)
+    ka, affected_codes, affected_index, _ = _profiles(pair.affected, universe, ordinal)
     relational = universe.relational()
     kr = pair.relation.grid_counts().reshape(pair.relation.n_groups, -1)
     weights = np.array([3 ** (len(ordinal) - 1 - j) for j in range(len(ordinal))], dtype=np.int64)
-    best = (-1.0, 0, 0, 0.0)
+    best = (-1.0, 0, 0, 0.0, 1.0)
     per_tool = len(ka) * pair.affected.n_groups * pair.relation.n_groups
     chunk = max(1, int(4e6 // max(1, per_tool)))
     for start in range(0, len(kt), chunk):
@@ -223,19 +264,19 @@ def _ideal_pair(belief: AffordanceBelief) -> IdealRequest:
         q = np.einsum("ug,gak->uak", kt[start:stop], pair.joint, optimize=True)
         p = np.einsum("uak,va->uvk", q, ka, optimize=True)
         vote = np.einsum("uvk,kuv->uv", p, kr[:, rel_index]) / pair.total
-        gain = gain_from_vote(vote, belief.epsilon)
+        gain = carried[start:stop, None] * gain_from_vote(vote, belief.epsilon)
         top = np.round(gain, _TIE_DECIMALS)
         u, v = np.unravel_index(int(np.argmax(top)), top.shape)
         # Profiles are in grid order, so the first strict maximum is the lowest index.
         if top[u, v] > best[0]:
             best = (float(top[u, v]), int(tool_index[start + u]), int(affected_index[v]),
-                    float(vote[u, v]))
-    _, t, a, vote = best
+                    float(vote[u, v]), float(carried[start + u]))
+    _, t, a, vote, carry = best
     tool = np.array(np.unravel_index(t, universe.sizes))
     affected = np.array(np.unravel_index(a, universe.sizes))
     relations = relational.decode(universe.relate(tool, affected)) if ordinal else {}
     return IdealRequest(
         belief.name,
         {"tool": universe.decode(tool), "affected": universe.decode(affected)},
-        relations, float(gain_from_vote(vote, belief.epsilon)),
-        float(predictive(vote, belief.epsilon)), _informs(belief))
+        relations, float(carry * gain_from_vote(vote, belief.epsilon)),
+        float(carry * predictive(vote, belief.epsilon)), _informs(belief, context))

@@ -108,7 +108,8 @@ def select_experiments(*, session: Session, data: SelectIn,
     beliefs = {name: item.belief for name, item in loaded.items()}
     created = []
     if data.mode == "ideal":
-        requests = sorted((ideal_experiment(b) for b in beliefs.values()),
+        every = {n: e.belief for n, e in load_all(session, universe=universe).items()}
+        requests = sorted((ideal_experiment(b, every) for b in beliefs.values()),
                           key=lambda r: (-round(r.gain, 12), r.affordance))[: data.k]
         for r in requests:
             created.append(Experiment(

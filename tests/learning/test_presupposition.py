@@ -16,6 +16,7 @@ from learning.pools import Demonstration, generate_beliefs
 from learning.presupposition import (HOLD_FAILURES, carried, end_to_end, end_to_end_pairs,
                                      held, whole_action_space,
                                      informs, with_presupposed_texts)
+from learning.selection import ideal_experiment as select_ideal
 from learning.selection import select_experiments
 from learning.universe import Universe
 
@@ -209,3 +210,32 @@ def test_the_whole_action_space_holds_every_pair_of_models_as_one():
     ones = {tuple(whole.accepts(o).reshape(-1)[m] for o in OBJECTS) for m in range(whole.size)}
     assert ones == pairs
     assert whole.size <= carry.size * place.size
+
+
+def _every_combination():
+    return np.array(list(itertools.product(*[range(n) for n in UNIVERSE.sizes])))
+
+
+@pytest.mark.parametrize("name", ["place", "stack"])
+def test_the_ideal_object_is_the_best_of_every_combination_with_carrying_it(name):
+    """The ideal-object request, searched over reduced value profiles, equals a brute
+    force over every value combination (every pair, for stack) of carry's vote times the
+    gain given that it was carried; and carry can change the answer."""
+    beliefs = _beliefs()
+    for codes, ok in [(LARGE_BOX, False), (LARGE_BALL, False), (SMALL_BOX, True)]:
+        beliefs["carry"].update(np.array(codes), None, ok)
+    beliefs["place"].update(np.array(SMALL_BALL), None, False)
+    belief = beliefs[name]
+    every = _every_combination()
+    carried = beliefs["carry"].vote(every)
+    if name == "place":
+        brute = carried * gain_from_vote(belief.vote(every), 0.05)
+    else:
+        brute = carried[:, None] * gain_from_vote(belief.vote_pairs(every, every), 0.05)
+    ideal = select_ideal(belief, beliefs)
+    assert ideal.gain == pytest.approx(float(brute.max()), abs=1e-12)
+    alone = select_ideal(belief, {})
+    if name == "place":
+        assert alone.gain == pytest.approx(float(gain_from_vote(belief.vote(every), 0.05).max()))
+    tool = UNIVERSE.encode(ideal.properties["tool"])
+    assert beliefs["carry"].vote(tool[None])[0] > 0.5  # it asks for an object it can carry
