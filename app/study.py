@@ -157,7 +157,10 @@ def _curves(session: Session) -> dict[str, list[dict[str, Any]]]:
 
 
 def _fresh(config: StudyConfig, path: Path, epsilon: float):
-    """A new database at ``path``: migrated, loaded, pools generated."""
+    """A new database at ``path`` (replacing one left there): migrated, loaded, pools
+    generated."""
+    for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
+        leftover.unlink(missing_ok=True)
     engine = make_engine(f"sqlite:///{path}")
     upgrade(engine)
     sessions = make_sessionmaker(engine, immediate=True)
@@ -334,7 +337,8 @@ def _noise_study(config: StudyConfig, folder: Path, clean: dict[str, int]) -> li
     the paper's hard pruning (ε = 0)."""
     rows = []
     for flip in config.noise_levels:
-        for epsilon in (config.epsilon, 0.0):
+        # (once when the study's own ε is the paper's 0)
+        for epsilon in dict.fromkeys((config.epsilon, 0.0)):
             engine, sessions = _fresh(config, folder / f"noise-{flip}-{epsilon}.db", epsilon)
             try:
                 experiments, reason = _learn(

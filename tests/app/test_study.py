@@ -180,3 +180,14 @@ def test_the_headline_run_on_the_simulated_pr2_is_compared_with_the_table(tmp_pa
     assert set(report["ceilings"]) == {"breakfast", "toy"}
     markdown = write_report(report, tmp_path / "sim").read_text()
     assert "## The headline run on the simulated PR2" in markdown
+
+
+def test_a_study_with_the_papers_hard_pruning_runs_its_noise_study_once_per_flip(world):
+    """With ε = 0 as the study's own, the noise study's two posteriors are one: each flip
+    level is run once, each on a database of its own (this crashed with TooManyRuns)."""
+    config = StudyConfig(name="hard", data_dir=world, training="train", targets=("target",),
+                         strategies=("info_gain",), epsilon=0.0, checkpoints=(1,),
+                         max_experiments=10, noise_levels=(0.2, 0.4), transfer_k=(1,),
+                         sim_noise=None)
+    report = run_study(config)
+    assert [(r["flip"], r["epsilon"]) for r in report["noise_study"]] == [(0.2, 0.0), (0.4, 0.0)]
