@@ -12,10 +12,11 @@ from graph.models import Plan
 from planner.engines import parse_pddl, solve
 from tests.factories import assert_problem
 
-#: After toy learning, the breakfast objects' place votes sit at 0.29 (below the paper's
-#: 0.33, where only the apple is placeable): a lower trust gives the planner a table to
-#: clear. The tests check what the planner does with the beliefs, not the beliefs.
-TRUST = 0.2
+#: The paper's trust. After toy learning it leaves out of breakfast the bread, the honey
+#: wheat drum and the marmalade glass, as the paper's robot did, and the spoon (too thin
+#: to pinch); the rest is placed, stacked or inserted. The tests check what the planner
+#: does with the beliefs, not the beliefs.
+TRUST = 0.33
 
 
 @pytest.fixture(autouse=True)
