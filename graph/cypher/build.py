@@ -47,7 +47,7 @@ from graph.cypher.extract import (
     read_models,
     store_state,
 )
-from graph.cypher.changes import set_certainties, write_changes
+from graph.cypher.changes import set_certainty_columns, write_changes
 from graph.cypher.codes import kept_files, load_codes, save_codes
 from graph.cypher.snapshot import open_database, write_snapshot
 from graph.db import read_one_snapshot
@@ -320,11 +320,15 @@ class Projection:
         try:
             write_changes(conn, rows, plan)
             with tempfile.TemporaryDirectory(prefix="akg-cypher-") as tmp:
-                for name, moved in changed.items():
-                    column = manifest.certainty_columns.get(name)
-                    if column is not None and moved.any():
-                        set_certainties(conn, column, object_ids[moved],
-                                         certainties[name][moved], Path(tmp))
+                # Every column that moved, for the objects where any did (a value that
+                # did not move is written again as it was).
+                columns = {n: c for n, c in manifest.certainty_columns.items()
+                           if n in changed and changed[n].any()}
+                if columns:
+                    moved = np.logical_or.reduce([changed[n] for n in columns])
+                    set_certainty_columns(
+                        conn, object_ids[moved],
+                        {c: certainties[n][moved] for n, c in columns.items()}, Path(tmp))
         finally:
             conn.close()
             database.close()

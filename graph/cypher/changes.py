@@ -13,7 +13,7 @@ from graph.cypher.extract import Rows
 from graph.cypher.schema import NODE_TABLES, REL_TABLES
 from graph.cypher.snapshot import naive_utc
 
-__all__ = ["write_changes", "set_certainties", "ROW_BY_ROW"]
+__all__ = ["write_changes", "set_certainties", "set_certainty_columns", "ROW_BY_ROW"]
 
 
 def _dicts(items: list[tuple], columns: list[str]) -> list[dict[str, Any]]:
@@ -79,6 +79,31 @@ def set_certainties(conn: Any, column: str, ids: np.ndarray, values: np.ndarray,
     conn.execute(f"LOAD WITH HEADERS (id INT64, c DOUBLE) FROM '{file}' (HEADER=true) "
                  f"MATCH (o:Object {{id: id}}) SET o.`{column}` = c")
 
+
+
+def set_certainty_columns(conn: Any, ids: np.ndarray, columns: dict[str, np.ndarray],
+                          folder: Path) -> None:
+    """Set several object properties (``columns``: name -> one value per id) in one pass:
+    each ``LOAD ... MATCH`` joins the file with the objects, so a carry outcome that moves
+    carry's, place's, stack's and insert's certainties pays for one join, not four. Few
+    rows, or one column, go as :func:`set_certainties` sends them."""
+    if not columns:
+        return
+    if len(ids) <= ROW_BY_ROW or len(columns) == 1:
+        for column, values in columns.items():
+            set_certainties(conn, column, ids, values, folder)
+        return
+    names = list(columns)
+    matrix = np.column_stack([columns[n] for n in names])
+    lines = [",".join([str(i), *("" if v != v else repr(v) for v in row)])
+             for i, row in zip(ids.tolist(), matrix.tolist())]
+    file = folder / "certainties.csv"
+    header = ",".join(["id", *[f"c{k}" for k in range(len(names))]])
+    file.write_text(header + "\n" + "\n".join(lines) + "\n", encoding="utf-8")
+    kinds = ", ".join(["id INT64", *[f"c{k} DOUBLE" for k in range(len(names))]])
+    sets = ", ".join(f"o.`{n}` = c{k}" for k, n in enumerate(names))
+    conn.execute(f"LOAD WITH HEADERS ({kinds}) FROM '{file}' (HEADER=true) "
+                 f"MATCH (o:Object {{id: id}}) SET {sets}")
 
 
 def write_changes(conn: Any, rows: Rows, plan: dict[str, Any]) -> None:

@@ -42,7 +42,6 @@ from graph.models import (
 )
 from graph.cypher.schema import NODE_TABLES, REL_TABLES
 from graph.repositories.pools import model_ids
-from learning.presupposition import end_to_end
 from learning.universe import Universe
 
 __all__ = ["StoreState", "ModelBound", "Rows", "store_state", "certainty_column",
@@ -383,11 +382,19 @@ def certainties_of(loaded, codes: np.ndarray, every=None) -> dict[str, np.ndarra
     ``every`` belief, default ``loaded``; NaN for an object the belief cannot read)."""
     beliefs = {n: e.belief for n, e in (loaded if every is None else every).items()}
     valid = (codes >= 0).all(axis=1)
+    # Each belief's own tool vote once: carry's is every presupposing affordance's factor
+    # (what learning.presupposition.end_to_end computes, without voting carry again).
+    needed = set(loaded) | {e.belief.presupposes for e in loaded.values()
+                            if e.belief.presupposes in beliefs}
+    own = {n: beliefs[n].role_vote("tool", codes[valid]) for n in sorted(needed)} \
+        if valid.any() else {}
     out = {}
     for name, entry in loaded.items():
         certainty = np.full(len(codes), np.nan)
         if valid.any():
-            certainty[valid] = end_to_end(beliefs, entry.belief, codes[valid])
+            first = entry.belief.presupposes
+            factor = own[first] if first in own and first != name else 1.0
+            certainty[valid] = own[name] * factor
         out[name] = certainty
     return out
 
