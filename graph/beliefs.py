@@ -17,7 +17,8 @@ from graph.models import Affordance, Belief, PropertyCategory, PropertyValue
 from learning.pools import AffordanceBelief
 from learning.universe import Category, Universe
 
-__all__ = ["Loaded", "current_universe", "schema_fingerprint", "belief_versions", "load", "load_all"]
+__all__ = ["Loaded", "current_universe", "schema_fingerprint", "belief_versions", "load", "load_all",
+           "beliefs_by_name"]
 
 
 _CACHE_LOCK = threading.Lock()
@@ -148,3 +149,10 @@ def load_all(session: Session, names: list[str] | None = None, *,
         raise MissingBelief("No hypotheses yet; POST /hypotheses/generate first.",
                             field="affordances")
     return {name: _cached(session, row, universe) for name, row in by_name.items()}
+
+
+def beliefs_by_name(session: Session, *, universe: Universe | None = None
+                    ) -> dict[str, AffordanceBelief]:
+    """Every stored belief by affordance name (shared read-only copies): what the
+    certainty of an affordance that presupposes another needs beside its own."""
+    return {name: entry.belief for name, entry in load_all(session, universe=universe).items()}

@@ -44,7 +44,8 @@ from learning.explanations import explain_texts
 from learning.pools import AffordanceBelief
 from learning.space import OptionSpace
 
-__all__ = ["HOLD_FAILURES", "RELEASE_FAILURES", "informs", "carried", "held", "end_to_end", "end_to_end_pairs",
+__all__ = ["HOLD_FAILURES", "RELEASE_FAILURES", "informs", "carried", "certainties",
+           "explained", "held", "end_to_end", "end_to_end_pairs",
            "with_presupposed_texts", "whole_action_space"]
 
 #: Failure reasons (``effects["failure"]``) of an attempt that ended before the tool was
@@ -97,6 +98,21 @@ def end_to_end(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief
     return belief.role_vote("tool", tools) * held(beliefs, belief, tools)
 
 
+def certainties(beliefs: Mapping[str, AffordanceBelief], names: Sequence[str],
+                tools: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`end_to_end` of each of ``names`` for the same tools, voting each belief once
+    (carry's vote is the factor of every affordance that presupposes it)."""
+    tools = np.asarray(tools, dtype=np.int64)
+    needed = set(names) | {beliefs[n].presupposes for n in names
+                           if beliefs[n].presupposes in beliefs}
+    own = {n: beliefs[n].role_vote("tool", tools) for n in sorted(needed)}
+    out = {}
+    for name in names:
+        first = beliefs[name].presupposes
+        out[name] = own[name] * (own[first] if first in own and first != name else 1.0)
+    return out
+
+
 def end_to_end_pairs(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,
                      tools: np.ndarray, affected: np.ndarray) -> np.ndarray:
     """``(N, M)`` certainty that tool i with affected j affords the whole two-role action."""
@@ -126,6 +142,16 @@ def with_presupposed_texts(beliefs: Mapping[str, AffordanceBelief], belief: Affo
         out[i] = (f"cannot {belief.name} ({float(certainty[i]):.0%}): it must be "
                   f"{first.name} first, and {why}")
     return out
+
+
+def explained(beliefs: Mapping[str, AffordanceBelief], belief: AffordanceBelief,
+              tools: np.ndarray, *, threshold: float) -> tuple[np.ndarray, list[str]]:
+    """(whole-action certainty, explanation) of each object as ``belief``'s tool: its own
+    models' reasons, or, where the tool is not likely carried, why not."""
+    certainty = end_to_end(beliefs, belief, tools)
+    texts = explain_texts(belief, tools, certainty, role="tool", threshold=threshold)
+    return certainty, with_presupposed_texts(beliefs, belief, tools, texts, certainty,
+                                             threshold=threshold)
 
 
 def whole_action_space(first: OptionSpace, second: OptionSpace) -> OptionSpace:

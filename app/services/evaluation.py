@@ -9,7 +9,7 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from app.schemas.evaluation import AccuracyRead, EvaluateIn, EvaluateRead, GroundTruthIn, LabelIn, LabelRead
-from graph.beliefs import current_universe, load_all
+from graph.beliefs import beliefs_by_name, current_universe, load_all
 from graph.errors import GraphError, InvalidReference, NodeNotFound
 from graph.learning_store import object_codes
 from graph.models import Environment, GroundTruth, Object
@@ -92,7 +92,7 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
         raise InvalidReference(f"No ground-truth labels for {environment.name!r}; give labels.",
                                field="labels")
     loaded = load_all(session, data.affordances)
-    beliefs = {n: e.belief for n, e in load_all(session).items()}
+    beliefs = beliefs_by_name(session)
     objects = list(session.scalars(objects_of(environment)))
     index = {o.id: i for i, o in enumerate(objects)}
     codes = object_codes(current_universe(session), objects)

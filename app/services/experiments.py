@@ -22,7 +22,7 @@ from sqlalchemy.orm import Session
 from app.exceptions import IdempotencyConflict
 from app.schemas.common import Page, Schema
 from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
-from graph.beliefs import Loaded, current_universe, load, load_all
+from graph.beliefs import Loaded, beliefs_by_name, current_universe, load, load_all
 from graph.errors import InvalidReference, MissingBelief, NodeInUse, NodeNotFound
 from graph.evidence import observed_codes
 from graph.learning_store import append_history, object_codes, store_update
@@ -108,7 +108,7 @@ def select_experiments(*, session: Session, data: SelectIn,
     beliefs = {name: item.belief for name, item in loaded.items()}
     created = []
     if data.mode == "ideal":
-        every = {n: e.belief for n, e in load_all(session, universe=universe).items()}
+        every = beliefs_by_name(session, universe=universe)
         requests = sorted((ideal_experiment(b, every) for b in beliefs.values()),
                           key=lambda r: (-round(r.gain, 12), r.affordance))[: data.k]
         for r in requests:
@@ -127,7 +127,7 @@ def select_experiments(*, session: Session, data: SelectIn,
                    if data.strategy in NEEDS_HISTORY else None)
         strategy = make_strategy(data.strategy, seed=data.seed, history=history)
         if data.affordances is not None and hasattr(strategy, "context"):
-            strategy.context = {n: e.belief for n, e in load_all(session, universe=universe).items()}
+            strategy.context = beliefs_by_name(session, universe=universe)
         exclude = exhausted_cases(session, environment, objects, data.max_trials)
         for choice in strategy.choose(beliefs, codes, data.k, exclude):
             created.append(Experiment(
@@ -270,11 +270,7 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
         raise NodeInUse(f"The lease on experiment {experiment_id} has expired; claim it again.",
                         field="experiment_id")
     tool, affected = _objects_of(session, experiment, data)
-    first = _presupposed_for_update(session, experiment.affordance)
-    loaded = load(session, experiment.affordance, for_update=True)
-    if first is not None and first.row.affordance_id > experiment.affordance.id:
-        # Beliefs are locked in affordance id order (as rebuilds do); this one is after.
-        first = load(session, first.row.affordance, for_update=True)
+    loaded, first = _beliefs_for_update(session, experiment.affordance)
     action = action_repo.create_action(
         session, affordance=experiment.affordance, actor=who, tool=tool, affected=affected,
         environment=tool.environment, source="experiment", success=data.success,
@@ -295,15 +291,13 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
         session.add(Snapshot(experiment_id=experiment.id, kind=kind, png=png))
     session.flush()
     append_history(session, loaded.row, event="outcome", experiment_id=experiment.id)
-    pools = [{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
-             for s in loaded.belief.summaries()]
+    pools = _pool_summaries(loaded)
     emit(session, "experiment.outcome", experiment=experiment.id, actor=who.name,
          success=data.success, action=action.id)
     emit(session, "pool.changed", affordance=experiment.affordance.name, pools=pools)
     if stage is not None:
         append_history(session, first.row, event="outcome", experiment_id=experiment.id)
-        first_pools = [{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
-                       for s in first.belief.summaries()]
+        first_pools = _pool_summaries(first)
         emit(session, "pool.changed", affordance=first.belief.name, pools=first_pools)
         pools += first_pools
     body = OutcomeRead(experiment=experiment_read(experiment), action_id=action.id,
@@ -314,17 +308,25 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
     return 200, body
 
 
-def _presupposed_for_update(session: Session, affordance) -> Loaded | None:
-    """The belief of the affordance ``affordance`` presupposes, row-locked when its id is
-    lower (the caller locks it after its own otherwise), or None (nothing presupposed, or
-    no belief of it yet)."""
-    first = affordance.presupposes
-    if first is None:
-        return None
-    try:
-        return load(session, first, for_update=first.id < affordance.id)
-    except MissingBelief:
-        return None
+def _pool_summaries(entry: Loaded) -> list[dict]:
+    return [{"pool": s.name, "size": s.size, "entropy_bits": s.entropy_bits}
+            for s in entry.belief.summaries()]
+
+
+def _beliefs_for_update(session: Session, affordance) -> tuple[Loaded, Loaded | None]:
+    """``affordance``'s belief and that of the affordance it presupposes (None when it
+    presupposes nothing or that one has no belief yet), row-locked in affordance id
+    order, the order rebuilds lock them in."""
+    first_affordance = affordance.presupposes
+    found: dict[int, Loaded] = {}
+    for each in sorted(filter(None, (affordance, first_affordance)), key=lambda a: a.id):
+        try:
+            found[each.id] = load(session, each, for_update=True)
+        except MissingBelief:
+            if each is affordance:
+                raise
+    return found[affordance.id], (found.get(first_affordance.id)
+                                  if first_affordance is not None else None)
 
 
 def _objects_of(session: Session, experiment: Experiment, data: OutcomeIn):

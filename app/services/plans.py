@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session
 
 from app.schemas.common import Page
 from app.schemas.plans import PlanIn, PlanRead
-from graph.beliefs import current_universe, load_all
+from graph.beliefs import beliefs_by_name, current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.models import Environment, Object, Plan
@@ -19,8 +19,8 @@ from graph.names import name_key
 from graph.repositories.common import get_node_by_name, page
 from graph.repositories.events import emit
 from graph.repositories.objects import objects_of, properties_of
-from learning.explanations import explain_pair_texts, explain_texts
-from learning.presupposition import end_to_end, end_to_end_pairs, with_presupposed_texts
+from learning.explanations import explain_pair_texts
+from learning.presupposition import end_to_end_pairs, explained
 from planner.task import TRAY_SIZE, Item, Layout, Prediction, TrayTask
 from sim.bodies import spec_of
 
@@ -52,16 +52,12 @@ def _predictions(session: Session, objects: list[Object], trust: float
     universe = current_universe(session)
     codes = object_codes(universe, objects)
     loaded = load_all(session, list(AFFORDANCES), universe=universe)
-    beliefs = {n: e.belief for n, e in load_all(session, universe=universe).items()}
+    beliefs = beliefs_by_name(session, universe=universe)
     names = [o.name for o in objects]
     out: dict = {}
     for affordance in ("carry", "place"):
         belief = loaded[affordance].belief
-        certainty = end_to_end(beliefs, belief, codes)
-        texts = with_presupposed_texts(
-            beliefs, belief, codes,
-            explain_texts(belief, codes, certainty, role="tool", threshold=trust),
-            certainty, threshold=trust)
+        certainty, texts = explained(beliefs, belief, codes, threshold=trust)
         for name, c, text in zip(names, certainty.tolist(), texts):
             out[(affordance, name, None)] = Prediction(affordance, name, None, c, text)
     for affordance in ("stack", "insert"):

@@ -13,7 +13,7 @@ from sqlalchemy import Connection, bindparam, select, true
 from sqlalchemy.orm import Session
 
 from app.schemas.predictions import MAX_RANKED_PAIRS, PredictIn
-from graph.beliefs import current_universe, load_all
+from graph.beliefs import beliefs_by_name, current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
 from graph.names import name_key
@@ -21,8 +21,8 @@ from graph.models import Affordance, Belief, Environment, SchemaRevision
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import objects_of
 from learning.errors import LearningError
-from learning.explanations import explain_pair_texts, explain_texts
-from learning.presupposition import end_to_end, end_to_end_pairs, with_presupposed_texts
+from learning.explanations import explain_pair_texts
+from learning.presupposition import end_to_end_pairs, explained, with_presupposed_texts
 from learning.voting import label
 from sim.embodiment import derived_values
 
@@ -124,7 +124,7 @@ def _answer(session: Session, data: PredictIn) -> dict:
                                                  "limit": MAX_RANKED_PAIRS}),
             "loc": (field,), "input": len(codes)}])
     # Every belief, for the affordances the asked ones presuppose (cached, read-only).
-    beliefs = {n: e.belief for n, e in load_all(session, universe=universe).items()}
+    beliefs = beliefs_by_name(session, universe=universe)
     return _predict(data, names, ids, codes, loaded, beliefs)
 
 
@@ -134,12 +134,8 @@ def _predict(data: PredictIn, names, ids, codes, loaded, beliefs) -> dict:
     results = []
     for name, loaded in loaded.items():
         belief = loaded.belief
-        certainty = end_to_end(beliefs, belief, codes)
+        certainty, texts = explained(beliefs, belief, codes, threshold=data.threshold)
         labels = label(certainty, data.threshold).tolist()
-        texts = with_presupposed_texts(
-            beliefs, belief, codes,
-            explain_texts(belief, codes, certainty, role="tool", threshold=data.threshold),
-            certainty, threshold=data.threshold)
         objects = [{"name": n, "object_id": i, "certainty": c, "affords": a, "explanation": t}
                    for n, i, c, a, t in zip(names, ids, certainty.tolist(), labels, texts)]
         pairs = []

@@ -42,6 +42,7 @@ from graph.models import (
 )
 from graph.cypher.schema import NODE_TABLES, REL_TABLES
 from graph.repositories.pools import model_ids
+from learning.presupposition import certainties
 from learning.universe import Universe
 
 __all__ = ["StoreState", "ModelBound", "Rows", "store_state", "certainty_column",
@@ -382,19 +383,12 @@ def certainties_of(loaded, codes: np.ndarray, every=None) -> dict[str, np.ndarra
     ``every`` belief, default ``loaded``; NaN for an object the belief cannot read)."""
     beliefs = {n: e.belief for n, e in (loaded if every is None else every).items()}
     valid = (codes >= 0).all(axis=1)
-    # Each belief's own tool vote once: carry's is every presupposing affordance's factor
-    # (what learning.presupposition.end_to_end computes, without voting carry again).
-    needed = set(loaded) | {e.belief.presupposes for e in loaded.values()
-                            if e.belief.presupposes in beliefs}
-    own = {n: beliefs[n].role_vote("tool", codes[valid]) for n in sorted(needed)} \
-        if valid.any() else {}
+    votes = certainties(beliefs, list(loaded), codes[valid]) if valid.any() else {}
     out = {}
-    for name, entry in loaded.items():
+    for name in loaded:
         certainty = np.full(len(codes), np.nan)
         if valid.any():
-            first = entry.belief.presupposes
-            factor = own[first] if first in own and first != name else 1.0
-            certainty[valid] = own[name] * factor
+            certainty[valid] = votes[name]
         out[name] = certainty
     return out
 
