@@ -27,7 +27,8 @@ first recalibration, objects lying flat and lower than ``sim.grasps.MIN_PINCH`` 
 toothbrush, a spatula, a stirring rod) were the largest group of failures no category
 could say (``too_thin``), capping the expressibility ceiling of carry and place in three
 of four rooms. Two values keep it binary, as the cause is. Whether a rim grasp holds a
-wide round container (the torque of its weight about the rim) still has no category.
+wide round container (the torque of its weight about the rim) has no category; every
+bundled container held by its rim is carried.
 
 ``base`` and ``top`` are akg's second extension (58 values in 11 categories): whether an
 object rolls away when let go (``rolled_off``, the largest group of failures in every

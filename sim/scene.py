@@ -28,6 +28,15 @@ TABLE_TOP = 0.625
 #: Samples recorded per simulated second.
 RATE = 60
 _DT = 1 / 240
+#: Iterations of Bullet's constraint solver per step (PyBullet's default is 50). A grasp
+#: couples light fingertips, the finger gears and stiff contacts with an object many times
+#: heavier, and at 50 iterations the solver stopped short of a solution: the tips drifted
+#: out of line with the fingers, and a bowl or a mortar held by its rim turned out of the
+#: grasp within a second of the lift (``slipped``), which a PR2 does not do. Measured on 96
+#: cases (carries of every bundled object and of four low bars, and 40 random stacks and
+#: inserts, 3 trials each): against 400 iterations, 50 changed 4 labels, 150 changed 2,
+#: 250 none; 250 costs about 1.6 times the wall time of 50.
+SOLVER_ITERATIONS = 250
 
 
 class Scene:
@@ -37,7 +46,8 @@ class Scene:
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
         pb.setTimeStep(_DT, physicsClientId=c)
-        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=c)
+        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1,
+                                     numSolverIterations=SOLVER_ITERATIONS, physicsClientId=c)
         self.rng = np.random.default_rng(seed)
         self.plane = pb.loadURDF("plane.urdf", physicsClientId=c)
         self.table = pb.loadURDF("table/table.urdf", [0.95, 0, 0],

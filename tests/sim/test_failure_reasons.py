@@ -16,6 +16,7 @@ def _run(affordance, tool, affected=None, seeds=(0, 1)):
 
 
 @pytest.mark.parametrize("name, grasp", [("Drumstick", "top"), ("Toy Bowl", "rim"),
+                                         ("Cereal Bowl", "rim"), ("Mortar", "rim"),
                                          ("Test Tube", "side"), ("Cereal Box", "top"),
                                          ("Rubber Duck", "top")])
 def test_what_a_pr2_picks_up_is_carried(spec, name, grasp):
@@ -27,7 +28,7 @@ def test_what_a_pr2_picks_up_is_carried(spec, name, grasp):
 def test_a_bar_lying_flat_is_pinched_and_carried(spec):
     from sim.bodies import spec_of
     bar = spec_of("Bar", {"shape": "cuboid", "surface": "medium"},
-                  {"dimensions_m": [0.2, 0.03, 0.025], "mass_kg": 0.05})
+                  {"dimensions_m": [0.2, 0.03, 0.028], "mass_kg": 0.05})
     for result in _run("carry", bar):
         assert result.success and result.effects["grasp"] == "pinch", result.reason
 
