@@ -11,7 +11,10 @@ others stand in a back row out of the arm's reach (scenery). Positions are seede
 The PR2 drives along the table (:meth:`sim.robot.PR2.move_base`) so that every grasp and
 every release happens where the single-attempt primitives perform them (the object at
 ``TOOL_XY`` and the target at ``TARGET_XY`` relative to the base): a step is the same
-motion the calibration measured, in a scene that keeps what earlier steps did. Each step
+motion the calibration measured, in a scene that keeps what earlier steps did; where
+something taller than the calibrated carrying height stands between the held object and
+its target, the object travels above it (by the calibration's ``CLEARANCE``) and comes
+down over the target to that height before the measured release. Each step
 is recorded and judged by the perception pipeline and :func:`sim.judge.judge`, never by
 labels; the layout for replanning is read back from the bodies' poses and contacts.
 
@@ -60,6 +63,9 @@ FALLEN = TABLE_TOP - 0.05
 SAFE = 0.06
 #: Speed (m/s) at which the hand rises to that height.
 RAISE = 0.15
+#: Half the width (m) of the PR2's hand and wrist around a held object, for what its way
+#: to the target must clear.
+HAND_HALF_WIDTH = 0.05
 #: How far (m) a resting object's bottom may be from its support's top (or inside it).
 REST = 0.015
 
@@ -228,12 +234,25 @@ class Tabletop:
             self._drive_to(target_xy, TARGET_XY, held=scene.bodies[tool])
             # Down again, slowly, to the height the calibrated attempts carry at, so the
             # release is the motion they measured (not a fall from the travel height).
-            hand, orientation = scene.robot.tool_pose()
+            # Where something taller stands along the way, the held object travels above
+            # it (its bottom clearing it as the calibrated attempts clear the tallest
+            # object of their scene) to over the target first, and comes down there.
+            robot = scene.robot
+            hand, orientation = robot.tool_pose()
             base = TABLE_TOP if table_xy is not None else scene.top(affected or self.tray.name)
             carry_z = max(TABLE_TOP + LIFT, base + CLEARANCE) + hold.offset
-            if hand[2] > carry_z:
-                scene.robot.move([hand[0], hand[1], carry_z], orientation,
-                                 max(0.5, (hand[2] - carry_z) / RAISE))
+            along = self._along(scene.pose(tool)[0][:2], target_xy, tool)
+            travel_z = max([carry_z] + [scene.top(n) + CLEARANCE + hold.offset for n in along])
+            if hand[2] > travel_z:
+                robot.move([hand[0], hand[1], travel_z], orientation,
+                           max(0.5, (hand[2] - travel_z) / RAISE))
+            if travel_z > carry_z + 1e-3:
+                hand, _ = robot.tool_pose()
+                shift = scene.pose(tool)[0][:2] - hand[:2]   # a rim grasp holds off centre
+                over = (target_xy[0] - shift[0], target_xy[1] - shift[1])
+                robot.move([over[0], over[1], hand[2]], orientation, 1.0)
+                robot.move([over[0], over[1], carry_z], orientation,
+                           max(0.5, (hand[2] - carry_z) / RAISE))
             drop = 0.01 if action in ("place", "stack") else 0.02
             released = lower_and_release(scene, tool, target_xy, surface, hold, drop,
                                          1.0 if action == "place" else 2.0)
@@ -270,6 +289,26 @@ class Tabletop:
             self._put_back(tool, hold)
         return StepOutcome(action, tool, affected, success, reason, failure, effects, before,
                            after, time.perf_counter() - started)
+
+    def _along(self, start, goal, held: str) -> list[str]:
+        """The objects a held ``held`` would sweep through on a straight line from
+        ``start`` to ``goal`` (its centre), the hand's width included: those whose
+        footprint comes within half the held object's footprint plus ``HAND_HALF_WIDTH``
+        of the line."""
+        scene = self.scene
+        reach = float(np.hypot(*scene.specs[held].dimensions[:2])) / 2 + HAND_HALF_WIDTH
+        a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        out = []
+        for name, body in scene.bodies.items():
+            if name == held:
+                continue
+            low, high = (np.array(v[:2]) for v in pb.getAABB(body, physicsClientId=scene.client))
+            # The nearest point of the segment to the footprint, found on a fine grid.
+            points = a + np.linspace(0.0, 1.0, 41)[:, None] * (b - a)
+            gap = np.maximum(np.maximum(low - points, points - high), 0.0)
+            if float(np.min(np.hypot(gap[:, 0], gap[:, 1]))) < reach:
+                out.append(name)
+        return out
 
     def _judge(self, action, tool, onto, segments, final, contacts, target_xy, hold, released):
         hollow = onto is None or self.scene.specs[onto].depth > 0

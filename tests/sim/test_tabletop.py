@@ -1,0 +1,54 @@
+"""The persistent table (:mod:`sim.tabletop`): a held object travels to its target above
+whatever stands along the way, so carrying one thing does not knock another over."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from sim.bodies import bodies_of
+from sim.tabletop import Tabletop
+from tests.conftest import DATA_DIR
+
+pytestmark = pytest.mark.slow
+
+
+#: What breakfast's tray plan handles (the front rows of the table), the rest stands behind.
+HANDLED = ("Cereal Box", "Apple", "Honey", "Orange Juice Bottle", "Coffee Cup", "Banana",
+           "Butter", "Cereal Bowl")
+
+
+def _breakfast():
+    specs = bodies_of(json.loads((DATA_DIR / "environments" / "breakfast.json").read_text())
+                      ["objects"])
+    return specs, specs.pop("Tray")
+
+
+def test_what_stands_along_the_way_is_found_and_what_does_not_is_not():
+    specs, tray = _breakfast()
+    with Tabletop(list(specs.values()), tray, reachable=HANDLED, snapshots=False) as table:
+        scene = table.scene
+        box = scene.pose("Cereal Box")[0][:2]
+        banana = scene.pose("Banana")[0][:2]
+        # A straight line through the box finds it; one 40 cm to its side does not.
+        assert "Cereal Box" in table._along(box - [0.0, 0.3], box + [0.0, 0.3], "Banana")
+        aside = box + np.array([-0.4, 0.0])
+        assert "Cereal Box" not in table._along(aside - [0.0, 0.1], aside + [0.0, 0.1], "Banana")
+        assert "Banana" not in table._along(banana, banana + [0.0, 0.3], "Banana")  # itself
+
+
+def test_carrying_to_the_tray_leaves_the_tall_box_beside_it_standing():
+    """Breakfast's plan with the ground truth as beliefs starts by placing the banana and the
+    juice bottle on the tray. The hand used to come down to its carrying height beside the
+    tray, where the 30 cm cereal box stands, and swept the box onto the tray on its way."""
+    specs, tray = _breakfast()
+    with Tabletop(list(specs.values()), tray, reachable=HANDLED, snapshots=False) as table:
+        scene = table.scene
+        before = scene.pose("Cereal Box")[0]
+        for name, slot in (("Banana", (0.09, 0.0)), ("Orange Juice Bottle", (-0.09, 0.0))):
+            outcome = table.perform("place", name, slot_xy=slot)
+            assert outcome.success, outcome.reason
+        assert float(np.linalg.norm(scene.pose("Cereal Box")[0] - before)) < 0.01
+        assert {"Banana", "Orange Juice Bottle"} <= set(table.observe()["on_tray"])
