@@ -298,13 +298,13 @@ class Tabletop:
         scene = self.scene
         reach = float(np.hypot(*scene.specs[held].dimensions[:2])) / 2 + HAND_HALF_WIDTH
         a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        # Points along the segment (every few mm): the nearest of them to a footprint.
+        points = a + np.linspace(0.0, 1.0, 41)[:, None] * (b - a)
         out = []
         for name, body in scene.bodies.items():
             if name == held:
                 continue
             low, high = (np.array(v[:2]) for v in pb.getAABB(body, physicsClientId=scene.client))
-            # The nearest point of the segment to the footprint, found on a fine grid.
-            points = a + np.linspace(0.0, 1.0, 41)[:, None] * (b - a)
             gap = np.maximum(np.maximum(low - points, points - high), 0.0)
             if float(np.min(np.hypot(gap[:, 0], gap[:, 1]))) < reach:
                 out.append(name)

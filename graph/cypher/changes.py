@@ -65,34 +65,10 @@ def _unwind_rels(conn: Any, key: tuple[str, str, str], items: list[tuple]) -> No
         _dicts(items, ["s", "t", *props]))
 
 
-def set_certainties(conn: Any, column: str, ids: np.ndarray, values: np.ndarray,
-                     folder: Path) -> None:
-    """Set an object property from arrays (few rows as a parameter, many from a file)."""
-    if len(ids) <= ROW_BY_ROW:
-        data = [{"id": int(i), "c": (None if v != v else float(v))}
-                for i, v in zip(ids.tolist(), values.tolist())]
-        _each_or_unwind(conn, f"MATCH (o:Object {{id: $id}}) SET o.`{column}` = $c", "", data)
-        return
-    file = folder / f"{column}.csv"
-    lines = [f"{i},{'' if v != v else repr(v)}" for i, v in zip(ids.tolist(), values.tolist())]
-    file.write_text("id,c\n" + "\n".join(lines) + "\n", encoding="utf-8")
-    conn.execute(f"LOAD WITH HEADERS (id INT64, c DOUBLE) FROM '{file}' (HEADER=true) "
-                 f"MATCH (o:Object {{id: id}}) SET o.`{column}` = c")
-
-
-
-def set_certainty_columns(conn: Any, ids: np.ndarray, columns: dict[str, np.ndarray],
-                          folder: Path) -> None:
-    """Set several object properties (``columns``: name -> one value per id) in one pass:
-    each ``LOAD ... MATCH`` joins the file with the objects, so a carry outcome that moves
-    carry's, place's, stack's and insert's certainties pays for one join, not four. Few
-    rows, or one column, go as :func:`set_certainties` sends them."""
-    if not columns:
-        return
-    if len(ids) <= ROW_BY_ROW or len(columns) == 1:
-        for column, values in columns.items():
-            set_certainties(conn, column, ids, values, folder)
-        return
+def _load_columns(conn: Any, ids: np.ndarray, columns: dict[str, np.ndarray],
+                  folder: Path) -> None:
+    """Set object properties (``columns``: name -> one value per id) from one file: one
+    ``LOAD ... MATCH`` join with the objects, whatever the number of columns."""
     names = list(columns)
     matrix = np.column_stack([columns[n] for n in names])
     lines = [",".join([str(i), *("" if v != v else repr(v) for v in row)])
@@ -104,6 +80,32 @@ def set_certainty_columns(conn: Any, ids: np.ndarray, columns: dict[str, np.ndar
     sets = ", ".join(f"o.`{n}` = c{k}" for k, n in enumerate(names))
     conn.execute(f"LOAD WITH HEADERS ({kinds}) FROM '{file}' (HEADER=true) "
                  f"MATCH (o:Object {{id: id}}) SET {sets}")
+
+
+def set_certainties(conn: Any, column: str, ids: np.ndarray, values: np.ndarray,
+                     folder: Path) -> None:
+    """Set an object property from arrays (few rows as a parameter, many from a file)."""
+    if len(ids) <= ROW_BY_ROW:
+        data = [{"id": int(i), "c": (None if v != v else float(v))}
+                for i, v in zip(ids.tolist(), values.tolist())]
+        _each_or_unwind(conn, f"MATCH (o:Object {{id: $id}}) SET o.`{column}` = $c", "", data)
+        return
+    _load_columns(conn, ids, {column: values}, folder)
+
+
+def set_certainty_columns(conn: Any, ids: np.ndarray, columns: dict[str, np.ndarray],
+                          folder: Path) -> None:
+    """Set several object properties (``columns``: name -> one value per id) in one pass:
+    each ``LOAD ... MATCH`` joins the file with the objects, so a carry outcome that moves
+    carry's, place's, stack's and insert's certainties pays for one join, not four. Few
+    rows go as :func:`set_certainties` sends them."""
+    if not columns:
+        return
+    if len(ids) <= ROW_BY_ROW:
+        for column, values in columns.items():
+            set_certainties(conn, column, ids, values, folder)
+        return
+    _load_columns(conn, ids, columns, folder)
 
 
 def write_changes(conn: Any, rows: Rows, plan: dict[str, Any]) -> None:
