@@ -109,7 +109,7 @@ def test_patch_is_checked_as_a_whole(client):
 def test_filters(client):
     affordances, toy, pr2 = _ids(client)
     demos = client.get("/actions", params={"source": "demonstration", "limit": 1000}).json()
-    assert demos["total"] == 25
+    assert demos["total"] == 27
     by_affordance = {}
     for name, affordance_id in affordances.items():
         page = client.get("/actions", params={"affordance_id": affordance_id}).json()
