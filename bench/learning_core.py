@@ -56,6 +56,7 @@ class Sizes:
     tool: tuple[int, ...]  # salient values per category of the two-role pools
     affected: tuple[int, ...]
     failures: tuple[int, ...]
+    vote_objects: int = 1_000  # objects of the two-role vote (the matrix holds models x objects)
 
 
 FULL = Sizes(pools=tuple(SALIENT), candidates=(10, 100, 1000), repeat=5,
@@ -63,7 +64,7 @@ FULL = Sizes(pools=tuple(SALIENT), candidates=(10, 100, 1000), repeat=5,
              failures=(0, 3, 6, 10))
 QUICK = Sizes(pools=(1_024, 8_192), candidates=(10, 100), repeat=1,
               tool=(2, 2, 2, 1, 1, 1, 1, 1), affected=(1, 1, 2, 2, 1, 1, 1, 1),
-              failures=(0, 3))
+              failures=(0, 3), vote_objects=100)
 
 
 def space_of(counts) -> "OptionSpace":  # noqa: F821
@@ -179,6 +180,22 @@ def two_role(sizes: Sizes) -> None:
             tool.size + affected.size + relation.size)
         print(f"{failures:>8} {groups:>14} {select * 1e3:>10.1f} {update * 1e3:>10.2f} "
               f"{per_model:>8.1f}")
+    # The tool role's vote (a certainty per object, as predictions and the Cypher
+    # projection's certainty columns ask it) after the last failures: the models weighted
+    # by their group's marginal and contracted category by category, beside the
+    # (objects x models) acceptance matrix of the groups it replaced.
+    pair = belief.pair
+    groups = pair.tool
+    n = sizes.vote_objects
+    many = random_objects(rng, n)
+    marginal = pair._marginal("tool")
+    matrix = timed(lambda: groups.accepted_counts(many) @ marginal / pair.total, repeat)
+    contracted = timed(lambda: belief.role_vote("tool", many), repeat)
+    assert np.allclose(groups.accepted_counts(many) @ marginal / pair.total,
+                       belief.role_vote("tool", many), rtol=0, atol=1e-12)
+    print(f"tool role vote of {n:,} objects ({groups.n_groups} groups): acceptance matrix "
+          f"{matrix * 1e3:.1f} ms, contraction {contracted * 1e3:.1f} ms "
+          f"({matrix / contracted:.0f}x)")
 
 
 def toy_ideal_pair(sizes: Sizes) -> None:

@@ -276,6 +276,17 @@ class PairBelief:
     def total(self) -> float:
         return float(self._marginal("tool") @ self.tool.counts)
 
+    def role_vote(self, role: str, objects: np.ndarray) -> np.ndarray:
+        """Marginal certainty that ``role``'s model accepts each object (or relation): each
+        model weighted by its group's marginal, contracted category by category
+        (:func:`votes`), never an ``(objects x models)`` acceptance matrix."""
+        groups = self.roles()[role]
+        objects = np.asarray(objects, dtype=np.int64).reshape(-1, len(groups.space.shape))
+        marginal = self._marginal(role)
+        weights = np.where(groups.labels >= 0, marginal[np.maximum(groups.labels, 0)], 0.0)
+        return votes(weights.reshape(groups.space.shape), groups.space.accept,
+                     objects) / self.total
+
     def size(self, role: str) -> int:
         """Models of ``role`` a listing shows: marginal at least ``floor`` of the heaviest."""
         groups = self.roles()[role]

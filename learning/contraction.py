@@ -23,7 +23,9 @@ _DENSE_CELLS = 1 << 16
 
 def _order(accept: Sequence[np.ndarray], objects: np.ndarray) -> list[int]:
     # Cheapest first: few distinct values to branch on, many options to contract away.
-    distinct = [len(np.unique(objects[:, c])) for c in range(objects.shape[1])]
+    # Distinct values per category by counting (codes are small integers): no sort.
+    distinct = [int(np.count_nonzero(np.bincount(column - column.min())))
+                for column in objects.T]
     return sorted(range(len(accept)), key=lambda c: (distinct[c] / accept[c].shape[0], c))
 
 

@@ -146,11 +146,8 @@ class AffordanceBelief:
         """Marginal certainty that ``role``'s model accepts each object (or relation)."""
         if self.single is not None:
             return self.single.vote(objects)
-        pair = self.pair
-        assert pair is not None
-        groups = pair.roles()[role]
-        marginal = pair._marginal(role)
-        return groups.accepted_counts(objects) @ marginal / pair.total
+        assert self.pair is not None
+        return self.pair.role_vote(role, objects)
 
 
 def _examples(demos: Sequence[Demonstration], attribute: str, universe: Universe) -> np.ndarray:
