@@ -271,13 +271,15 @@ def register(cli: typer.Typer) -> None:
         trust: Annotated[float, typer.Option(help="Certainty a prediction needs.")] = DEFAULT_THRESHOLD,
         slots: Annotated[Optional[int], typer.Option(help="Free slots of the tray (derived if absent).")] = None,
         strict: Annotated[bool, typer.Option("--strict", help="Every handled object or unsolvable.")] = False,
+        max_tower: Annotated[int, typer.Option(min=0, help="Objects in one tower at most (0: no limit).")] = 2,
         timeout: float = 30.0, url: URL = DEFAULT_URL, as_json: AS_JSON = False,
     ) -> None:
         """Plan a goal from the learned predictions; print the plan, what it leaves out and
         why, and where the PDDL is."""
         data = _call(url, "POST", "/plans", json={
             "environment": environment, "goal": goal, "planner": planner, "trust": trust,
-            "slots": slots, "partial": not strict, "timeout_seconds": timeout})
+            "slots": slots, "partial": not strict, "timeout_seconds": timeout,
+            "max_tower": max_tower or None})
 
         def show(d):
             console.print(f"plan {d['id']}: [bold]{d['status']}[/bold] with {d['planner']} in "

@@ -117,7 +117,7 @@ def execute() -> None:
         predictions[key] = Prediction(*key, 1.0 if label["label"] else 0.0, "ground truth")
     items = tuple(Item(s.name, s.dimensions[:2], s.dimensions[2]) for s in specs.values())
     plan = plan_tray(TrayTask(items, predictions, tray=(0.45, 0.32)))
-    print(f"\nBreakfast with the ground truth as beliefs: {plan.status}, {len(plan.slots)} slots, "
+    print(f"\nBreakfast with the ground truth as beliefs: {plan.status}, {len(plan.slots)} slots {plan.slots}, "
           f"{len(plan.handled)} handled, left out {[o.name for o in plan.left_out]}")
     rests = [s for s in plan.steps if s.action in ("place", "stack", "insert")]
     times, ok = [], 0

@@ -8,7 +8,8 @@ already on the tray with nothing on it can take one more. Which objects fit is a
 integer programme (scipy's HiGHS): one binary per way of resting (a slot, or an edge to
 a base), at most one per object, at most one child per base and only on a base that is
 itself on the tray, at most the free slots used, and levels that make every tower stand
-on a slot (no cycles). It maximises the number of objects on the tray and, among the
+on a slot (no cycles) and keep it within the task's ``max_tower`` objects (an object on
+a base already on the tray starts one level above it). It maximises the number of objects on the tray and, among the
 sets as large, the summed certainty of the predictions they rest on.
 """
 
@@ -33,6 +34,8 @@ def fitting(task: TrayTask, candidates: Sequence[str], bases: Sequence[str],
         return set()
     index = {name: i for i, name in enumerate(candidates)}
     empty_bases = [b for b in bases if b not in task.layout.inside.values()]
+    top = None if task.max_tower is None else task.max_tower - 1   # the highest level
+    levels = task.layout.levels()
     columns: list[tuple[str, str, str | None, float]] = []   # (kind, tool, base, certainty)
     for name in candidates:
         if task.holds("place", name):
@@ -43,6 +46,8 @@ def fitting(task: TrayTask, candidates: Sequence[str], bases: Sequence[str],
             for kind in ("stack", "insert"):
                 if kind == "insert" and base in bases and base not in empty_bases:
                     continue
+                if top is not None and (top < 1 or levels.get(base, 0) >= top):
+                    continue   # the tower would be taller than max_tower
                 if task.holds(kind, name, base):
                     columns.append((kind, name, base, task.prediction(kind, name, base).certainty))
     n, m = len(candidates), len(columns)
@@ -80,9 +85,13 @@ def fitting(task: TrayTask, candidates: Sequence[str], bases: Sequence[str],
         else:
             rows.append(r), lower.append(-np.inf), upper.append(1)
     for k, (kind, tool, base, _) in enumerate(columns):   # towers stand on slots
-        if kind == "place" or base not in index:
+        if kind == "place":
             continue
         r = row()
+        if base not in index:   # on an object already on the tray: above its level
+            r[m + index[tool]], r[k] = 1, -(levels.get(base, 0) + 1)
+            rows.append(r), lower.append(0), upper.append(np.inf)
+            continue
         r[m + index[tool]], r[m + index[base]], r[k] = 1, -1, -big
         rows.append(r), lower.append(1 - big), upper.append(np.inf)
     if not columns:
@@ -90,7 +99,8 @@ def fitting(task: TrayTask, candidates: Sequence[str], bases: Sequence[str],
     weight = 1.0 / (n + 2)
     objective = np.concatenate([-(1 + weight * np.array([c[3] for c in columns])), np.zeros(n)])
     integrality = np.concatenate([np.ones(m), np.zeros(n)])
-    bounds = Bounds(np.zeros(m + n), np.concatenate([np.ones(m), np.full(n, big)]))
+    highest = big if top is None else top
+    bounds = Bounds(np.zeros(m + n), np.concatenate([np.ones(m), np.full(n, highest)]))
     result = milp(objective, constraints=LinearConstraint(np.array(rows), lower, upper),
                   integrality=integrality, bounds=bounds)
     if result.x is None:   # pragma: no cover - the empty choice is always feasible

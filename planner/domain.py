@@ -15,6 +15,12 @@ Actions: ``pick ?o`` (from the table), ``carry ?o`` (to the tray; needs ``can-ca
 the tray; ``can-stack``), ``insert ?t ?c`` (into an empty container on the tray;
 ``can-insert``). Positive preconditions only (STRIPS with types), so every PDDL planner
 accepts the domain.
+
+Towers of at most ``max_tower`` objects (the task's): objects ``level-0`` ... of type
+``level``, ``at-level ?o ?l`` (a placed object is at ``level-0``) and the static
+``next-level ?l ?m``; stack and insert take the affected object's level and the next one
+(``stack ?t ?a ?l ?m``), so nothing goes above the top level. Without a limit the domain
+has no levels.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ _ITEM = UserType("item")
 _CONTAINER = UserType("container", _ITEM)
 _SURFACE = UserType("surface")
 _SLOT = UserType("slot")
+_LEVEL = UserType("level")
 
 
 def _fluents() -> dict[str, Fluent]:
@@ -48,11 +55,14 @@ def _fluents() -> dict[str, Fluent]:
         "on": [o, ("s", _SURFACE)], "on-tray": [o], "holding": [o], "hand-empty": [],
         "carried": [o], "clear": [o], "empty": [c], "slot-free": [s], "stacked": [t, a],
         "in": [t, c], "can-carry": [o], "can-place": [o], "can-stack": [t, a],
-        "can-insert": [t, c]}
+        "can-insert": [t, c], "at-level": [o, ("l", _LEVEL)],
+        "next-level": [("l", _LEVEL), ("m", _LEVEL)]}
     return {name: Fluent(name, BoolType(), **dict(params)) for name, params in spec.items()}
 
 
-def _actions(f: dict[str, Fluent], table: Object, tray: Object) -> list[InstantaneousAction]:
+def _actions(f: dict[str, Fluent], table: Object, tray: Object,
+             ground: Object | None = None) -> list[InstantaneousAction]:
+    """The five actions; with ``ground`` (the lowest level), towers count levels."""
     pick = InstantaneousAction("pick", o=_ITEM)
     o = pick.parameter("o")
     for pre in (f["hand-empty"](), f["on"](o, table), f["clear"](o)):
@@ -81,16 +91,29 @@ def _actions(f: dict[str, Fluent], table: Object, tray: Object) -> list[Instanta
     place.add_precondition(f["slot-free"](s))
     place.add_effect(f["slot-free"](s), False)
     place.add_effect(f["on"](o, tray), True)
+    if ground is not None:
+        place.add_effect(f["at-level"](o, ground), True)
 
-    stack = InstantaneousAction("stack", t=_ITEM, a=_ITEM)
+    def rise(action, upper, lower):
+        """One level above ``lower``: only when there is a level above it."""
+        if ground is None:
+            return
+        l, m = action.parameter("l"), action.parameter("m")
+        action.add_precondition(f["at-level"](lower, l))
+        action.add_precondition(f["next-level"](l, m))
+        action.add_effect(f["at-level"](upper, m), True)
+
+    rising = {} if ground is None else {"l": _LEVEL, "m": _LEVEL}
+    stack = InstantaneousAction("stack", t=_ITEM, a=_ITEM, **rising)
     t, a = stack.parameter("t"), stack.parameter("a")
     release(stack, t)
     for pre in (f["can-stack"](t, a), f["on-tray"](a), f["clear"](a)):
         stack.add_precondition(pre)
     stack.add_effect(f["stacked"](t, a), True)
     stack.add_effect(f["clear"](a), False)
+    rise(stack, t, a)
 
-    insert = InstantaneousAction("insert", t=_ITEM, c=_CONTAINER)
+    insert = InstantaneousAction("insert", t=_ITEM, c=_CONTAINER, **rising)
     t, c = insert.parameter("t"), insert.parameter("c")
     release(insert, t)
     for pre in (f["can-insert"](t, c), f["on-tray"](c), f["empty"](c), f["clear"](c)):
@@ -99,6 +122,7 @@ def _actions(f: dict[str, Fluent], table: Object, tray: Object) -> list[Instanta
     insert.add_effect(f["empty"](c), False)
     insert.add_effect(f["clear"](c), False)
     insert.add_effect(f["clear"](t), False)
+    rise(insert, t, c)
     return [pick, carry, place, stack, insert]
 
 
@@ -141,7 +165,12 @@ def build(task: TrayTask, slots: list[tuple[float, float]], selection: Selection
         problem.add_fluent(fluent, default_initial_value=False)
     table, tray = Object("table", _SURFACE), Object("tray", _SURFACE)
     problem.add_objects([table, tray])
-    problem.add_actions(_actions(f, table, tray))
+    levels = [] if task.max_tower is None else [
+        Object(f"level-{k}", _LEVEL) for k in range(task.max_tower)]
+    problem.add_objects(levels)
+    for lower, upper in zip(levels, levels[1:]):
+        problem.set_initial_value(f["next-level"](lower, upper), True)
+    problem.add_actions(_actions(f, table, tray, levels[0] if levels else None))
 
     involved = [*selection.already, *selection.handled]
     taken: set[str] = set()
@@ -173,6 +202,9 @@ def build(task: TrayTask, slots: list[tuple[float, float]], selection: Selection
         else:
             problem.set_initial_value(f["on"](obj, table), True)
             problem.add_goal(f["on-tray"](obj))
+    for item_name, level in layout.levels().items():
+        if levels and item_name in by_name and level < len(levels):
+            problem.set_initial_value(f["at-level"](by_name[item_name], levels[level]), True)
     for upper, lower in layout.stacked.items():
         if upper in by_name and lower in by_name:
             problem.set_initial_value(f["stacked"](by_name[upper], by_name[lower]), True)

@@ -63,17 +63,22 @@ class Layout:
     inside: Mapping[str, str] = field(default_factory=dict)
     away: tuple[str, ...] = ()
 
-    def placed(self) -> set[str]:
-        """Objects already resting on the tray (directly, stacked or inside)."""
-        done = set(self.on_tray)
+    def levels(self) -> dict[str, int]:
+        """Each object resting on the tray and its level: 0 directly on it, one more for
+        each object below it."""
+        levels = {name: 0 for name in self.on_tray}
         changed = True
         while changed:
             changed = False
             for upper, lower in (*self.stacked.items(), *self.inside.items()):
-                if lower in done and upper not in done:
-                    done.add(upper)
+                if lower in levels and upper not in levels:
+                    levels[upper] = levels[lower] + 1
                     changed = True
-        return done
+        return levels
+
+    def placed(self) -> set[str]:
+        """Objects already resting on the tray (directly, stacked or inside)."""
+        return set(self.levels())
 
 
 @dataclass(frozen=True)
@@ -91,6 +96,11 @@ class TrayTask:
     #: True: the goal is the largest set of handled objects the tray can take (the rest are
     #: left out: no room). False: every handled object, or the plan is unsolvable.
     partial: bool = True
+    #: Objects in one tower at most: one in a slot, the others stacked on or inserted into
+    #: the one below; None for no limit. The default is what the predictions measure: a
+    #: stack or an insert is learned (and calibrated) with the affected object resting on
+    #: the table, so a third level relies on what no outcome ever showed.
+    max_tower: int | None = 2
 
     def __post_init__(self) -> None:
         check_threshold(self.trust, field="trust")
@@ -101,6 +111,8 @@ class TrayTask:
             raise InvalidParameter("slots must be ≥ 0", field="slots")
         if min(self.tray) <= 0:
             raise InvalidParameter("the tray needs a positive size", field="tray")
+        if self.max_tower is not None and self.max_tower < 1:
+            raise InvalidParameter("max_tower must be ≥ 1", field="max_tower")
 
     def prediction(self, affordance: str, tool: str, affected: str | None = None
                    ) -> Prediction | None:
@@ -190,19 +202,24 @@ def select(task: TrayTask, free_slots: int | None = None) -> Selection:
 
 
 def clear_on_tray(task: TrayTask) -> list[str]:
-    """Objects already on the tray that can take one more on or in them."""
+    """Objects already on the tray that can take one more on or in them (nothing on or in
+    them, and below the tower's top level)."""
     layout = task.layout
     covered = set(layout.stacked.values()) | set(layout.inside.values()) | set(layout.inside)
-    return [n for n in sorted(layout.placed()) if n not in covered]
+    top = None if task.max_tower is None else task.max_tower - 1
+    return [n for n, level in sorted(layout.levels().items())
+            if n not in covered and (top is None or level < top)]
 
 
 def _no_room(task: TrayTask, name: str, others: set[str], free_slots: int) -> str:
     options = sorted(f"{a} {'on' if a == 'stack' else 'into'} {b}"
                      for a in PAIR_AFFORDANCES for b in others - {name} if task.holds(a, name, b))
     ways = (["place in a free slot"] if task.holds("place", name) else []) + options
+    towers = ("" if task.max_tower is None else
+              f", in towers of at most {task.max_tower} object{'s' if task.max_tower != 1 else ''}")
     return (f"no room on the tray: the {free_slots} free slot{'s' if free_slots != 1 else ''} "
-            f"and the objects it could go on or into are taken by others the plan puts there "
-            f"(it could {', '.join(ways)})")
+            f"and the objects it could go on or into are taken by others the plan puts there"
+            f"{towers} (it could {', '.join(ways)})")
 
 
 def _why(affordance: str, name: str, p: Prediction | None, task: TrayTask) -> str:

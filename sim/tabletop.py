@@ -414,6 +414,8 @@ class Tabletop:
                 olow, ohigh = boxes[other]
                 if not (olow[0] <= centre[0] <= ohigh[0] and olow[1] <= centre[1] <= ohigh[1]):
                     continue
+                if low[2] < olow[2] - REST:
+                    continue   # it reaches below the other's bottom: the other rests on it
                 if low[2] < ohigh[2] - REST and scene.specs[other].depth > 0:
                     supports.append(("inside", other, ohigh[2]))
                 elif abs(low[2] - ohigh[2]) <= REST or low[2] >= olow[2] + REST:

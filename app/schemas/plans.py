@@ -40,6 +40,11 @@ class PlanIn(Schema):
     partial: bool = Field(True, description="true: the largest set of the objects the robot "
                           "can handle that fits on the tray (the others are left out for "
                           "want of room); false: all of them, or status unsolvable.")
+    max_tower: int | None = Field(2, ge=1, le=100, description="Objects in one tower at "
+                                  "most (one in a slot, the others stacked on or inserted "
+                                  "into the one below); null for no limit. The default, 2, is "
+                                  "what the predictions measure: stacks and inserts onto an "
+                                  "object resting on the table.")
     timeout_seconds: float = Field(30.0, gt=0, le=MAX_TIMEOUT, allow_inf_nan=False)
     overrides: list[Override] = Field(default_factory=list, max_length=MAX_OVERRIDES)
 

@@ -105,7 +105,8 @@ def task_of(session: Session, environment: Environment, data: PlanIn, *,
         dims = spec_of(o.name, properties_of(o), o.attributes or {}).dimensions
         items.append(Item(o.name, (float(dims[0]), float(dims[1])), float(dims[2])))
     task = TrayTask(tuple(items), predictions, trust=data.trust, tray=size, slots=data.slots,
-                    layout=layout or Layout(), blocked=blocked, partial=data.partial)
+                    layout=layout or Layout(), blocked=blocked, partial=data.partial,
+                    max_tower=data.max_tower)
     return task, beliefs, objects, tray
 
 

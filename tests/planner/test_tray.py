@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from learning.errors import InvalidParameter
 from planner.engines import ENGINES, parse_pddl, solve
 from planner.slots import slot_centres
 from planner.task import Item, Layout, Prediction, TrayTask, select
@@ -96,7 +97,7 @@ def test_one_slot_takes_the_largest_set_that_fits_and_leaves_the_rest_for_want_o
     assert "stack on Honey" in left[APPLE] and "place in a free slot" in left[APPLE]
 
 
-def _chain(**certainties) -> TrayTask:
+def _chain(max_tower=3, **certainties) -> TrayTask:
     """Three blocks; only the bottom one can be placed; stacks given by ``a_on_b=...``."""
     items = tuple(Item(n, (0.05, 0.05)) for n in "abc")
     preds = {(a, n, None): Prediction(a, n, None, 0.9 if a == "carry" or n == "a" else 0.0)
@@ -104,7 +105,7 @@ def _chain(**certainties) -> TrayTask:
     for key, c in certainties.items():
         tool, _, base = key.split("_")
         preds[("stack", tool, base)] = Prediction("stack", tool, base, c)
-    return TrayTask(items, preds, slots=1)
+    return TrayTask(items, preds, slots=1, max_tower=max_tower)
 
 
 def test_a_tower_on_one_slot_and_no_tower_without_a_slot():
@@ -118,6 +119,29 @@ def test_a_tower_on_one_slot_and_no_tower_without_a_slot():
     # Two objects want the one top: the more certain stack wins.
     plan = plan_tray(_chain(b_on_a=0.5, c_on_a=0.8))
     assert sorted(plan.handled) == ["a", "c"]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_towers_stay_within_max_tower(engine):
+    # By default two objects a tower: the predictions are of one object on another that
+    # rests on the table, so c does not go onto b on a.
+    plan = plan_tray(_chain(max_tower=2, b_on_a=0.9, c_on_b=0.9), engine=engine)
+    assert plan.status == "solved" and plan.validated and sorted(plan.handled) == ["a", "b"]
+    [c] = plan.left_out
+    assert c.name == "c" and "in towers of at most 2 objects" in c.reason
+    # Even when every object is required, the search cannot stack above the top level.
+    strict = plan_tray(TrayTask(_chain(b_on_a=0.9, c_on_b=0.9).items,
+                                _chain(b_on_a=0.9, c_on_b=0.9).predictions, slots=1,
+                                max_tower=2, partial=False), engine=engine)
+    assert strict.status == "unsolvable"
+    # A tower already two high on the tray takes nothing more.
+    layout = Layout(on_tray=("a",), stacked={"b": "a"})
+    plan = plan_tray(TrayTask(_chain(b_on_a=0.9, c_on_b=0.9).items,
+                              _chain(b_on_a=0.9, c_on_b=0.9).predictions, slots=1,
+                              max_tower=2, layout=layout), engine=engine)
+    assert plan.steps == [] and [o.name for o in plan.left_out] == ["c"]
+    with pytest.raises(InvalidParameter):
+        TrayTask((), {}, max_tower=0)
 
 
 def test_trust_decides_the_predicates():
@@ -169,8 +193,9 @@ def test_the_pddl_parses_back_and_solves_to_a_valid_plan(engine):
     problem = parse_pddl(plan.domain_pddl, plan.problem_pddl)
     solution = solve(problem, engine=engine)
     assert solution.status == "solved" and solution.validated
-    assert ("stack", ("apple", "honey")) in solution.actions
-    assert ("insert", ("orange-juice-bottle", "coffee-cup")) in solution.actions
+    steps = {(action, args[:2]) for action, args in solution.actions}
+    assert ("stack", ("apple", "honey")) in steps
+    assert ("insert", ("orange-juice-bottle", "coffee-cup")) in steps
 
 
 def _big(n: int) -> TrayTask:

@@ -52,3 +52,23 @@ def test_carrying_to_the_tray_leaves_the_tall_box_beside_it_standing():
             assert outcome.success, outcome.reason
         assert float(np.linalg.norm(scene.pose("Cereal Box")[0] - before)) < 0.01
         assert {"Banana", "Orange Juice Bottle"} <= set(table.observe()["on_tray"])
+
+
+def test_a_bowl_stacked_on_a_bottle_is_seen_on_it_not_around_it():
+    """The juice bottle's top is inside the cereal bowl's bounding box once the bowl rests
+    on it; the observation used to report the bottle inside the bowl (and not on the
+    tray)."""
+    specs, tray = _breakfast()
+    # The first steps of breakfast's plan with the ground truth as beliefs (towers of two,
+    # bench/planner.py --execute), its four objects in the front rows.
+    handled = ("Orange Juice Bottle", "Honey", "Cereal Bowl", "Butter")
+    with Tabletop(list(specs.values()), tray, reachable=handled, snapshots=False) as table:
+        for name, slot in (("Orange Juice Bottle", (-0.09, 0.0)), ("Honey", (0.09, 0.0))):
+            outcome = table.perform("place", name, slot_xy=slot)
+            assert outcome.success, outcome.reason
+        outcome = table.perform("stack", "Cereal Bowl", "Orange Juice Bottle")
+        assert outcome.success, outcome.reason
+        seen = table.observe()
+        assert "Orange Juice Bottle" in seen["on_tray"]
+        assert seen["stacked"].get("Cereal Bowl") == "Orange Juice Bottle"
+        assert "Orange Juice Bottle" not in seen["inside"]
