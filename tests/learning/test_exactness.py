@@ -127,3 +127,47 @@ def test_long_random_pair_sequences_equal_exact_bayes(seed, epsilon):
     # Nothing was dropped: every model keeps its group.
     pair: PairBelief = belief.pair
     assert all((g.labels >= 0).all() for g in (pair.tool, pair.affected, pair.relation))
+
+
+@pytest.mark.parametrize("epsilon", [0.05, 0.0])
+def test_a_pair_beliefs_role_votes_equal_the_marginal_over_every_triple(epsilon):
+    """Each role's vote (an object's certainty in that role: what predictions and the Cypher
+    projection's certainty columns give) is the posterior mass of the model triples whose
+    model of that role accepts it, computed here over every triple. With ε = 0 the
+    outcomes follow one hidden triple, so some groups are ruled out for good (label -1)."""
+    universe = Universe.of({"w": ["l", "m", "h"], "s": ["s", "m", "l"], "k": ["x", "y"]},
+                           ordinal=["w", "s"])
+    rng = np.random.default_rng(7)
+    demos = [Demonstration("stack", rng.integers(0, [3, 3, 2]), rng.integers(0, [3, 3, 2]))
+             for _ in range(3)]
+    belief = generate_beliefs(universe, {"stack": ("tool", "affected")}, demos,
+                              epsilon=epsilon, threshold=0.1)["stack"]
+    spaces = [belief.space(r) for r in ("tool", "affected", "relation")]
+    models = [ref.predicates(s) for s in spaces]
+    triples = list(itertools.product(*[range(len(m)) for m in models]))
+    hidden = triples[int(rng.integers(len(triples)))]
+    weights = [1] * len(triples)
+    for _ in range(40):
+        tool, affected = rng.integers(0, [3, 3, 2]), rng.integers(0, [3, 3, 2])
+        rel = ref.relate(universe, tool, affected)
+        ok = [[ref.accepts(m, x) for m in ms] for ms, x in zip(models, (tool, affected, rel))]
+        predictions = [ok[0][t] and ok[1][a] and ok[2][r] for t, a, r in triples]
+        if epsilon == 0:
+            success = predictions[triples.index(hidden)]
+            weights = [w if p == success else 0 for w, p in zip(weights, predictions)]
+        else:
+            success = bool(rng.random() < 0.3)
+            weights = ref.bayes(weights, predictions, success, epsilon)
+        belief.update(tool, affected, success)
+    if epsilon == 0:
+        assert any((g.labels < 0).any() for g in belief.pair.roles().values())
+    total = sum(weights)
+    objects = np.array(list(itertools.product(range(3), range(3), range(2))))
+    relations = np.array(list(itertools.product(range(3), repeat=2)))
+    for role, axis, points in (("tool", 0, objects), ("affected", 1, objects),
+                               ("relation", 2, relations)):
+        expected = [sum(w for w, triple in zip(weights, triples)
+                        if ref.accepts(models[axis][triple[axis]], x)) / total
+                    for x in points]
+        np.testing.assert_allclose(belief.role_vote(role, points), np.array(expected, float),
+                                   atol=TOL, rtol=0)
