@@ -9,8 +9,9 @@ integer programme (scipy's HiGHS): one binary per way of resting (a slot, or an 
 a base), at most one per object, at most one child per base and only on a base that is
 itself on the tray, at most the free slots used, and levels that make every tower stand
 on a slot (no cycles) and keep it within the task's ``max_tower`` objects (an object on
-a base already on the tray starts one level above it). It maximises the number of objects on the tray and, among the
-sets as large, the summed certainty of the predictions they rest on.
+a base already on the tray starts one level above it). It maximises the number of
+objects on the tray and, among the sets as large, the summed certainty of the
+predictions they rest on.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def fitting(task: TrayTask, candidates: Sequence[str], bases: Sequence[str],
             for kind in ("stack", "insert"):
                 if kind == "insert" and base in bases and base not in empty_bases:
                     continue
-                if top is not None and (top < 1 or levels.get(base, 0) >= top):
+                if top is not None and levels.get(base, 0) >= top:
                     continue   # the tower would be taller than max_tower
                 if task.holds(kind, name, base):
                     columns.append((kind, name, base, task.prediction(kind, name, base).certainty))

@@ -98,9 +98,9 @@ def test_long_random_single_role_sequences_equal_exact_bayes(seed, epsilon):
                 assert abs(mine - ref.vote(weights, [ref.accepts(m, codes) for m in models])) < TOL
 
 
-@pytest.mark.parametrize("epsilon", [0.05, 0.2])
-@pytest.mark.parametrize("seed", [0, 1])
-def test_long_random_pair_sequences_equal_exact_bayes(seed, epsilon):
+def _random_pair(seed: int, epsilon: float):
+    """(universe, rng, a stack belief from 3 random demonstrations, each role's models as
+    predicates, every model triple) on a 3 x 3 x 2 universe."""
     universe = Universe.of({"w": ["l", "m", "h"], "s": ["s", "m", "l"], "k": ["x", "y"]},
                            ordinal=["w", "s"])
     rng = np.random.default_rng(seed)
@@ -111,6 +111,13 @@ def test_long_random_pair_sequences_equal_exact_bayes(seed, epsilon):
     spaces = [belief.space(r) for r in ("tool", "affected", "relation")]
     models = [ref.predicates(s) for s in spaces]
     triples = list(itertools.product(*[range(len(m)) for m in models]))
+    return universe, rng, belief, models, triples
+
+
+@pytest.mark.parametrize("epsilon", [0.05, 0.2])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_long_random_pair_sequences_equal_exact_bayes(seed, epsilon):
+    universe, rng, belief, models, triples = _random_pair(seed, epsilon)
     weights = [1] * len(triples)
     for step in range(120):
         tool, affected = rng.integers(0, [3, 3, 2]), rng.integers(0, [3, 3, 2])
@@ -135,16 +142,7 @@ def test_a_pair_beliefs_role_votes_equal_the_marginal_over_every_triple(epsilon)
     projection's certainty columns give) is the posterior mass of the model triples whose
     model of that role accepts it, computed here over every triple. With ε = 0 the
     outcomes follow one hidden triple, so some groups are ruled out for good (label -1)."""
-    universe = Universe.of({"w": ["l", "m", "h"], "s": ["s", "m", "l"], "k": ["x", "y"]},
-                           ordinal=["w", "s"])
-    rng = np.random.default_rng(7)
-    demos = [Demonstration("stack", rng.integers(0, [3, 3, 2]), rng.integers(0, [3, 3, 2]))
-             for _ in range(3)]
-    belief = generate_beliefs(universe, {"stack": ("tool", "affected")}, demos,
-                              epsilon=epsilon, threshold=0.1)["stack"]
-    spaces = [belief.space(r) for r in ("tool", "affected", "relation")]
-    models = [ref.predicates(s) for s in spaces]
-    triples = list(itertools.product(*[range(len(m)) for m in models]))
+    universe, rng, belief, models, triples = _random_pair(7, epsilon)
     hidden = triples[int(rng.integers(len(triples)))]
     weights = [1] * len(triples)
     for _ in range(40):

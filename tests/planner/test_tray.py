@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from learning.errors import InvalidParameter
@@ -130,15 +132,12 @@ def test_towers_stay_within_max_tower(engine):
     [c] = plan.left_out
     assert c.name == "c" and "in towers of at most 2 objects" in c.reason
     # Even when every object is required, the search cannot stack above the top level.
-    strict = plan_tray(TrayTask(_chain(b_on_a=0.9, c_on_b=0.9).items,
-                                _chain(b_on_a=0.9, c_on_b=0.9).predictions, slots=1,
-                                max_tower=2, partial=False), engine=engine)
+    chain = _chain(max_tower=2, b_on_a=0.9, c_on_b=0.9)
+    strict = plan_tray(replace(chain, partial=False), engine=engine)
     assert strict.status == "unsolvable"
     # A tower already two high on the tray takes nothing more.
     layout = Layout(on_tray=("a",), stacked={"b": "a"})
-    plan = plan_tray(TrayTask(_chain(b_on_a=0.9, c_on_b=0.9).items,
-                              _chain(b_on_a=0.9, c_on_b=0.9).predictions, slots=1,
-                              max_tower=2, layout=layout), engine=engine)
+    plan = plan_tray(replace(chain, layout=layout), engine=engine)
     assert plan.steps == [] and [o.name for o in plan.left_out] == ["c"]
     with pytest.raises(InvalidParameter):
         TrayTask((), {}, max_tower=0)
