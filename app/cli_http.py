@@ -272,6 +272,7 @@ def register(cli: typer.Typer) -> None:
         slots: Annotated[Optional[int], typer.Option(help="Free slots of the tray (derived if absent).")] = None,
         strict: Annotated[bool, typer.Option("--strict", help="Every handled object or unsolvable.")] = False,
         max_tower: Annotated[int, typer.Option(min=0, help="Objects in one tower at most (0: no limit).")] = 2,
+        room: Annotated[str, typer.Option(help="Without --slots: cells (equal cells) or packed (each tower's own rectangle).")] = "cells",
         timeout: float = 30.0, url: URL = DEFAULT_URL, as_json: AS_JSON = False,
     ) -> None:
         """Plan a goal from the learned predictions; print the plan, what it leaves out and
@@ -279,7 +280,7 @@ def register(cli: typer.Typer) -> None:
         data = _call(url, "POST", "/plans", json={
             "environment": environment, "goal": goal, "planner": planner, "trust": trust,
             "slots": slots, "partial": not strict, "timeout_seconds": timeout,
-            "max_tower": max_tower or None})
+            "max_tower": max_tower or None, "room": room})
 
         def show(d):
             console.print(f"plan {d['id']}: [bold]{d['status']}[/bold] with {d['planner']} in "

@@ -9,8 +9,9 @@ median over seeds.
 
 Execution (``--execute``): breakfast's tray task planned with the committed calibration as
 the beliefs (certainty 1 where the ground truth says the robot can, 0 elsewhere: the plan
-a perfect learner would make), executed on the simulated PR2 in the persistent scene
-without replanning; prints each step's outcome and the median wall time per step.
+a perfect learner would make), once with equal cells and once with the towers' rectangles
+packed (``room``), executed on the simulated PR2 in the persistent scene without
+replanning; prints each step's outcome and the median wall time per step.
 
 Run: ``.venv/bin/python bench/planner.py [--sizes 5 10 20 40] [--seeds 3] [--timeout 60]
 [--execute] [--quick]`` (``--quick``: sizes 5 and 10, one seed).
@@ -100,7 +101,8 @@ def execute() -> None:
     """Breakfast's tray task with the ground truth as beliefs, on the simulated PR2."""
     import json
 
-    from planner.task import Item, Prediction, TrayTask
+    from app.services.plans import item_of
+    from planner.task import Prediction, TrayTask
     from planner.tray import plan_tray
     from sim.bodies import bodies_of
     from sim.tabletop import Tabletop
@@ -115,23 +117,28 @@ def execute() -> None:
         if "Tray" in key:
             continue
         predictions[key] = Prediction(*key, 1.0 if label["label"] else 0.0, "ground truth")
-    items = tuple(Item(s.name, s.dimensions[:2], s.dimensions[2]) for s in specs.values())
-    plan = plan_tray(TrayTask(items, predictions, tray=(0.45, 0.32)))
-    print(f"\nBreakfast with the ground truth as beliefs: {plan.status}, {len(plan.slots)} slots {plan.slots}, "
-          f"{len(plan.handled)} handled, left out {[o.name for o in plan.left_out]}")
-    rests = [s for s in plan.steps if s.action in ("place", "stack", "insert")]
-    times, ok = [], 0
-    with Tabletop(list(specs.values()), tray, reachable=plan.handled, snapshots=False) as table:
-        for step in rests:
-            outcome = table.perform(step.action, step.tool, step.affected, step.slot_xy)
-            times.append(outcome.wall_seconds)
-            ok += outcome.success
-            print(f"  {step.action:6} {step.tool:20} {step.affected or 'tray':20} "
-                  f"{'ok' if outcome.success else outcome.failure:12} {outcome.wall_seconds:6.2f} s")
-        on_tray = table.observe()
-    print(f"{ok} of {len(rests)} steps succeeded; median wall time per executed step "
-          f"{statistics.median(times):.2f} s; on the tray at the end: {on_tray['on_tray']}, "
-          f"stacked {on_tray['stacked']}, inside {on_tray['inside']}")
+    items = tuple(item_of(s) for s in specs.values())
+    for room in ("cells", "packed"):
+        plan = plan_tray(TrayTask(items, predictions, tray=(0.45, 0.32), room=room))
+        print(f"\nBreakfast with the ground truth as beliefs, room {room}: {plan.status}, "
+              f"{len(plan.slots)} slots, {len(plan.handled)} handled, left out "
+              f"{[o.name for o in plan.left_out]}")
+        rests = [s for s in plan.steps if s.action in ("place", "stack", "insert")]
+        times, ok = [], 0
+        with Tabletop(list(specs.values()), tray, reachable=plan.handled,
+                      snapshots=False) as table:
+            for step in rests:
+                outcome = table.perform(step.action, step.tool, step.affected, step.slot_xy)
+                times.append(outcome.wall_seconds)
+                ok += outcome.success
+                print(f"  {step.action:6} {step.tool:20} {step.affected or 'tray':20} "
+                      f"{'ok' if outcome.success else outcome.failure:12} "
+                      f"{outcome.wall_seconds:6.2f} s")
+            seen = table.observe()
+        resting = sorted(seen["on_tray"] + list(seen["stacked"]) + list(seen["inside"]))
+        print(f"{ok} of {len(rests)} steps succeeded; median wall time per executed step "
+              f"{statistics.median(times):.2f} s; on the tray at the end ({len(resting)} of "
+              f"{len(plan.handled)} planned): {resting}")
 
 
 if __name__ == "__main__":

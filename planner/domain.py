@@ -8,7 +8,10 @@ something on it, or inside something on it: the goal), ``holding ?o``, ``hand-em
 ``carried ?o`` (held over the tray), ``clear ?o`` (nothing on or in it), ``empty ?c``,
 ``slot-free ?s``, ``stacked ?t ?a``, ``in ?t ?c``; and the learned predicates, static:
 ``can-carry ?o``, ``can-place ?o``, ``can-stack ?t ?a``, ``can-insert ?t ?c``, true where
-the vote reaches the task's trust.
+the vote reaches the task's trust; and ``fits ?o ?s``, static: the slot has room for it
+(every free slot for every object with equal cells; with the tray's room packed, each slot
+is the place packed for one tower's base, and a stack or an insert onto a tower's object
+is kept only for the objects packed into that tower).
 
 Actions: ``pick ?o`` (from the table), ``carry ?o`` (to the tray; needs ``can-carry``),
 ``place ?o ?s`` (into a free slot; ``can-place``), ``stack ?t ?a`` (onto a clear object on
@@ -56,7 +59,7 @@ def _fluents() -> dict[str, Fluent]:
         "carried": [o], "clear": [o], "empty": [c], "slot-free": [s], "stacked": [t, a],
         "in": [t, c], "can-carry": [o], "can-place": [o], "can-stack": [t, a],
         "can-insert": [t, c], "at-level": [o, ("l", _LEVEL)],
-        "next-level": [("l", _LEVEL), ("m", _LEVEL)]}
+        "next-level": [("l", _LEVEL), ("m", _LEVEL)], "fits": [o, s]}
     return {name: Fluent(name, BoolType(), **dict(params)) for name, params in spec.items()}
 
 
@@ -89,6 +92,7 @@ def _actions(f: dict[str, Fluent], table: Object, tray: Object,
     release(place, o)
     place.add_precondition(f["can-place"](o))
     place.add_precondition(f["slot-free"](s))
+    place.add_precondition(f["fits"](o, s))
     place.add_effect(f["slot-free"](s), False)
     place.add_effect(f["on"](o, tray), True)
     if ground is not None:
@@ -211,6 +215,20 @@ def build(task: TrayTask, slots: list[tuple[float, float]], selection: Selection
     for upper, lower in layout.inside.items():
         if upper in by_name and lower in by_name and by_name[lower].type == _CONTAINER:
             problem.set_initial_value(f["in"](by_name[upper], by_name[lower]), True)
+    towers = dict(selection.towers)
+    sized = list(towers)[:max(0, len(slot_objects) - used)] if towers else []
+    for i, slot in enumerate(slot_objects[used:]):
+        for item_name in selection.handled:
+            if (item_name == sized[i]) if towers else True:
+                problem.set_initial_value(f["fits"](by_name[item_name], slot), True)
+    tower_of = {m: t for t in towers.values() for m in t.members}
+
+    def room_on(tool: str, base: str) -> bool:
+        """Onto a tower's object only what the packing put in that tower (its room was
+        packed for those); onto what already stands on the tray, anything."""
+        tower = tower_of.get(base)
+        return tower is None or tool in tower.members
+
     for item_name in selection.handled:
         obj = by_name[item_name]
         if task.holds("carry", item_name):
@@ -220,6 +238,8 @@ def build(task: TrayTask, slots: list[tuple[float, float]], selection: Selection
         for other in involved:
             if other == item_name:
                 continue
+            if not room_on(item_name, other):
+                continue   # it would reach past the room packed for that tower
             if task.holds("stack", item_name, other):
                 problem.set_initial_value(f["can-stack"](obj, by_name[other]), True)
             if other in containers and task.holds("insert", item_name, other):

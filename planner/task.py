@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from learning.errors import InvalidParameter
 from learning.generation import check_threshold
@@ -34,6 +35,21 @@ class Item:
     name: str
     footprint: tuple[float, float]
     height: float = 0.0
+    #: How far it and the hand releasing it reach from its centre on the tray (m, tray
+    #: frame: −x, +x, −y, +y; :mod:`planner.packing`); half the footprint when not given.
+    reach: tuple[float, float, float, float] | None = None
+    #: How far its body alone reaches (the same frame); half the footprint when not given.
+    body: tuple[float, float, float, float] | None = None
+
+    def _half(self) -> tuple[float, float, float, float]:
+        x, y = self.footprint
+        return (x / 2, x / 2, y / 2, y / 2)
+
+    def tray_reach(self) -> tuple[float, float, float, float]:
+        return self.reach if self.reach is not None else self.body_reach()
+
+    def body_reach(self) -> tuple[float, float, float, float]:
+        return self.body if self.body is not None else self._half()
 
 
 @dataclass(frozen=True)
@@ -62,6 +78,9 @@ class Layout:
     stacked: Mapping[str, str] = field(default_factory=dict)
     inside: Mapping[str, str] = field(default_factory=dict)
     away: tuple[str, ...] = ()
+    #: Where the objects directly on the tray stand (tray frame, m), as observed; those
+    #: without one are given a place by the packing as if they were still to be placed.
+    positions: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     def levels(self) -> dict[str, int]:
         """Each object resting on the tray and its level: 0 directly on it, one more for
@@ -101,6 +120,10 @@ class TrayTask:
     #: stack or an insert is learned (and calibrated) with the affected object resting on
     #: the table, so a third level relies on what no outcome ever showed.
     max_tower: int | None = 2
+    #: Without ``slots``: "cells" (equal cells as large as the largest footprint to be
+    #: placed, :mod:`planner.slots`) or "packed" (each tower's rectangle, packed on the tray
+    #: beside what stands there, :mod:`planner.packing`).
+    room: str = "cells"
 
     def __post_init__(self) -> None:
         check_threshold(self.trust, field="trust")
@@ -111,6 +134,8 @@ class TrayTask:
             raise InvalidParameter("slots must be ≥ 0", field="slots")
         if min(self.tray) <= 0:
             raise InvalidParameter("the tray needs a positive size", field="tray")
+        if self.room not in ("cells", "packed"):
+            raise InvalidParameter("room must be cells or packed", field="room")
         if self.max_tower is not None and self.max_tower < 1:
             raise InvalidParameter("max_tower must be ≥ 1", field="max_tower")
 
@@ -142,6 +167,8 @@ class Selection:
     handled: tuple[str, ...]      # objects the goal puts on the tray (not there yet)
     already: tuple[str, ...]      # objects already resting on the tray
     left_out: tuple[LeftOut, ...]
+    #: With the tray's room packed: each tower's base -> its :class:`planner.capacity.Tower`.
+    towers: Mapping[str, Any] = field(default_factory=dict)
 
 
 def _rests_on(task: TrayTask, name: str, bases: set[str]) -> bool:
@@ -150,12 +177,15 @@ def _rests_on(task: TrayTask, name: str, bases: set[str]) -> bool:
     return any(task.holds(a, name, b) for a in PAIR_AFFORDANCES for b in bases if b != name)
 
 
-def select(task: TrayTask, free_slots: int | None = None) -> Selection:
+def select(task: TrayTask, free_slots: int | None = None, *, packed: bool = False
+           ) -> Selection:
     """Which objects the plan puts on the tray, which are there already, and why the others
     are left out (a fixed point: a base must itself be handled or already on the tray).
 
-    With ``free_slots`` and a partial task, only the largest set that fits on the tray
-    (:func:`planner.capacity.fitting`) is kept; the others are left out for want of room."""
+    With ``free_slots`` (or ``packed``: the tray's room) and a partial task, only the
+    largest set that fits on the tray (:func:`planner.capacity.fitting`) is kept; the
+    others are left out for want of room. ``packed`` also places the towers (for a task
+    that is not partial too: the plan's slots are where they go)."""
     layout = task.layout
     already = layout.placed()
     names = [i.name for i in task.items]
@@ -188,17 +218,21 @@ def select(task: TrayTask, free_slots: int | None = None) -> Selection:
             reason = (_why("place", name, p, task) + "; and nothing it could be stacked on or "
                       "inserted into can be put on the tray")
             left[name] = LeftOut(name, reason, (p,) if p else ())
-    if free_slots is not None and task.partial:
+    towers: dict = {}
+    if (free_slots is not None and task.partial) or packed:
         from planner.capacity import fitting
 
         bases = clear_on_tray(task)
-        fits = fitting(task, sorted(candidates), bases, free_slots)
-        for name in sorted(candidates - fits):
-            left[name] = LeftOut(name, _no_room(task, name, candidates | already, free_slots))
-        candidates = fits
+        fit = fitting(task, sorted(candidates), bases, None if packed else free_slots)
+        towers = fit.towers
+        if task.partial:
+            for name in sorted(candidates - fit.objects):
+                left[name] = LeftOut(name, _no_room(task, name, candidates | already,
+                                                    None if packed else free_slots))
+            candidates = fit.objects
     handled = tuple(n for n in names if n in candidates)
     return Selection(handled, tuple(n for n in names if n in already),
-                     tuple(left[n] for n in names if n in left))
+                     tuple(left[n] for n in names if n in left), towers)
 
 
 def clear_on_tray(task: TrayTask) -> list[str]:
@@ -211,13 +245,15 @@ def clear_on_tray(task: TrayTask) -> list[str]:
             if n not in covered and (top is None or level < top)]
 
 
-def _no_room(task: TrayTask, name: str, others: set[str], free_slots: int) -> str:
+def _no_room(task: TrayTask, name: str, others: set[str], free_slots: int | None) -> str:
     options = sorted(f"{a} {'on' if a == 'stack' else 'into'} {b}"
                      for a in PAIR_AFFORDANCES for b in others - {name} if task.holds(a, name, b))
     ways = (["place in a free slot"] if task.holds("place", name) else []) + options
     towers = ("" if task.max_tower is None else
               f", in towers of at most {task.max_tower} object{'s' if task.max_tower != 1 else ''}")
-    return (f"no room on the tray: the {free_slots} free slot{'s' if free_slots != 1 else ''} "
+    room = ("the tray's free room" if free_slots is None else
+            f"the {free_slots} free slot{'s' if free_slots != 1 else ''}")
+    return (f"no room on the tray: {room} "
             f"and the objects it could go on or into are taken by others the plan puts there"
             f"{towers} (it could {', '.join(ways)})")
 

@@ -92,13 +92,19 @@ def _unsolvable_reasons(task: TrayTask, built: Built) -> list[str]:
 @serialised
 def plan_tray(task: TrayTask, *, engine: str = DEFAULT_ENGINE, timeout: float = 30.0) -> TrayPlan:
     """Plan the tray task; the answer always carries the PDDL and the objects left out."""
-    # The objects that may need a slot decide the slots' size; the slots decide which of
-    # them fit.
-    first = select(task)
-    placeable = [i for i in task.items if i.name in first.handled and task.holds("place", i.name)]
-    slots = slot_centres(task.tray, placeable, task.slots)
-    free = max(0, len(slots) - len(task.layout.on_tray))
-    selection = select(task, free) if task.partial else first
+    if task.slots is None and task.room == "packed":
+        # The tray's room: the towers packed beside what already stands on it.
+        selection = select(task, packed=True)
+        slots = [tuple(task.layout.positions.get(n, (0.0, 0.0))) for n in task.layout.on_tray]
+        slots += [tower.centre for tower in selection.towers.values()]
+    else:
+        # Equal cells: the given number, or as large as the largest footprint to place.
+        first = select(task)
+        placeable = [i for i in task.items
+                     if i.name in first.handled and task.holds("place", i.name)]
+        slots = slot_centres(task.tray, placeable, task.slots)
+        free = max(0, len(slots) - len(task.layout.on_tray))
+        selection = select(task, free) if task.partial else first
     built = build(task, slots, selection)
     domain, problem = pddl_texts(built.problem)
     plan = TrayPlan("solved", engine, 0.0, [], selection.handled, selection.already,

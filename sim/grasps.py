@@ -28,7 +28,7 @@ import pybullet as pb
 from sim import limits
 from sim.bodies import BodySpec
 
-__all__ = ["Grasp", "candidates", "no_grasp", "rim_holds", "FITS", "MIN_PINCH",
+__all__ = ["Grasp", "candidates", "hand_footprint", "no_grasp", "rim_holds", "FITS", "MIN_PINCH",
            "WALL_GRASP_DEPTH"]
 
 FITS = limits.GRIPPER_OPENING - 0.005
@@ -148,3 +148,35 @@ def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
         if height < top - 0.005:                # else the pads would barely hold the rim
             out.append(Grasp("rim", (wall, cy, height), _DOWN_X, (0.0, 0.0, -1.0), spec.wall))
     return out
+
+
+#: How far a fingertip reaches beyond the pad it closes with (m): the PR2's fingertip
+#: link behind its pad.
+FINGER_TIP = 0.015
+#: How far a side grasp's fingers and palm reach back from the object's near face (m).
+SIDE_REACH = 0.05
+
+
+def hand_footprint(spec: BodySpec) -> tuple[float, float, float, float]:
+    """How far the object and the open hand reach from the object's centre when it is
+    released (m): (−x, +x, −y, +y) in the world, the robot standing at −x. The release
+    opens the fingers to the full ``GRIPPER_OPENING`` along the first candidate grasp's
+    closing axis; a side grasp's hand also reaches back towards the robot, a rim grasp's
+    outer finger past the near wall. An object no grasp holds reaches its own half sides."""
+    x, y, z = spec.dimensions
+    half_x, half_y = x / 2, y / 2
+    found = candidates(spec, (0.0, 0.0, z / 2), 0.0)
+    if not found:
+        return half_x, half_x, half_y, half_y
+    grasp = found[0]
+    open_half = limits.GRIPPER_OPENING / 2 + FINGER_TIP
+    if grasp.kind == "rim":   # closes along x across the near wall
+        wall = grasp.position[0]
+        return max(half_x, open_half - wall), half_x, half_y, half_y
+    along_x = grasp.orientation == _DOWN_X
+    if along_x:
+        reach = max(half_x, open_half)
+        return reach, reach, half_y, half_y
+    reach = max(half_y, open_half)
+    back = half_x + SIDE_REACH if grasp.kind == "side" else half_x
+    return back, half_x, reach, reach

@@ -46,7 +46,7 @@ from sim.primitives import (
 )
 from sim.scene import TABLE_TOP, Scene
 
-__all__ = ["Tabletop", "StepOutcome", "TRAY_XY", "ROW_X", "default_tray"]
+__all__ = ["Tabletop", "StepOutcome", "TRAY_XY", "ROW_X", "default_tray", "tray_frame"]
 
 TRAY_XY = (0.64, 0.0)
 ROW_X = 0.62
@@ -68,6 +68,12 @@ RAISE = 0.15
 HAND_HALF_WIDTH = 0.05
 #: How far (m) a resting object's bottom may be from its support's top (or inside it).
 REST = 0.015
+
+
+def tray_frame(reach: Sequence[float]) -> tuple[float, float, float, float]:
+    """A reach (−x, +x, −y, +y from a centre, world) in the tray's frame: the tray lies with
+    its longer side along the world's y (:meth:`Tabletop.slot_world`)."""
+    return (float(reach[2]), float(reach[3]), float(reach[0]), float(reach[1]))
 
 
 def default_tray(name: str = "Tray") -> BodySpec:
@@ -133,7 +139,11 @@ class Tabletop:
         rng = scene.rng
         left = TRAY_XY[1] - self.tray_half[1] - GAP / 2       # cursor going −y
         right = TRAY_XY[1] + self.tray_half[1] + GAP / 2      # cursor going +y
-        second = TABLE_Y[0] + GAP / 2                          # the second row, going +y
+        # The second row: from the left end going +y and from the right end going −y,
+        # never behind the tray (out of reach past it).
+        second_left, second_right = TABLE_Y[0] + GAP / 2, TABLE_Y[1] - GAP / 2
+        tray_low = TRAY_XY[1] - self.tray_half[1] if self.tray is not None else 0.0
+        tray_high = TRAY_XY[1] + self.tray_half[1] if self.tray is not None else 0.0
         back = TABLE_Y[0]
         front = [s for s in objects if s.name in reachable]
         rest = [s for s in objects if s.name not in reachable]
@@ -141,17 +151,17 @@ class Tabletop:
         for spec in front:
             width = spec.dimensions[1]
             x = ROW_X
+            shallow = spec.dimensions[0] <= ROW_DEPTH
             if left - width >= TABLE_Y[0] and (left - TABLE_Y[0] >= TABLE_Y[1] - right):
                 y, left = left - width / 2, left - width - GAP
             elif right + width <= TABLE_Y[1]:
                 y, right = right + width / 2, right + width + GAP
             elif left - width >= TABLE_Y[0]:
                 y, left = left - width / 2, left - width - GAP
-            elif second + width <= TABLE_Y[1] and spec.dimensions[0] <= ROW_DEPTH:
-                x, y, second = ROW2_X, second + width / 2, second + width + GAP
-                if self.tray is not None and abs(y - TRAY_XY[1]) < self.tray_half[1] + width:
-                    rest.append(spec)   # behind the tray: out of reach past it
-                    continue
+            elif shallow and second_left + width <= tray_low - GAP / 2:
+                x, y, second_left = ROW2_X, second_left + width / 2, second_left + width + GAP
+            elif shallow and second_right - width >= tray_high + GAP / 2:
+                x, y, second_right = ROW2_X, second_right - width / 2, second_right - width - GAP
             else:
                 rest.append(spec)
                 continue
@@ -165,6 +175,10 @@ class Tabletop:
         x, y = (float(v) + float(rng.uniform(-noise, noise)) if noise else float(v) for v in xy)
         self.scene.add(spec, (x, y))
         self.positions[spec.name] = (x, y)
+
+    def tray_point(self, world_xy: Sequence[float]) -> tuple[float, float]:
+        """A point of the world in the tray frame (the inverse of :meth:`slot_world`)."""
+        return (float(world_xy[1]) - TRAY_XY[1], float(world_xy[0]) - TRAY_XY[0])
 
     def slot_world(self, slot_xy: Sequence[float]) -> tuple[float, float]:
         """A point of the tray frame (x along its longer side) in the world."""
@@ -391,8 +405,9 @@ class Tabletop:
 
     def observe(self) -> dict:
         """Where the objects are now, for replanning: ``on_tray`` (resting on the tray
-        itself), ``stacked`` / ``inside`` (object → what it rests on / in), ``away`` (fell
-        off the table); the others stand on the table."""
+        itself), ``positions`` (where those stand, tray frame), ``stacked`` / ``inside``
+        (object → what it rests on / in), ``away`` (fell off the table); the others stand
+        on the table."""
         scene = self.scene
         tray = self.tray.name if self.tray is not None else None
         touching: dict[str, set[str]] = {}
@@ -429,8 +444,13 @@ class Tabletop:
                 inside[name] = other
             else:
                 stacked[name] = other
-        return {"on_tray": sorted(on_tray), "stacked": stacked, "inside": inside,
-                "away": sorted(away)}
+        positions = {}
+        for name in on_tray:
+            low, high = boxes[name]
+            point = self.tray_point(((low[0] + high[0]) / 2, (low[1] + high[1]) / 2))
+            positions[name] = [round(v, 4) for v in point]
+        return {"on_tray": sorted(on_tray), "positions": positions, "stacked": stacked,
+                "inside": inside, "away": sorted(away)}
 
     def snapshot(self) -> bytes:
         return self.scene.snapshot()

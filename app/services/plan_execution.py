@@ -142,7 +142,8 @@ def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int):
 
 def _layout(observed: dict) -> Layout:
     return Layout(on_tray=tuple(observed["on_tray"]), stacked=dict(observed["stacked"]),
-                  inside=dict(observed["inside"]), away=tuple(observed["away"]))
+                  inside=dict(observed["inside"]), away=tuple(observed["away"]),
+                  positions={n: tuple(p) for n, p in observed.get("positions", {}).items()})
 
 
 def execute_plan(sessions, plan_id: int) -> str:

@@ -24,7 +24,8 @@ from learning.presupposition import end_to_end_pairs, explained
 from planner.task import TRAY_SIZE, Item, Layout, Prediction, TrayTask
 from sim.bodies import spec_of
 
-__all__ = ["create_plan", "list_plans", "plan_read", "tray_of", "task_of", "replan", "AFFORDANCES"]
+__all__ = ["create_plan", "list_plans", "plan_read", "tray_of", "task_of", "replan", "item_of",
+           "AFFORDANCES"]
 
 AFFORDANCES = ("carry", "place", "stack", "insert")
 
@@ -42,6 +43,17 @@ def tray_of(objects: list[Object], name: str | None) -> tuple[Object | None, tup
         return None, TRAY_SIZE
     dims = spec_of(chosen.name, properties_of(chosen), chosen.attributes or {}).dimensions
     return chosen, (max(dims[0], dims[1]), min(dims[0], dims[1]))
+
+
+def item_of(spec) -> Item:
+    """The planner's view of a body: its footprint, and how far it and the open hand reach
+    on the tray (the simulator's grasp geometry, in the tray's frame)."""
+    from sim.grasps import hand_footprint   # the simulator's geometry, not its physics
+    from sim.tabletop import tray_frame
+
+    x, y, z = (float(v) for v in spec.dimensions)
+    return Item(spec.name, (x, y), z, reach=tray_frame(hand_footprint(spec)),
+                body=tray_frame((x / 2, x / 2, y / 2, y / 2)))
 
 
 def _predictions(session: Session, objects: list[Object], trust: float
@@ -100,13 +112,10 @@ def task_of(session: Session, environment: Environment, data: PlanIn, *,
     objects = [o for o in objects if tray is None or o.id != tray.id]
     predictions, beliefs, _ = _predictions(session, objects, data.trust)
     _override(predictions, data, {o.name for o in objects})
-    items = []
-    for o in objects:
-        dims = spec_of(o.name, properties_of(o), o.attributes or {}).dimensions
-        items.append(Item(o.name, (float(dims[0]), float(dims[1])), float(dims[2])))
+    items = [item_of(spec_of(o.name, properties_of(o), o.attributes or {})) for o in objects]
     task = TrayTask(tuple(items), predictions, trust=data.trust, tray=size, slots=data.slots,
                     layout=layout or Layout(), blocked=blocked, partial=data.partial,
-                    max_tower=data.max_tower)
+                    max_tower=data.max_tower, room=data.room)
     return task, beliefs, objects, tray
 
 
@@ -182,7 +191,8 @@ def replan(*, session: Session, parent: Plan, layout: Layout, blocked: frozenset
     plan = _plan_tray(task, data.planner, data.timeout_seconds)
     _explain_pairs(plan, beliefs, objects, session, data.trust)
     extra = {"layout": {"on_tray": list(layout.on_tray), "stacked": dict(layout.stacked),
-                        "inside": dict(layout.inside), "away": list(layout.away)},
+                        "inside": dict(layout.inside), "away": list(layout.away),
+                        "positions": {n: list(p) for n, p in layout.positions.items()}},
              "blocked": [list(b) for b in sorted(blocked, key=str)]}
     return _store(session, parent.environment, data, task, plan, tray, parent=parent,
                   extra=extra)

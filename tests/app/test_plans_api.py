@@ -135,6 +135,7 @@ def test_a_trust_override_forces_a_predicate(client, sessions):
     ({"environment": "breakfast", "planner": "lama"}, 422, "planner"),
     ({"environment": "breakfast", "trust": 0}, 422, "trust"),
     ({"environment": "breakfast", "slots": -1}, 422, "slots"),
+    ({"environment": "breakfast", "room": "heap"}, 422, "room"),
     ({"environment": "breakfast", "tray": "Saucer"}, 422, "tray"),
     ({"environment": "breakfast", "timeout_seconds": 1e6}, 422, "timeout_seconds"),
     ({"environment": "breakfast", "overrides": [

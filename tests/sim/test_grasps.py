@@ -47,3 +47,26 @@ def test_a_bowl_wider_than_the_hand_is_held_by_its_rim_and_a_plate_is_not():
 def test_every_grasp_closes_within_the_opening():
     for dims in ([0.05, 0.05, 0.05], [0.085, 0.2, 0.1], [0.02, 0.2, 0.03]):
         assert all(g.width <= FITS for g in _kinds(dims)[1])
+
+
+def test_the_hand_at_release_reaches_past_a_narrow_object_and_past_a_bowls_near_wall():
+    from sim.grasps import FINGER_TIP, hand_footprint
+    from sim.limits import GRIPPER_OPENING
+
+    fingers = GRIPPER_OPENING / 2 + FINGER_TIP
+    # A 16 x 6 cm block, grasped from above across its 6 cm: the open fingers reach past
+    # it along y only.
+    block = spec_of("block", {"shape": "cuboid"}, {"dimensions_m": [0.16, 0.06, 0.06]})
+    assert hand_footprint(block) == pytest.approx((0.08, 0.08, fingers, fingers))
+    # Turned the other way, the fingers open along x.
+    turned = spec_of("block", {"shape": "cuboid"}, {"dimensions_m": [0.06, 0.16, 0.06]})
+    assert hand_footprint(turned) == pytest.approx((fingers, fingers, 0.08, 0.08))
+    # A bowl held by its near rim: the outer finger reaches past the near wall (towards
+    # the robot, −x), nothing past the others.
+    bowl = spec_of("bowl", {"shape": "cylinder", "concavity": "medium"},
+                   {"dimensions_m": [0.16, 0.16, 0.07]})
+    back, ahead, left, right = hand_footprint(bowl)
+    assert back > 0.08 + 0.03 and (ahead, left, right) == pytest.approx((0.08, 0.08, 0.08))
+    # Too wide to grasp: only the body.
+    crate = spec_of("crate", {"shape": "cuboid"}, {"dimensions_m": [0.3, 0.3, 0.2]})
+    assert hand_footprint(crate) == pytest.approx((0.15, 0.15, 0.15, 0.15))

@@ -51,7 +51,12 @@ def test_carrying_to_the_tray_leaves_the_tall_box_beside_it_standing():
             outcome = table.perform("place", name, slot_xy=slot)
             assert outcome.success, outcome.reason
         assert float(np.linalg.norm(scene.pose("Cereal Box")[0] - before)) < 0.01
-        assert {"Banana", "Orange Juice Bottle"} <= set(table.observe()["on_tray"])
+        seen = table.observe()
+        assert {"Banana", "Orange Juice Bottle"} <= set(seen["on_tray"])
+        # Where they stand, in the tray's frame (what a replan packs around): near their
+        # slots (the opening fingers' push moves a released object a few centimetres).
+        for name, slot in (("Banana", (0.09, 0.0)), ("Orange Juice Bottle", (-0.09, 0.0))):
+            assert float(np.hypot(*np.subtract(seen["positions"][name], slot))) < 0.05
 
 
 def test_a_bowl_stacked_on_a_bottle_is_seen_on_it_not_around_it():
