@@ -58,10 +58,25 @@ class Fit:
 
 
 def fixed_on_tray(task: TrayTask) -> dict[str, tuple[tuple[float, float], Reach]]:
-    """What stands directly on the tray where it was observed (centre, body's reach)."""
+    """What stands directly on the tray where it was observed: each base's centre and the
+    reach of the bodies of its tower (what rests on or in it may overhang it)."""
+    layout = task.layout
     body = {i.name: i.body_reach() for i in task.items}
-    return {name: (tuple(task.layout.positions[name]), body[name])
-            for name in task.layout.on_tray if name in task.layout.positions and name in body}
+    below = {**layout.stacked, **layout.inside}
+
+    def base_of(name: str) -> str:
+        seen = {name}
+        while name in below and below[name] not in seen:
+            name = below[name]
+            seen.add(name)
+        return name
+
+    towers: dict[str, list[Reach]] = {}
+    for name in body:
+        towers.setdefault(base_of(name), []).append(body[name])
+    return {name: (tuple(layout.positions[name]),
+                   tuple(max(v) for v in zip(*towers[name])))  # type: ignore[misc]
+            for name in layout.on_tray if name in layout.positions and name in body}
 
 
 def _area(reach: Reach) -> float:

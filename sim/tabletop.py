@@ -4,9 +4,11 @@ at its place, and the state carried from step to step.
 Layout (world frame, metres, as :mod:`sim.scene`): the table's top spans y −0.75 to 0.75
 from x 0.45 on. The tray lies in the middle of the front edge, its longer side along y,
 centred at ``TRAY_XY``. The objects the plan handles stand in a row at x = ``ROW_X`` on
-both sides of it, nearest the tray first, ``GAP`` apart (room for the fingers); the
-others stand in a back row out of the arm's reach (scenery). Positions are seeded:
-``noise`` shifts each object uniformly. A row that is full sends the rest to the back.
+both sides of it, nearest the tray first and the deepest first, ``GAP`` apart (room for
+the fingers), then in a second row (objects at most ``ROW_DEPTH`` deep) from both ends of
+the table, never behind the tray; the others stand in a back row out of the arm's reach
+(scenery). Positions are seeded: ``noise`` shifts each object uniformly. Rows that are
+full send the rest to the back.
 
 The PR2 drives along the table (:meth:`sim.robot.PR2.move_base`) so that every grasp and
 every release happens where the single-attempt primitives perform them (the object at
@@ -145,7 +147,10 @@ class Tabletop:
         tray_low = TRAY_XY[1] - self.tray_half[1] if self.tray is not None else 0.0
         tray_high = TRAY_XY[1] + self.tray_half[1] if self.tray is not None else 0.0
         back = TABLE_Y[0]
-        front = [s for s in objects if s.name in reachable]
+        # The deepest first: the front row takes those the second row has no depth for (a
+        # reachable object sent to the back row would be reached for across the tray).
+        front = sorted((s for s in objects if s.name in reachable),
+                       key=lambda s: -s.dimensions[0])
         rest = [s for s in objects if s.name not in reachable]
         self.positions: dict[str, tuple[float, float]] = {}
         for spec in front:

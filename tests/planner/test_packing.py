@@ -123,3 +123,15 @@ def test_a_replan_packs_around_what_stands_on_the_tray():
         if step.action == "place":
             assert _apart(_rect(step.slot_xy, REACH[step.tool]), cup)
     assert CUP in plan.already and CUP not in plan.handled
+
+
+def test_a_replan_keeps_clear_of_what_overhangs_a_base_on_the_tray():
+    # A 30 cm board rests on the cup in the middle of a 40 × 12 cm tray: its tower takes
+    # all but 4 cm either side, too little for a 10 cm rectangle (the cup alone would
+    # leave 14 cm).
+    items = (Item("cup", (0.09, 0.09)), Item("board", (0.30, 0.10)), Item("box", (0.08, 0.08)))
+    layout = Layout(on_tray=("cup",), stacked={"board": "cup"}, positions={"cup": (0.0, 0.0)})
+    p = {(a, "box", None): Prediction(a, "box", None, 0.9) for a in ("carry", "place")}
+    plan = plan_tray(TrayTask(items, p, tray=(0.40, 0.12), room="packed", layout=layout))
+    assert not plan.steps and [o.name for o in plan.left_out] == ["box"]
+    assert "no room on the tray" in plan.left_out[0].reason
