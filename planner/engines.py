@@ -148,6 +148,18 @@ def _pyperplan(problem: Problem, timeout: float) -> tuple[str, SequentialPlan | 
 
 
 @serialised
+def check(problem: Problem, actions: list[tuple[str, tuple[str, ...]]]) -> tuple[bool, str]:
+    """Whether ``actions`` (name, parameter names) is a valid plan of ``problem`` (the same
+    validator as :func:`solve`'s)."""
+    from unified_planning.plans import ActionInstance
+
+    plan = SequentialPlan([ActionInstance(problem.action(name),
+                                          tuple(problem.object(p) for p in params))
+                           for name, params in actions])
+    return _validate(problem, plan)
+
+
+@serialised
 def solve(problem: Problem, *, engine: str = DEFAULT_ENGINE, timeout: float = 30.0) -> Solution:
     """Solve ``problem`` with ``engine`` within ``timeout`` seconds; a plan is returned only
     if the validator accepts it."""

@@ -3,14 +3,14 @@ the prediction it relies on."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from planner.domain import Built, build
-from planner.engines import DEFAULT_ENGINE, Solution, pddl_texts, solve, serialised
+from planner.engines import DEFAULT_ENGINE, Solution, check, pddl_texts, solve, serialised
 from planner.slots import slot_centres
 from planner.task import LeftOut, Prediction, TrayTask, select
 
-__all__ = ["Step", "TrayPlan", "plan_tray", "steps_of"]
+__all__ = ["Step", "TrayPlan", "plan_tray", "steps_of", "far_first"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,44 @@ def steps_of(task: TrayTask, built: Built, solution: Solution) -> list[Step]:
     return steps
 
 
+def far_first(task: TrayTask, built: Built, solution: Solution) -> Solution:
+    """The solution with its towers built one after the other, the farthest from the robot
+    first (the tray frame's y grows away from it), each from its base up, when that order
+    is valid (checked by the validator); else the solution as it was.
+
+    The arm reaches a slot from the robot's side: coming down behind a tall tower, its
+    forearm sweeps the tower over (measured: the simulated PR2 placing the butter behind
+    the 30 cm cereal box with the banana on it threw both off the table)."""
+    names = built.names
+    towers = built.selection.towers
+    where: dict[str, tuple[float, int]] = {}
+    for tower in towers.values():
+        for level, member in enumerate(tower.members):
+            where[member] = (-tower.centre[1], level)
+    for name, (x, y) in task.layout.positions.items():   # onto what stands there already
+        where.setdefault(name, (-y, 0))
+    below = {**task.layout.stacked, **task.layout.inside}
+    blocks: list[tuple[tuple[float, int, int], list]] = []
+    current: list = []
+    for action in solution.actions:
+        current.append(action)
+        if action[0] in ("place", "stack", "insert"):
+            base = names[action[1][0]]
+            if base not in where and action[0] != "place":
+                base = names[action[1][1]]     # onto something already on the tray
+            while base not in where and base in below:
+                base = below[base]
+            key = where.get(base, (0.0, 0))
+            blocks.append(((key[0], key[1], len(blocks)), current))
+            current = []
+    if current:
+        blocks.append(((float("inf"), 0, len(blocks)), current))
+    ordered = [a for _, block in sorted(blocks, key=lambda b: b[0]) for a in block]
+    if ordered == solution.actions or not check(built.problem, ordered)[0]:
+        return solution
+    return replace(solution, actions=ordered)
+
+
 def _unsolvable_reasons(task: TrayTask, built: Built) -> list[str]:
     selection = built.selection
     free = max(0, len(built.slots) - len(task.layout.on_tray))
@@ -117,6 +155,8 @@ def plan_tray(task: TrayTask, *, engine: str = DEFAULT_ENGINE, timeout: float = 
     plan.status, plan.seconds, plan.validated = solution.status, solution.seconds, \
         solution.validated
     if solution.status == "solved":
+        if selection.towers:
+            solution = far_first(task, built, solution)
         plan.steps = steps_of(task, built, solution)
     elif solution.status == "unsolvable":
         plan.reasons = [*_unsolvable_reasons(task, built), solution.detail]

@@ -4,8 +4,8 @@ at its place, and the state carried from step to step.
 Layout (world frame, metres, as :mod:`sim.scene`): the table's top spans y −0.75 to 0.75
 from x 0.45 on. The tray lies in the middle of the front edge, its longer side along y,
 centred at ``TRAY_XY``. The objects the plan handles stand in a row at x = ``ROW_X`` on
-both sides of it, nearest the tray first and the deepest first, ``GAP`` apart (room for
-the fingers), then in a second row (objects at most ``ROW_DEPTH`` deep) from both ends of
+both sides of it, nearest the tray first (the deepest first when they would not all
+fit), ``GAP`` apart (room for the fingers), then in a second row (objects at most ``ROW_DEPTH`` deep) from both ends of
 the table, never behind the tray; the others stand in a back row out of the arm's reach
 (scenery). Positions are seeded: ``noise`` shifts each object uniformly. Rows that are
 full send the rest to the back.
@@ -137,8 +137,24 @@ class Tabletop:
         self.tray_half = (tray.dimensions[1] / 2, tray.dimensions[0] / 2)
 
     def _lay_out(self, objects: Sequence[BodySpec], reachable: set[str], noise: float) -> None:
-        scene = self.scene
-        rng = scene.rng
+        rng = self.scene.rng
+        front = [s for s in objects if s.name in reachable]
+        placed, over = self._rows(front)
+        if over:
+            # The deepest first: the front row takes those the second row has no depth
+            # for (a reachable object sent to the back row is reached for across the tray).
+            placed, over = self._rows(sorted(front, key=lambda s: -s.dimensions[0]))
+        self.positions: dict[str, tuple[float, float]] = {}
+        for spec, xy in placed:
+            self._add(spec, xy, noise, rng)
+        back = TABLE_Y[0]
+        for spec in [s for s in objects if s.name not in reachable] + over:
+            width = spec.dimensions[1]
+            y, back = back + width / 2, back + width + GAP / 2
+            self._add(spec, (BACK_X + spec.dimensions[0] / 2, min(y, TABLE_Y[1])), 0.0, rng)
+
+    def _rows(self, front: Sequence[BodySpec]) -> tuple[list, list[BodySpec]]:
+        """Places in the front rows for ``front`` in this order, and those left over."""
         left = TRAY_XY[1] - self.tray_half[1] - GAP / 2       # cursor going −y
         right = TRAY_XY[1] + self.tray_half[1] + GAP / 2      # cursor going +y
         # The second row: from the left end going +y and from the right end going −y,
@@ -146,13 +162,7 @@ class Tabletop:
         second_left, second_right = TABLE_Y[0] + GAP / 2, TABLE_Y[1] - GAP / 2
         tray_low = TRAY_XY[1] - self.tray_half[1] if self.tray is not None else 0.0
         tray_high = TRAY_XY[1] + self.tray_half[1] if self.tray is not None else 0.0
-        back = TABLE_Y[0]
-        # The deepest first: the front row takes those the second row has no depth for (a
-        # reachable object sent to the back row would be reached for across the tray).
-        front = sorted((s for s in objects if s.name in reachable),
-                       key=lambda s: -s.dimensions[0])
-        rest = [s for s in objects if s.name not in reachable]
-        self.positions: dict[str, tuple[float, float]] = {}
+        placed, over = [], []
         for spec in front:
             width = spec.dimensions[1]
             x = ROW_X
@@ -168,13 +178,10 @@ class Tabletop:
             elif shallow and second_right - width >= tray_high + GAP / 2:
                 x, y, second_right = ROW2_X, second_right - width / 2, second_right - width - GAP
             else:
-                rest.append(spec)
+                over.append(spec)
                 continue
-            self._add(spec, (x, y), noise, rng)
-        for spec in rest:
-            width = spec.dimensions[1]
-            y, back = back + width / 2, back + width + GAP / 2
-            self._add(spec, (BACK_X + spec.dimensions[0] / 2, min(y, TABLE_Y[1])), 0.0, rng)
+            placed.append((spec, (x, y)))
+        return placed, over
 
     def _add(self, spec: BodySpec, xy, noise: float, rng) -> None:
         x, y = (float(v) + float(rng.uniform(-noise, noise)) if noise else float(v) for v in xy)

@@ -85,6 +85,9 @@ def test_a_roomy_tray_takes_every_object_in_its_own_place(engine):
     rects = [_rect(xy, REACH[n]) for n, xy in places.items()]
     assert all(_inside(r, (0.45, 0.32)) for r in rects)
     assert all(_apart(a, b) for a, b in itertools.combinations(rects, 2))
+    # In two rows, the far one (larger y) is filled first.
+    ys = [s.slot_xy[1] for s in plan.steps if s.action == "place"]
+    assert len(set(ys)) > 1 and ys == sorted(ys, reverse=True)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -112,6 +115,17 @@ def test_a_small_tray_builds_the_towers_packed_for_it(engine):
         rects.append(_rect(where[base], reach))
     assert all(_inside(r, (0.30, 0.17)) for r in rects)
     assert all(_apart(a, b) for a, b in itertools.combinations(rects, 2))
+    # The towers are built one after the other, the farthest from the robot (largest y)
+    # first: the arm never comes down behind one it has built.
+    order = []
+    for s in rests:
+        base = s.tool
+        while base in below:
+            base = below[base]
+        if not order or order[-1] != base:
+            order.append(base)
+    assert len(order) == len(towers)
+    assert [where[b][1] for b in order] == sorted((where[b][1] for b in order), reverse=True)
 
 
 def test_a_replan_packs_around_what_stands_on_the_tray():
