@@ -85,6 +85,10 @@ def _ground_truth(client, affordance: str) -> dict:
             if r["affordance"] == affordance and r.get("affected") is None}
 
 
+# Learning in toy, then the plan and up to three replans on the PR2: 380 s on this 2-core
+# machine when it ran slow (a replan reaches for objects laid out behind the tray, see the
+# closing note), over the suite's 300 s hang guard.
+@pytest.mark.timeout(900)
 def test_the_breakfast_tray_task_learned_in_toy_runs_on_the_pr2(client, sessions, backend):
     if backend != "postgresql":
         pytest.skip("one backend is enough for the simulator; planning runs on both")
