@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from planner.packing import MARGIN, Reach, pack
+from planner.packing import MARGIN, Reach, pack, widest
 from planner.task import TrayTask
 
 __all__ = ["Fit", "Tower", "fitting", "fixed_on_tray", "MAX_CUTS"]
@@ -74,8 +74,7 @@ def fixed_on_tray(task: TrayTask) -> dict[str, tuple[tuple[float, float], Reach]
     towers: dict[str, list[Reach]] = {}
     for name in body:
         towers.setdefault(base_of(name), []).append(body[name])
-    return {name: (tuple(layout.positions[name]),
-                   tuple(max(v) for v in zip(*towers[name])))  # type: ignore[misc]
+    return {name: (tuple(layout.positions[name]), widest(towers[name]))
             for name in layout.on_tray if name in layout.positions and name in body}
 
 
@@ -214,5 +213,5 @@ def _chain(base: str, chosen: list[tuple]) -> list[str]:
 def _towers(chosen: list[tuple], reach: dict[str, Reach]) -> dict[str, Reach]:
     """Each placed base and the reach of its tower (the widest of its members each way:
     every object is released over the centre of the one below)."""
-    return {c[1]: tuple(max(v) for v in zip(*(reach[m] for m in _chain(c[1], chosen))))
+    return {c[1]: widest(reach[m] for m in _chain(c[1], chosen))
             for c in chosen if c[0] == "place"}

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-__all__ = ["Reach", "pack", "MARGIN", "EPS"]
+__all__ = ["Reach", "pack", "widest", "MARGIN", "EPS"]
 
 #: Clearance kept around each rectangle (m): 2 cm between neighbours, 1 cm to the edge.
 #: The hand's reach (the fingers open to 9 cm) is already inside each rectangle, so
@@ -37,6 +37,11 @@ EPS = 1e-9
 
 Reach = tuple[float, float, float, float]   # from the centre: −x, +x, −y, +y (m)
 _Rect = tuple[float, float, float, float]   # x0, y0, x1, y1 (from the tray's corner)
+
+
+def widest(reaches) -> Reach:
+    """What a tower reaches: the widest of its members each way (all around one centre)."""
+    return tuple(max(v) for v in zip(*reaches))  # type: ignore[return-value]
 
 
 def _overlaps(a: _Rect, b: _Rect) -> bool:
