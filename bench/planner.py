@@ -101,6 +101,7 @@ def execute() -> None:
     """Breakfast's tray task with the ground truth as beliefs, on the simulated PR2."""
     import json
 
+    from app.services.plan_execution import SPARE_CAUSES
     from app.services.plans import item_of
     from planner.task import Prediction, TrayTask
     from planner.tray import plan_tray
@@ -125,7 +126,8 @@ def execute() -> None:
               f"{[o.name for o in plan.left_out]}")
         rests = [s for s in plan.steps if s.action in ("place", "stack", "insert")]
         times, ok = [], 0
-        with Tabletop(list(specs.values()), tray, reachable=plan.handled,
+        spare = [o.name for o in plan.left_out if o.cause in SPARE_CAUSES]
+        with Tabletop(list(specs.values()), tray, reachable=plan.handled, spare=spare,
                       snapshots=False) as table:
             for step in rests:
                 outcome = table.perform(step.action, step.tool, step.affected, step.slot_xy)

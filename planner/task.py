@@ -156,9 +156,12 @@ class LeftOut:
     name: str
     reason: str
     predictions: tuple[Prediction, ...] = ()
+    #: Why, as a word: ``away`` (off the table), ``covered`` (something rests on it),
+    #: ``carry`` / ``place`` (the prediction that fails), ``room`` (the tray is full).
+    cause: str = "room"
 
     def as_dict(self) -> dict:
-        return {"object": self.name, "reason": self.reason,
+        return {"object": self.name, "cause": self.cause, "reason": self.reason,
                 "predictions": [p.as_dict() for p in self.predictions]}
 
 
@@ -194,13 +197,15 @@ def select(task: TrayTask, free_slots: int | None = None, *, packed: bool = Fals
         if name in already:
             continue
         if name in layout.away:
-            left[name] = LeftOut(name, "out of the robot's reach (it fell off the table)")
+            left[name] = LeftOut(name, "out of the robot's reach (it fell off the table)",
+                                 cause="away")
         elif (name in layout.stacked.values() or name in layout.inside.values()):
-            left[name] = LeftOut(name, "something rests on it away from the tray")
+            left[name] = LeftOut(name, "something rests on it away from the tray",
+                                 cause="covered")
         elif not task.holds("carry", name):
             p = task.prediction("carry", name)
             why = _why("carry", name, p, task)
-            left[name] = LeftOut(name, why, (p,) if p else ())
+            left[name] = LeftOut(name, why, (p,) if p else (), cause="carry")
     carriable = [n for n in names if n not in left and n not in already]
     # Grown from the tray up: what can be placed, then what can go on or into something
     # already reached (a base must itself reach the tray).
@@ -217,7 +222,7 @@ def select(task: TrayTask, free_slots: int | None = None, *, packed: bool = Fals
             p = task.prediction("place", name)
             reason = (_why("place", name, p, task) + "; and nothing it could be stacked on or "
                       "inserted into can be put on the tray")
-            left[name] = LeftOut(name, reason, (p,) if p else ())
+            left[name] = LeftOut(name, reason, (p,) if p else (), cause="place")
     towers: dict = {}
     if (free_slots is not None and task.partial) or packed:
         from planner.capacity import fitting

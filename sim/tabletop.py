@@ -4,11 +4,12 @@ at its place, and the state carried from step to step.
 Layout (world frame, metres, as :mod:`sim.scene`): the table's top spans y −0.75 to 0.75
 from x 0.45 on. The tray lies in the middle of the front edge, its longer side along y,
 centred at ``TRAY_XY``. The objects the plan handles stand in a row at x = ``ROW_X`` on
-both sides of it, nearest the tray first (the deepest first when they would not all
-fit), ``GAP`` apart (room for the fingers), then in a second row (objects at most ``ROW_DEPTH`` deep) from both ends of
-the table, never behind the tray; the others stand in a back row out of the arm's reach
+both sides of it, nearest the tray first in the order given, ``GAP`` apart (room for the
+fingers), then in a second row (objects at most ``ROW_DEPTH`` deep) from both ends of the
+table, never behind the tray; the others stand in a back row out of the arm's reach
 (scenery). Positions are seeded: ``noise`` shifts each object uniformly. Rows that are
-full send the rest to the back.
+full send the rest to the back. ``spare`` objects (what a replan may take up) are laid
+out after the ``reachable`` ones, in their order, where the front rows still have room.
 
 The PR2 drives along the table (:meth:`sim.robot.PR2.move_base`) so that every grasp and
 every release happens where the single-attempt primitives perform them (the object at
@@ -103,8 +104,8 @@ class StepOutcome:
 
 class Tabletop:
     def __init__(self, objects: Sequence[BodySpec], tray: BodySpec | None = None, *,
-                 reachable: Sequence[str] = (), seed: int = 0, noise: float = 0.0,
-                 snapshots: bool = True, with_tray: bool = True) -> None:
+                 reachable: Sequence[str] = (), spare: Sequence[str] = (), seed: int = 0,
+                 noise: float = 0.0, snapshots: bool = True, with_tray: bool = True) -> None:
         self.scene = Scene(seed=seed)
         self.snapshots = snapshots
         self.tray = (tray or default_tray()) if with_tray else None
@@ -112,7 +113,7 @@ class Tabletop:
         self.tray_half = (0.0, 0.0)
         if self.tray is not None:
             self._place_tray()
-        self._lay_out(objects, set(reachable), noise)
+        self._lay_out(objects, set(reachable), list(spare), noise)
         self.scene.settle(0.3)
 
     def close(self) -> None:
@@ -136,19 +137,19 @@ class Tabletop:
         # Its longer side lies along y: the tray frame's x is the world's y.
         self.tray_half = (tray.dimensions[1] / 2, tray.dimensions[0] / 2)
 
-    def _lay_out(self, objects: Sequence[BodySpec], reachable: set[str], noise: float) -> None:
+    def _lay_out(self, objects: Sequence[BodySpec], reachable: set[str], spare: list[str],
+                 noise: float) -> None:
         rng = self.scene.rng
+        by_name = {s.name: s for s in objects}
         front = [s for s in objects if s.name in reachable]
+        front += [by_name[n] for n in dict.fromkeys(spare) if n in by_name and n not in reachable]
         placed, over = self._rows(front)
-        if over:
-            # The deepest first: the front row takes those the second row has no depth
-            # for (a reachable object sent to the back row is reached for across the tray).
-            placed, over = self._rows(sorted(front, key=lambda s: -s.dimensions[0]))
         self.positions: dict[str, tuple[float, float]] = {}
         for spec, xy in placed:
             self._add(spec, xy, noise, rng)
         back = TABLE_Y[0]
-        for spec in [s for s in objects if s.name not in reachable] + over:
+        laid = {s.name for s in front}
+        for spec in [s for s in objects if s.name not in laid] + over:
             width = spec.dimensions[1]
             y, back = back + width / 2, back + width + GAP / 2
             self._add(spec, (BACK_X + spec.dimensions[0] / 2, min(y, TABLE_Y[1])), 0.0, rng)

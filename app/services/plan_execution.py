@@ -128,6 +128,12 @@ def _record(session: Session, plan: Plan, environment, actor: str, affordance: s
     return experiment.id
 
 
+#: Objects a plan leaves out for these causes are laid out within reach too, where there is
+#: room: a replan from the observed table (with the beliefs its steps updated) may take
+#: them up. Those the robot is not trusted to carry stand with the scenery.
+SPARE_CAUSES = ("room", "place")
+
+
 def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int):
     from sim.bodies import spec_of   # the simulator is loaded only where plans execute
     from sim.tabletop import Tabletop
@@ -137,7 +143,8 @@ def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int):
     specs = [spec_of(o.name, properties_of(o), o.attributes or {}) for o in objects
              if tray is None or o.id != tray.id]
     tray_spec = spec_of(tray.name, properties_of(tray), tray.attributes or {}) if tray else None
-    return Tabletop(specs, tray_spec, reachable=reachable, seed=seed)
+    spare = [o["object"] for o in plan.result["left_out"] if o.get("cause") in SPARE_CAUSES]
+    return Tabletop(specs, tray_spec, reachable=reachable, spare=spare, seed=seed)
 
 
 def _layout(observed: dict) -> Layout:

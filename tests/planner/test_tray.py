@@ -52,7 +52,7 @@ def test_enough_slots_places_everything_it_can_handle_and_explains_the_bread(eng
     assert {s.tool for s in plan.steps if s.action == "place"} == set(plan.handled)
     [bread] = plan.left_out
     assert bread.name == BREAD and "size=large is rejected by 95% of model weight" in bread.reason
-    assert "below the trust 0.33" in bread.reason
+    assert "below the trust 0.33" in bread.reason and bread.cause == "carry"
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -96,6 +96,8 @@ def test_one_slot_takes_the_largest_set_that_fits_and_leaves_the_rest_for_want_o
     left = {o.name: o.reason for o in plan.left_out}
     assert set(left) == {BREAD, HONEY, APPLE}
     assert left[APPLE].startswith("no room on the tray: the 1 free slot")
+    assert {o.name: o.cause for o in plan.left_out} == {BREAD: "carry", HONEY: "room",
+                                                       APPLE: "room"}
     assert "stack on Honey" in left[APPLE] and "place in a free slot" in left[APPLE]
 
 
@@ -159,6 +161,8 @@ def test_an_object_that_can_only_be_stacked_needs_its_base_handled():
     left = {o.name: o.reason for o in selection.left_out}
     assert set(left) == {BREAD, HONEY, APPLE}
     assert "nothing it could be stacked on or inserted into" in left[APPLE]
+    assert {o.name: o.cause for o in selection.left_out} == {BREAD: "carry", HONEY: "carry",
+                                                            APPLE: "place"}
 
 
 def test_blocked_actions_are_not_planned():
@@ -174,7 +178,7 @@ def test_replanning_starts_from_the_observed_layout():
     plan = plan_tray(task(slots=2, layout=layout))
     assert plan.status == "solved"
     assert set(plan.already) == {CUP, BOTTLE}
-    assert {o.name for o in plan.left_out} == {BREAD, APPLE}
+    assert {o.name: o.cause for o in plan.left_out} == {BREAD: "carry", APPLE: "away"}
     assert actions(plan) == [("pick", HONEY, None), ("carry", HONEY, None),
                              ("place", HONEY, None)]
     assert plan.steps[-1].slot == 1          # slot 0 holds the cup

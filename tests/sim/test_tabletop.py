@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sim.bodies import bodies_of
-from sim.tabletop import Tabletop
+from sim.tabletop import BACK_X, Tabletop
 from tests.conftest import DATA_DIR
 
 pytestmark = pytest.mark.slow
@@ -77,3 +77,22 @@ def test_a_bowl_stacked_on_a_bottle_is_seen_on_it_not_around_it():
         assert "Orange Juice Bottle" in seen["on_tray"]
         assert seen["stacked"].get("Cereal Bowl") == "Orange Juice Bottle"
         assert "Orange Juice Bottle" not in seen["inside"]
+
+
+def test_what_a_replan_may_take_up_stands_within_reach_and_moves_nothing_the_plan_handles():
+    """A plan's left-out objects (no room, or only stackable) are laid out within reach
+    where the front rows have room: a replan that takes one up used to reach for it across
+    the tray, in the back row. They never displace what the plan handles."""
+    specs, tray = _breakfast()
+    handled = ("Orange Juice Bottle", "Honey", "Cereal Bowl", "Butter")
+    spare = ("Banana", "Coffee Cup", "Apple")
+    with Tabletop(list(specs.values()), tray, reachable=handled, snapshots=False) as table:
+        alone = dict(table.positions)
+    with Tabletop(list(specs.values()), tray, reachable=handled, spare=spare,
+                  snapshots=False) as table:
+        laid = dict(table.positions)
+    assert {n: laid[n] for n in handled} == {n: alone[n] for n in handled}
+    assert all(alone[n][0] >= BACK_X for n in spare)
+    assert all(laid[n][0] < BACK_X for n in spare)
+    # What is neither handled nor spare stays scenery in the back row.
+    assert laid["Honey Wheat"][0] >= BACK_X
