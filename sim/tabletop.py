@@ -4,12 +4,15 @@ at its place, and the state carried from step to step.
 Layout (world frame, metres, as :mod:`sim.scene`): the table's top spans y −0.75 to 0.75
 from x 0.45 on. The tray lies in the middle of the front edge, its longer side along y,
 centred at ``TRAY_XY``. The objects the plan handles stand in a row at x = ``ROW_X`` on
-both sides of it, nearest the tray first in the order given, ``GAP`` apart (room for the
-fingers), then in a second row (objects at most ``ROW_DEPTH`` deep) from both ends of the
-table, never behind the tray; the others stand in a back row out of the arm's reach
-(scenery). Positions are seeded: ``noise`` shifts each object uniformly. Rows that are
-full send the rest to the back. ``spare`` objects (what a replan may take up) are laid
-out after the ``reachable`` ones, in their order, where the front rows still have room.
+both sides of it, ``GAP`` apart and ``GAP`` from the tray (room for the open fingers),
+taken in the order given, and along each side the heights rise with y (the right arm's
+forearm comes down on the −y side of what the hand takes); then in a second row (objects
+at most ``ROW_DEPTH`` deep) from both ends of the table, never behind the tray nor behind
+a front-row object deeper than the rows; the others stand in a back row out of the arm's
+reach (scenery). When the rows cannot hold them all, those too deep for the second row
+go first, if fewer are then left over. Positions are seeded: ``noise`` shifts each object
+uniformly. ``spare`` objects (what a replan may take up) are laid out after the
+``reachable`` ones, where the rows still have room.
 
 The PR2 drives along the table (:meth:`sim.robot.PR2.move_base`) so that every grasp and
 every release happens where the single-attempt primitives perform them (the object at
@@ -79,6 +82,19 @@ def tray_frame(reach: Sequence[float]) -> tuple[float, float, float, float]:
     return (float(reach[2]), float(reach[3]), float(reach[0]), float(reach[1]))
 
 
+def _free_spans(span: tuple[float, float], blocked: Sequence[tuple[float, float]]
+                ) -> list[tuple[float, float]]:
+    """What of ``span`` the ``blocked`` intervals leave free, in order."""
+    free, low = [], span[0]
+    for a, b in sorted(blocked):
+        if a > low:
+            free.append((low, min(a, span[1])))
+        low = max(low, b)
+    if low < span[1]:
+        free.append((low, span[1]))
+    return [(a, b) for a, b in free if b > a]
+
+
 def default_tray(name: str = "Tray") -> BodySpec:
     """A 45 × 32 × 3 cm plastic tray (breakfast's), for environments without one."""
     return BodySpec(name=name, dimensions=(0.45, 0.32, 0.03), mass=0.7, shape="cuboid",
@@ -144,6 +160,13 @@ class Tabletop:
         front = [s for s in objects if s.name in reachable]
         front += [by_name[n] for n in dict.fromkeys(spare) if n in by_name and n not in reachable]
         placed, over = self._rows(front)
+        if over:
+            # Those the second row has no depth for first (a reachable object sent to the
+            # back row is reached for across the tray), the order kept otherwise.
+            deep_first = sorted(front, key=lambda s: s.dimensions[0] <= ROW_DEPTH)
+            again = self._rows(deep_first)
+            if len(again[1]) < len(over):
+                placed, over = again
         self.positions: dict[str, tuple[float, float]] = {}
         for spec, xy in placed:
             self._add(spec, xy, noise, rng)
@@ -155,33 +178,69 @@ class Tabletop:
             self._add(spec, (BACK_X + spec.dimensions[0] / 2, min(y, TABLE_Y[1])), 0.0, rng)
 
     def _rows(self, front: Sequence[BodySpec]) -> tuple[list, list[BodySpec]]:
-        """Places in the front rows for ``front`` in this order, and those left over."""
-        left = TRAY_XY[1] - self.tray_half[1] - GAP / 2       # cursor going −y
-        right = TRAY_XY[1] + self.tray_half[1] + GAP / 2      # cursor going +y
-        # The second row: from the left end going +y and from the right end going −y,
-        # never behind the tray (out of reach past it).
-        second_left, second_right = TABLE_Y[0] + GAP / 2, TABLE_Y[1] - GAP / 2
-        tray_low = TRAY_XY[1] - self.tray_half[1] if self.tray is not None else 0.0
-        tray_high = TRAY_XY[1] + self.tray_half[1] if self.tray is not None else 0.0
-        placed, over = [], []
+        """Places in the front rows for ``front`` in this order, and those left over.
+
+        Each object stands ``GAP`` from its neighbours and from the tray (the open fingers
+        reach past the object's sides). The front row fills from the tray outwards; the
+        second row takes objects at most ``ROW_DEPTH`` deep, from both ends of the table,
+        never behind the tray (out of reach past it) nor behind a front-row object deeper
+        than ``ROW_DEPTH`` (it reaches back into the second row)."""
+        beside_tray = GAP if self.tray is not None else GAP / 2
+        start_left = TRAY_XY[1] - self.tray_half[1] - beside_tray    # cursor going −y
+        start_right = TRAY_XY[1] + self.tray_half[1] + beside_tray   # cursor going +y
+        left, right = start_left, start_right
+        sides: dict[int, list[BodySpec]] = {-1: [], 1: []}
+        deferred = []
         for spec in front:
             width = spec.dimensions[1]
-            x = ROW_X
-            shallow = spec.dimensions[0] <= ROW_DEPTH
             if left - width >= TABLE_Y[0] and (left - TABLE_Y[0] >= TABLE_Y[1] - right):
-                y, left = left - width / 2, left - width - GAP
+                side, left = -1, left - width - GAP
             elif right + width <= TABLE_Y[1]:
-                y, right = right + width / 2, right + width + GAP
+                side, right = 1, right + width + GAP
             elif left - width >= TABLE_Y[0]:
-                y, left = left - width / 2, left - width - GAP
-            elif shallow and second_left + width <= tray_low - GAP / 2:
-                x, y, second_left = ROW2_X, second_left + width / 2, second_left + width + GAP
-            elif shallow and second_right - width >= tray_high + GAP / 2:
-                x, y, second_right = ROW2_X, second_right - width / 2, second_right - width - GAP
+                side, left = -1, left - width - GAP
             else:
+                deferred.append(spec)
+                continue
+            sides[side].append(spec)
+        # Along each side the heights rise with y: the right arm's forearm comes down on
+        # the −y side of what the hand takes, and a much taller object there stops it (the
+        # 11 cm tall butter beside the 30 cm cereal box on its −y side was missed).
+        placed = []
+        for side, start in ((-1, start_left), (1, start_right)):
+            cursor = start
+            for spec in sorted(sides[side], key=lambda s: side * s.dimensions[2]):
+                width = spec.dimensions[1]
+                placed.append((spec, (ROW_X, cursor + side * width / 2)))
+                cursor += side * (width + GAP)
+        # The spans of y the second row may use: the table's ends, short of the tray and
+        # of the front row's objects deeper than the rows are laid out for (they reach back
+        # within GAP / 2 of the second row).
+        near = ROW2_X - ROW_DEPTH / 2 - GAP / 2
+        blocked = [(y - s.dimensions[1] / 2 - GAP, y + s.dimensions[1] / 2 + GAP)
+                   for s, (x, y) in placed if x + s.dimensions[0] / 2 > near]
+        if self.tray is not None:
+            blocked.append((TRAY_XY[1] - self.tray_half[1] - GAP / 2,
+                            TRAY_XY[1] + self.tray_half[1] + GAP / 2))
+        free = _free_spans((TABLE_Y[0] + GAP / 2, TABLE_Y[1] - GAP / 2), blocked)
+        over = []
+        for spec in deferred:
+            width = spec.dimensions[1]
+            if spec.dimensions[0] > ROW_DEPTH:
                 over.append(spec)
                 continue
-            placed.append((spec, (x, y)))
+            # From the ends of the table inwards: the outermost span with room.
+            fits = [i for i, (low, high) in enumerate(free) if high - low >= width]
+            if not fits:
+                over.append(spec)
+                continue
+            i = min(fits, key=lambda i: min(free[i][0] - TABLE_Y[0], TABLE_Y[1] - free[i][1]))
+            low, high = free[i]
+            if low - TABLE_Y[0] <= TABLE_Y[1] - high:
+                y, free[i] = low + width / 2, (low + width + GAP, high)
+            else:
+                y, free[i] = high - width / 2, (low, high - width - GAP)
+            placed.append((spec, (ROW2_X, y)))
         return placed, over
 
     def _add(self, spec: BodySpec, xy, noise: float, rng) -> None:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sim.bodies import bodies_of
-from sim.tabletop import BACK_X, Tabletop
+from sim.tabletop import BACK_X, ROW2_X, ROW_DEPTH, ROW_X, TRAY_XY, Tabletop
 from tests.conftest import DATA_DIR
 
 pytestmark = pytest.mark.slow
@@ -82,7 +82,7 @@ def test_a_bowl_stacked_on_a_bottle_is_seen_on_it_not_around_it():
 def test_what_a_replan_may_take_up_stands_within_reach_and_moves_nothing_the_plan_handles():
     """A plan's left-out objects (no room, or only stackable) are laid out within reach
     where the front rows have room: a replan that takes one up used to reach for it across
-    the tray, in the back row. They never displace what the plan handles."""
+    the tray, in the back row. They never push what the plan handles out of reach."""
     specs, tray = _breakfast()
     handled = ("Orange Juice Bottle", "Honey", "Cereal Bowl", "Butter")
     spare = ("Banana", "Coffee Cup", "Apple")
@@ -91,8 +91,44 @@ def test_what_a_replan_may_take_up_stands_within_reach_and_moves_nothing_the_pla
     with Tabletop(list(specs.values()), tray, reachable=handled, spare=spare,
                   snapshots=False) as table:
         laid = dict(table.positions)
-    assert {n: laid[n] for n in handled} == {n: alone[n] for n in handled}
+    assert all(alone[n][0] < BACK_X and laid[n][0] < BACK_X for n in handled)
     assert all(alone[n][0] >= BACK_X for n in spare)
     assert all(laid[n][0] < BACK_X for n in spare)
     # What is neither handled nor spare stays scenery in the back row.
     assert laid["Honey Wheat"][0] >= BACK_X
+
+
+def test_along_the_table_the_heights_rise_with_y():
+    """The right arm's forearm comes down on the −y side of what the hand takes: the butter
+    with the 30 cm cereal box 11 cm to its −y side was missed (the forearm met the box)."""
+    specs, tray = _breakfast()
+    handled = ("Orange Juice Bottle", "Honey", "Cereal Bowl", "Butter", "Cereal Box")
+    with Tabletop(list(specs.values()), tray, reachable=handled, snapshots=False) as table:
+        for side in (-1, 1):
+            row = sorted((y, specs[n].dimensions[2]) for n, (x, y) in table.positions.items()
+                         if n in handled and x < 0.7 and side * y > 0)
+            assert [h for _, h in row] == sorted(h for _, h in row)
+        outcome = table.perform("place", "Butter", slot_xy=(0.09, 0.0))
+        assert outcome.success, outcome.reason
+
+
+def test_the_second_row_keeps_behind_the_front_rows_shallow_objects_and_away_from_the_tray():
+    """Toy's red cube, laid out behind the 30 cm beach ball (whose footprint reaches back
+    into the second row), was not grasped; nothing stands behind the tray either."""
+    specs = bodies_of(json.loads((DATA_DIR / "environments" / "toy.json").read_text())
+                      ["objects"])
+    for with_tray in (False, True):
+        with Tabletop(list(specs.values()), reachable=list(specs), with_tray=with_tray,
+                      snapshots=False) as table:
+            laid = table.positions
+            front = [n for n, (x, _) in laid.items() if x == ROW_X]
+            second = [n for n, (x, _) in laid.items() if x == ROW2_X]
+            assert front and second
+            for n in second:
+                y, half = laid[n][1], specs[n].dimensions[1] / 2
+                assert specs[n].dimensions[0] <= ROW_DEPTH
+                for m in front:
+                    if specs[m].dimensions[0] > ROW_DEPTH:
+                        assert abs(laid[m][1] - y) >= half + specs[m].dimensions[1] / 2
+                if with_tray:
+                    assert abs(y - TRAY_XY[1]) >= table.tray_half[1] + half
