@@ -123,7 +123,8 @@ def grasp_intervals(samples: Sequence[Sample], thresholds: Thresholds = Threshol
 
     A grasp ends when the force falls below half of ``grasp_force``. If the gripper was
     opening then (wider than ``release_window`` before), someone let go; otherwise the
-    object slipped out of fingers that were not opening.
+    object slipped out of fingers that were not opening (:func:`segment` calls it a slip
+    only when the object then sank: one that stays where it is was set down).
     """
     out: list[tuple[float, float | None, bool]] = []
     start: float | None = None
@@ -285,7 +286,7 @@ def segment(stream: Stream, thresholds: Thresholds = Thresholds()) -> list[Segme
                 end = min(following, release + thresholds.settle, stream_end)
                 action, affected, evidence = _classify(stream, tool, start, end, False,
                                                        tracks, thresholds)
-                if slipped:
+                if slipped and _fell(tracks[tool], release, end, thresholds):
                     action, affected = None, None
                     evidence = {**evidence, "failed": "slipped out of the gripper"}
             out.append(Segment(start, end, tool, affected, action, "gripper", evidence))
@@ -297,6 +298,18 @@ def segment(stream: Stream, thresholds: Thresholds = Thresholds()) -> list[Segme
                 out.append(Segment(start, end, name, affected, action, "motion", evidence))
     out.sort(key=lambda s: (s.start, s.tool))
     return out
+
+
+def _fell(track: tuple[np.ndarray, np.ndarray], release: float, end: float,
+          thresholds: Thresholds) -> bool:
+    """The object sank more than ``rest_tolerance`` after the grip was lost: it slipped.
+    A grip lost while the object sits still on something (a rim squeezed out from
+    between the pads as a bowl touches down) lets it go where it is: a release."""
+    times, poses = track
+    after = poses[(times >= release) & (times <= end)]
+    if len(after) == 0:
+        return True
+    return float(_pose_at(track, release)[2] - after[:, 2].min()) > thresholds.rest_tolerance
 
 
 def _moved_most(tracks, start: float, end: float) -> str | None:

@@ -14,7 +14,7 @@ poses, never from a label:
 | ``too_wide`` | no grasp fits the 9 cm opening (:mod:`sim.grasps`) |
 | ``too_thin`` | lying flat, lower than the fingertips can pinch (:mod:`sim.grasps`) |
 | ``unreachable`` | the arm cannot reach any grasp that fits |
-| ``missed`` | the pads did not close on the object |
+| ``missed`` | the pads did not close on the object, and perception saw no action with it |
 | ``too_heavy`` | held, but the load is over the 1.8 kg payload: put down again |
 | ``slipped`` | held, then lost before it was let go |
 | ``rolled_off`` | let go, then rolled (turned more than 1 rad) off the support or the target |
@@ -66,13 +66,15 @@ def judge(affordance: str, tool: str, affected: str | None, segments: list[Segme
                        "too_thin": "too thin for the fingertips to pinch",
                        "unreachable": "no grasp within the arm's reach",
                        "too_heavy": "over the arm's payload"}[hold_failure], hold_failure
-    if not grasped:
+    mine = [s for s in segments if s.tool == tool]
+    if not grasped and not any(s.action is not None for s in mine):
+        # The pads' check at the close is a moment; an object perception saw carried was
+        # held all the same (wedged between the fingertips), and is judged by what it saw.
         return False, "the pads did not close on the tool", "missed"
     touching = {b for pair in contacts if tool in pair for b in pair if b != tool}
     if affordance != "carry" and released is not None and not released[0]:
         return False, "lost from the gripper before it was let go", "slipped"
     rolled = released is not None and turned(released[1], final[tool][1]) > ROLLED
-    mine = [s for s in segments if s.tool == tool]
     if not mine:
         return False, "the tool never moved with the gripper", "slipped"
     last = mine[-1]

@@ -5,8 +5,9 @@ Layout (world frame, metres, as :mod:`sim.scene`): the table's top spans y −0.
 from x 0.45 on. The tray lies in the middle of the front edge, its longer side along y,
 centred at ``TRAY_XY``. The objects the plan handles stand in a row at x = ``ROW_X`` on
 both sides of it, ``GAP`` apart and ``GAP`` from the tray (room for the open fingers),
-taken in the order given, and along each side the heights rise with y (the right arm's
-forearm comes down on the −y side of what the hand takes); then in a second row (objects
+taken in the order given while they fit, the shortest on the tray's −y side and the rest
+on its +y side, the heights rising with y (the right arm's forearm comes down on the −y
+side of what the hand takes or where it puts it); then in a second row (objects
 at most ``ROW_DEPTH`` deep) from both ends of the table, never behind the tray nor behind
 a front-row object deeper than the rows; the others stand in a back row out of the arm's
 reach (scenery). When the rows cannot hold them all, those too deep for the second row
@@ -181,35 +182,45 @@ class Tabletop:
         """Places in the front rows for ``front`` in this order, and those left over.
 
         Each object stands ``GAP`` from its neighbours and from the tray (the open fingers
-        reach past the object's sides). The front row fills from the tray outwards; the
-        second row takes objects at most ``ROW_DEPTH`` deep, from both ends of the table,
+        reach past the object's sides). The front row holds the shortest on the tray's −y
+        side and the rest on its +y side, the heights rising with y; the second row takes objects at most ``ROW_DEPTH`` deep, from both ends of the table,
         never behind the tray (out of reach past it) nor behind a front-row object deeper
         than ``ROW_DEPTH`` (it reaches back into the second row)."""
         beside_tray = GAP if self.tray is not None else GAP / 2
         start_left = TRAY_XY[1] - self.tray_half[1] - beside_tray    # cursor going −y
         start_right = TRAY_XY[1] + self.tray_half[1] + beside_tray   # cursor going +y
-        left, right = start_left, start_right
+        # The heights rise with y along the table: the right arm's forearm comes down on
+        # the −y side of what the hand takes or where it puts it, and a much taller object
+        # there stops it (the butter with the 30 cm cereal box 11 cm to its −y side was
+        # missed; the box beside the tray's −y edge was swept over by a bowl placed there).
+        # So the shortest go to the −y side, as many as it holds, the rest to the +y side;
+        # an object joins the front row if they still all fit so.
+        def holds(group, start, end) -> bool:
+            return not group or sum(s.dimensions[1] for s in group) + GAP * (len(group) - 1) \
+                <= abs(end - start)
+
+        def split(members):
+            rows = sorted(members, key=lambda s: s.dimensions[2])
+            for k in range(len(rows), -1, -1):
+                if holds(rows[:k], start_left, TABLE_Y[0]) and \
+                        holds(rows[k:], start_right, TABLE_Y[1]):
+                    return {-1: rows[:k][::-1], 1: rows[k:]}
+            return None
+
+        members: list[BodySpec] = []
         sides: dict[int, list[BodySpec]] = {-1: [], 1: []}
         deferred = []
         for spec in front:
-            width = spec.dimensions[1]
-            if left - width >= TABLE_Y[0] and (left - TABLE_Y[0] >= TABLE_Y[1] - right):
-                side, left = -1, left - width - GAP
-            elif right + width <= TABLE_Y[1]:
-                side, right = 1, right + width + GAP
-            elif left - width >= TABLE_Y[0]:
-                side, left = -1, left - width - GAP
-            else:
+            trial = split([*members, spec])
+            if trial is None:
                 deferred.append(spec)
-                continue
-            sides[side].append(spec)
-        # Along each side the heights rise with y: the right arm's forearm comes down on
-        # the −y side of what the hand takes, and a much taller object there stops it (the
-        # 11 cm tall butter beside the 30 cm cereal box on its −y side was missed).
+            else:
+                members.append(spec)
+                sides = trial
         placed = []
         for side, start in ((-1, start_left), (1, start_right)):
             cursor = start
-            for spec in sorted(sides[side], key=lambda s: side * s.dimensions[2]):
+            for spec in sides[side]:
                 width = spec.dimensions[1]
                 placed.append((spec, (ROW_X, cursor + side * width / 2)))
                 cursor += side * (width + GAP)

@@ -123,6 +123,18 @@ def test_carry_held_at_the_end_place_and_a_slip():
     [s] = segment(slip)
     assert s.action is None and s.evidence["failed"] == "slipped out of the gripper"
 
+    # The same loss of grip with the cube already resting where it was lowered to (a rim
+    # squeezed out from between the pads as a bowl touches down): set down, not slipped.
+    resting = (0.6, 0.1, _on(TABLE, CUBE))
+    set_down = _stream(4.5, {"cube": [(0, start), (1.0, start), (1.6, (0.6, -0.2, 0.80)),
+                                      (2.6, (0.6, 0.1, 0.80)), (3.2, resting),
+                                      (9, resting)]},
+                       [(0, 0), (0.95, 0), (1.0, 10), (3.3, 10), (3.35, 0), (99, 0)],
+                       [(0, 0.09), (1.0, 0.05), (3.3, 0.05), (3.4, 0.0), (99, 0.0)],
+                       {"cube": CUBE})
+    [s] = segment(set_down)
+    assert s.action == "place" and "failed" not in s.evidence
+
 
 def test_noise_rules_drop_blips_and_merge_tracking_gaps():
     t = np.arange(0, 6, 1 / RATE)

@@ -99,15 +99,16 @@ def test_what_a_replan_may_take_up_stands_within_reach_and_moves_nothing_the_pla
 
 
 def test_along_the_table_the_heights_rise_with_y():
-    """The right arm's forearm comes down on the −y side of what the hand takes: the butter
-    with the 30 cm cereal box 11 cm to its −y side was missed (the forearm met the box)."""
+    """The right arm's forearm comes down on the −y side of what the hand takes or where it
+    puts it: the butter with the 30 cm cereal box 11 cm to its −y side was missed (the
+    forearm met the box), and the box beside the tray's −y edge was swept over by the bowl
+    placed on the tray there."""
     specs, tray = _breakfast()
     handled = ("Orange Juice Bottle", "Honey", "Cereal Bowl", "Butter", "Cereal Box")
     with Tabletop(list(specs.values()), tray, reachable=handled, snapshots=False) as table:
-        for side in (-1, 1):
-            row = sorted((y, specs[n].dimensions[2]) for n, (x, y) in table.positions.items()
-                         if n in handled and x < 0.7 and side * y > 0)
-            assert [h for _, h in row] == sorted(h for _, h in row)
+        row = sorted((y, specs[n].dimensions[2]) for n, (x, y) in table.positions.items()
+                     if n in handled and x == ROW_X)
+        assert len(row) == len(handled) and [h for _, h in row] == sorted(h for _, h in row)
         outcome = table.perform("place", "Butter", slot_xy=(0.09, 0.0))
         assert outcome.success, outcome.reason
 
