@@ -272,7 +272,7 @@ def register(cli: typer.Typer) -> None:
         slots: Annotated[Optional[int], typer.Option(help="Free slots of the tray (derived if absent).")] = None,
         strict: Annotated[bool, typer.Option("--strict", help="Every handled object or unsolvable.")] = False,
         max_tower: Annotated[int, typer.Option(min=0, help="Objects in one tower at most (0: no limit).")] = 2,
-        room: Annotated[str, typer.Option(help="Without --slots: cells (equal cells) or packed (each tower's own rectangle).")] = "cells",
+        room: Annotated[str, typer.Option(help="Without --slots: packed (each tower's own rectangle) or cells (equal cells).")] = "packed",
         timeout: float = 30.0, url: URL = DEFAULT_URL, as_json: AS_JSON = False,
     ) -> None:
         """Plan a goal from the learned predictions; print the plan, what it leaves out and

@@ -11,10 +11,14 @@ Execution (``--execute``): breakfast's tray task planned with the committed cali
 the beliefs (certainty 1 where the ground truth says the robot can, 0 elsewhere: the plan
 a perfect learner would make), once with equal cells and once with the towers' rectangles
 packed (``room``), executed on the simulated PR2 in the persistent scene without
-replanning; prints each step's outcome and the median wall time per step.
+replanning; prints each step's outcome and the median wall time per step. With
+``--layouts K`` it runs K layouts: the first as laid out, the others with every object
+shifted by up to ``--jitter`` metres (seeded), and prints the steps and objects on the
+tray per layout.
 
 Run: ``.venv/bin/python bench/planner.py [--sizes 5 10 20 40] [--seeds 3] [--timeout 60]
-[--execute] [--quick]`` (``--quick``: sizes 5 and 10, one seed).
+[--execute [--layouts 1] [--jitter 0.01]] [--quick]`` (``--quick``: sizes 5 and 10, one
+seed).
 """
 
 from __future__ import annotations
@@ -59,6 +63,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--quick", action="store_true", help="sizes 5 and 10, one seed")
+    parser.add_argument("--layouts", type=int, default=1)
+    parser.add_argument("--jitter", type=float, default=0.01)
     parser.add_argument("--execute", action="store_true",
                         help="also execute breakfast's plan on the simulated PR2")
     args = parser.parse_args(argv)
@@ -94,10 +100,10 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{n:>7}  {int(statistics.median(handled)):>7}  " + "  ".join(cells)
               + f"  {ratio:>14}")
     if args.execute:
-        execute()
+        execute(args.layouts, args.jitter)
 
 
-def execute() -> None:
+def execute(layouts: int = 1, jitter: float = 0.01) -> None:
     """Breakfast's tray task with the ground truth as beliefs, on the simulated PR2."""
     import json
 
@@ -125,23 +131,34 @@ def execute() -> None:
               f"{len(plan.slots)} slots, {len(plan.handled)} handled, left out "
               f"{[o.name for o in plan.left_out]}")
         rests = [s for s in plan.steps if s.action in ("place", "stack", "insert")]
-        times, ok = [], 0
         spare = [o.name for o in plan.left_out if o.cause in SPARE_CAUSES]
-        with Tabletop(list(specs.values()), tray, reachable=plan.handled, spare=spare,
-                      snapshots=False) as table:
-            for step in rests:
-                outcome = table.perform(step.action, step.tool, step.affected, step.slot_xy)
-                times.append(outcome.wall_seconds)
-                ok += outcome.success
-                print(f"  {step.action:6} {step.tool:20} {step.affected or 'tray':20} "
-                      f"{'ok' if outcome.success else outcome.failure:12} "
-                      f"{outcome.wall_seconds:6.2f} s")
-            seen = table.observe()
-        resting = sorted(seen["on_tray"] + list(seen["stacked"]) + list(seen["inside"]))
-        print(f"{ok} of {len(rests)} steps succeeded; median wall time per executed step "
-              f"{statistics.median(times):.2f} s; on the tray at the end ({len(resting)} of "
-              f"{len(plan.handled)} planned): {resting}")
-
+        totals = []
+        for k in range(layouts):
+            times, ok = [], 0
+            if layouts > 1:
+                print(f"  layout {k}: " + ("as laid out" if k == 0 else
+                                           f"seed {k}, shifted up to {jitter} m"))
+            with Tabletop(list(specs.values()), tray, reachable=plan.handled, spare=spare,
+                          snapshots=False, seed=k, noise=0.0 if k == 0 else jitter) as table:
+                for step in rests:
+                    outcome = table.perform(step.action, step.tool, step.affected,
+                                            step.slot_xy)
+                    times.append(outcome.wall_seconds)
+                    ok += outcome.success
+                    print(f"  {step.action:6} {step.tool:20} {step.affected or 'tray':20} "
+                          f"{'ok' if outcome.success else outcome.failure:12} "
+                          f"{outcome.wall_seconds:6.2f} s")
+                seen = table.observe()
+            resting = sorted(seen["on_tray"] + list(seen["stacked"]) + list(seen["inside"]))
+            resting = [n for n in resting if n in plan.handled]
+            totals.append((ok, len(resting)))
+            print(f"{ok} of {len(rests)} steps succeeded; median wall time per executed step "
+                  f"{statistics.median(times):.2f} s; on the tray at the end ({len(resting)} "
+                  f"of {len(plan.handled)} planned): {resting}")
+        if layouts > 1:
+            print(f"room {room}, {layouts} layouts: steps ok {[t[0] for t in totals]} of "
+                  f"{len(rests)}, planned objects on the tray {[t[1] for t in totals]} of "
+                  f"{len(plan.handled)}")
 
 if __name__ == "__main__":
     main()

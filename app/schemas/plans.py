@@ -35,9 +35,9 @@ class PlanIn(Schema):
     slots: int | None = Field(None, ge=0, le=100, description="Free slots of the tray; "
                               "derived from the tray's and the objects' footprints if absent.")
     room: Literal["cells", "packed"] = Field(
-        "cells", description="Without slots: cells: equal cells as large as the largest "
-        "footprint to be placed; packed: each tower's own rectangle (the object and the "
-        "open hand releasing it), packed on the tray beside what stands there.")
+        "packed", description="Without slots: packed: each tower's own rectangle (the "
+        "object and the open hand releasing it), packed on the tray beside what stands "
+        "there; cells: equal cells as large as the largest footprint to be placed.")
     tray: Name | None = Field(None, description="The environment's object used as the tray "
                               "(default: one named Tray, else a 45 × 32 cm tray beside the "
                               "table's objects).")
