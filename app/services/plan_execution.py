@@ -178,7 +178,9 @@ def _run(sessions, plan_id: int, table, settings: dict) -> str:
         with sessions() as session:
             current = session.get(Plan, current_id)
             steps = _manoeuvres(current)
-        failed = None
+            # What this plan has on the tray so far: checked after every step that succeeds.
+            expected = set(current.result["already_on_tray"])
+        failed, disturbed = None, []
         for step in steps:
             with sessions() as session:
                 root = session.get(Plan, plan_id)
@@ -187,6 +189,11 @@ def _run(sessions, plan_id: int, table, settings: dict) -> str:
             number += 1
             outcome = table.perform(step["action"], step["tool"], step["affected"],
                                     step["slot_xy"])
+            if outcome.success:
+                # Seen after the step: what it knocked off the tray (a tower beside its
+                # slot, the base under it) is replanned for at once, not found at the end.
+                expected.add(step["tool"])
+                disturbed = sorted(expected - _layout(table.observe()).placed())
             # A failed grasp or carry is evidence about carry; otherwise about the release.
             tried = "carry" if outcome.failure in _CARRY_FAILURES else step["action"]
             affected = step["affected"] if tried in ("stack", "insert") else None
@@ -211,13 +218,15 @@ def _run(sessions, plan_id: int, table, settings: dict) -> str:
                          "failure": outcome.failure, "evidence": {"affordance": tried,
                                                                  "experiment": experiment},
                          "wall_seconds": round(outcome.wall_seconds, 3)}
+                if disturbed:
+                    entry["disturbed"] = disturbed
                 root.trace = {**root.trace, "steps": [*root.trace["steps"], entry],
                               "table": affordances.as_rows()}
                 root.heartbeat_at = utcnow()
                 emit(session, "plan.step", plan=plan_id, **{k: entry[k] for k in (
                     "n", "action", "tool", "affected", "success", "failure")})
                 session.commit()
-            if not outcome.success:
+            if not outcome.success or disturbed:
                 failed = step
                 break
         with sessions() as session:
@@ -226,12 +235,15 @@ def _run(sessions, plan_id: int, table, settings: dict) -> str:
                 return _finish(session, root, table, affordances, "done")
             if replans >= settings["max_replans"]:
                 return _finish(session, root, table, affordances, "failed",
-                               f"step failed after {replans} replans")
+                               f"{'a step disturbed the tray' if disturbed else 'step failed'}"
+                               f" after {replans} replans")
             observed = table.observe()
             new = replan(session=session, parent=session.get(Plan, current_id),
                          layout=_layout(observed), blocked=affordances.blocked())
             replans += 1
             note = {"after": number, "plan": new.id, "status": new.status,
+                    "why": (f"{', '.join(disturbed)} left the tray" if disturbed
+                            else f"{failed['action']} {failed['tool']} failed"),
                     "layout": observed, "filtered": [list(b) for b in
                                                      sorted(affordances.blocked(), key=str)]}
             root.trace = {**root.trace, "replans": [*root.trace["replans"], note],
