@@ -35,8 +35,10 @@ from planner.task import TrayTask
 __all__ = ["Fit", "Tower", "fitting", "fixed_on_tray", "MAX_CUTS"]
 
 #: Packing checks (and cuts) before the last choice is thinned out by hand: its smallest
-#: towers dropped until the rest pack.
-MAX_CUTS = 200
+#: towers dropped until the rest pack. Each check is an integer programme and a packing
+#: (about 0.3 s with many stack and insert predicates: breakfast at trust 0.2 after 60 toy
+#: experiments ran out of 200 and took 63 s).
+MAX_CUTS = 25
 
 
 @dataclass(frozen=True)
@@ -186,7 +188,7 @@ def fitting(task: TrayTask, candidates: Sequence[str], bases: Sequence[str],
         ways = [k for k, c in enumerate(columns) if c in chosen and c[1] in members]
         cut[ways] = 1
         rows.append(cut), lower.append(-np.inf), upper.append(len(ways) - 1)
-    while towers:   # pragma: no cover - the cuts converge well before MAX_CUTS
+    while towers:   # the cuts ran out: thin the last choice
         smallest = min(towers, key=lambda b: (len(_chain(b, chosen)), -_area(towers[b]), b))
         dropped = set(_chain(smallest, chosen))
         chosen = [c for c in chosen if c[1] not in dropped]

@@ -149,3 +149,29 @@ def test_a_replan_keeps_clear_of_what_overhangs_a_base_on_the_tray():
     plan = plan_tray(TrayTask(items, p, tray=(0.40, 0.12), room="packed", layout=layout))
     assert not plan.steps and [o.name for o in plan.left_out] == ["box"]
     assert "no room on the tray" in plan.left_out[0].reason
+
+
+def test_when_the_area_allows_more_than_packs_the_cuts_are_bounded(monkeypatch):
+    """Twelve equal 8 cm squares (with margins) on a 23.5 cm square tray: the area holds
+    eight, the packing two by two, and every choice of eight is another set to cut off. The
+    integer programme runs at most MAX_CUTS times; then the last choice is thinned until
+    it packs (breakfast at trust 0.2 used to run 200 of them, 63 s)."""
+    import planner.capacity as capacity
+
+    half = 0.04 - MARGIN
+    names = [f"block {k}" for k in range(12)]
+    items = tuple(Item(n, (2 * half, 2 * half), reach=(half,) * 4) for n in names)
+    p = {}
+    for n in names:
+        p[("carry", n, None)] = Prediction("carry", n, None, 0.9)
+        p[("place", n, None)] = Prediction("place", n, None, 0.8)
+    task = TrayTask(items, p, tray=(0.235, 0.235), room="packed", max_tower=1)
+    calls = []
+    solve = capacity.milp
+    monkeypatch.setattr(capacity, "milp", lambda *a, **k: calls.append(1) or solve(*a, **k))
+    fit = capacity.fitting(task, names, [], None)
+    assert len(calls) <= capacity.MAX_CUTS
+    assert len(fit.objects) == 4 and set(fit.towers) == fit.objects
+    rects = [_rect(t.centre, t.reach) for t in fit.towers.values()]
+    assert all(_inside(r, (0.235, 0.235)) for r in rects)
+    assert all(_apart(a, b) for a, b in itertools.combinations(rects, 2))
