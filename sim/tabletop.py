@@ -183,9 +183,10 @@ class Tabletop:
 
         Each object stands ``GAP`` from its neighbours and from the tray (the open fingers
         reach past the object's sides). The front row holds the shortest on the tray's −y
-        side and the rest on its +y side, the heights rising with y; the second row takes objects at most ``ROW_DEPTH`` deep, from both ends of the table,
-        never behind the tray (out of reach past it) nor behind a front-row object deeper
-        than ``ROW_DEPTH`` (it reaches back into the second row)."""
+        side and the rest on its +y side, the heights rising with y; the second row takes
+        objects at most ``ROW_DEPTH`` deep, from both ends of the table, never behind the
+        tray (out of reach past it) nor behind a front-row object deeper than
+        ``ROW_DEPTH`` (it reaches back into the second row)."""
         beside_tray = GAP if self.tray is not None else GAP / 2
         start_left = TRAY_XY[1] - self.tray_half[1] - beside_tray    # cursor going −y
         start_right = TRAY_XY[1] + self.tray_half[1] + beside_tray   # cursor going +y
