@@ -27,6 +27,7 @@ from statistics import median
 
 import numpy as np
 
+from learning import contraction
 from learning.belief import PairBelief, RoleBelief
 from learning.generation import PoolCounts, generate_space, superset_space
 from learning.pools import AffordanceBelief, Demonstration, generate_beliefs
@@ -191,11 +192,34 @@ def two_role(sizes: Sizes) -> None:
     marginal = pair._marginal("tool")
     matrix = timed(lambda: groups.accepted_counts(many) @ marginal / pair.total, repeat)
     contracted = timed(lambda: belief.role_vote("tool", many), repeat)
+    # The same contraction grouping each category's value prefixes by sorting them
+    # (np.unique), as it did before it marked them in a table.
+    bound = contraction._COUNTING_BOUND
+    contraction._COUNTING_BOUND = 0
+    try:
+        sorted_ = timed(lambda: belief.role_vote("tool", many), repeat)
+        by_sort = belief.role_vote("tool", many)
+    finally:
+        contraction._COUNTING_BOUND = bound
     assert np.allclose(groups.accepted_counts(many) @ marginal / pair.total,
                        belief.role_vote("tool", many), rtol=0, atol=1e-12)
+    assert np.array_equal(by_sort, belief.role_vote("tool", many))
     print(f"tool role vote of {n:,} objects ({groups.n_groups} groups): acceptance matrix "
           f"{matrix * 1e3:.1f} ms, contraction {contracted * 1e3:.1f} ms "
-          f"({matrix / contracted:.0f}x)")
+          f"({matrix / contracted:.0f}x); prefixes grouped by sorting {sorted_ * 1e3:.1f} ms "
+          f"({sorted_ / contracted:.1f}x)")
+    # As many objects as the Cypher projection votes after an outcome (bench/cypher.py).
+    many = random_objects(rng, 100 * n)
+    contracted = timed(lambda: belief.role_vote("tool", many), repeat)
+    contraction._COUNTING_BOUND = 0
+    try:
+        sorted_ = timed(lambda: belief.role_vote("tool", many), repeat)
+        by_sort = belief.role_vote("tool", many)
+    finally:
+        contraction._COUNTING_BOUND = bound
+    assert np.array_equal(by_sort, belief.role_vote("tool", many))
+    print(f"tool role vote of {100 * n:,} objects: contraction {contracted * 1e3:.1f} ms, "
+          f"prefixes grouped by sorting {sorted_ * 1e3:.1f} ms ({sorted_ / contracted:.1f}x)")
 
 
 def toy_ideal_pair(sizes: Sizes) -> None:

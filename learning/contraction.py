@@ -19,6 +19,21 @@ _LOOP_PREFIXES = 48
 #: At or below this many (objects x weights), votes come from the dense acceptance matrix:
 #: for small pools one matrix product beats grouping objects by prefix.
 _DENSE_CELLS = 1 << 16
+#: Keys below this bound (and below 8 x the number of objects) are grouped by marking
+#: them in a table of that size instead of sorting them: O(N + bound), no argsort.
+_COUNTING_BOUND = 1 << 24
+
+
+def _distinct(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for integer keys in ``[0, bound)``."""
+    if bound > min(_COUNTING_BOUND, 8 * len(keys) + 1024):
+        return np.unique(keys, return_inverse=True)
+    seen = np.zeros(bound, dtype=bool)
+    seen[keys] = True
+    distinct = np.flatnonzero(seen)
+    index = np.empty(bound, dtype=np.int64)
+    index[distinct] = np.arange(len(distinct))
+    return distinct, index[keys]
 
 
 def _order(accept: Sequence[np.ndarray], objects: np.ndarray) -> list[int]:
@@ -60,16 +75,17 @@ def votes(weights: np.ndarray, accept: Sequence[np.ndarray], objects: np.ndarray
     prefix = np.zeros(len(objects), dtype=np.int64)
     for c in order:
         n = accept[c].shape[1]
-        keys, inverse = np.unique(prefix * n + objects[:, c], return_inverse=True)
+        keys, inverse = _distinct(prefix * n + objects[:, c], x.shape[0] * n)
         parents, values = np.divmod(keys, n)
         rest = x.shape[2:]
         flat = x.reshape(x.shape[0], x.shape[1], -1)
         a = accept[c][:, values]  # (|O_c|, Q)
         if x.shape[0] <= _LOOP_PREFIXES:
             out = np.empty((len(keys), flat.shape[2]))
-            for p in np.unique(parents):
-                rows = np.flatnonzero(parents == p)
-                out[rows] = a[:, rows].T @ flat[p]
+            # keys are sorted, so each parent's rows are one run
+            starts = np.flatnonzero(np.r_[True, parents[1:] != parents[:-1]])
+            for start, stop in zip(starts, np.r_[starts[1:], len(keys)]):
+                out[start:stop] = a[:, start:stop].T @ flat[parents[start]]
         else:
             out = np.einsum("qir,iq->qr", flat[parents], a, optimize=True)
         x = out.reshape(len(keys), *rest)

@@ -71,8 +71,13 @@ def _load_columns(conn: Any, ids: np.ndarray, columns: dict[str, np.ndarray],
     ``LOAD ... MATCH`` join with the objects, whatever the number of columns."""
     names = list(columns)
     matrix = np.column_stack([columns[n] for n in names])
-    lines = [",".join([str(i), *("" if v != v else repr(v) for v in row)])
-             for i, row in zip(ids.tolist(), matrix.tolist())]
+    # Objects whose deciding values agree share a certainty: each distinct value is
+    # written out once (repr: the shortest text that reads back as the same double).
+    distinct, inverse = np.unique(matrix, return_inverse=True)
+    texts = np.array(["" if v != v else repr(v) for v in distinct.tolist()], dtype=object)
+    cells = np.column_stack([ids.astype(str).astype(object),
+                             texts[inverse.reshape(matrix.shape)]])
+    lines = [",".join(row) for row in cells.tolist()]
     file = folder / "certainties.csv"
     header = ",".join(["id", *[f"c{k}" for k in range(len(names))]])
     file.write_text(header + "\n" + "\n".join(lines) + "\n", encoding="utf-8")

@@ -38,12 +38,23 @@ def problems(draw):
     return weights, accept, objects
 
 
-@pytest.mark.parametrize("dense_cells", [0, 1 << 62], ids=["by-prefix", "dense"])
+@pytest.mark.parametrize("dense_cells, counting", [(0, 1 << 24), (0, 0), (1 << 62, 1 << 24)],
+                         ids=["by-prefix-counted", "by-prefix-sorted", "dense"])
 @settings(max_examples=60, deadline=None)
 @given(problem=problems())
-def test_votes_equal_the_definition(problem, dense_cells):
+def test_votes_equal_the_definition(problem, dense_cells, counting):
     weights, accept, objects = problem
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(contraction, "_DENSE_CELLS", dense_cells)
+        patch.setattr(contraction, "_COUNTING_BOUND", counting)
         got = contraction.votes(weights, accept, objects)
     np.testing.assert_allclose(got, _reference(weights, accept, objects), atol=1e-9, rtol=0)
+
+
+@pytest.mark.parametrize("n_keys, bound", [(1, 1), (50, 7), (1000, 5000), (10, 1 << 30)])
+def test_distinct_is_numpys_unique(n_keys, bound):
+    keys = np.random.default_rng(n_keys).integers(0, bound, n_keys)
+    distinct, inverse = contraction._distinct(keys, bound)
+    expected, expected_inverse = np.unique(keys, return_inverse=True)
+    np.testing.assert_array_equal(distinct, expected)
+    np.testing.assert_array_equal(inverse, expected_inverse)
