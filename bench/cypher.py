@@ -9,7 +9,8 @@ random value in each of the nine property categories (N = 100,000: about 100k no
   learning core's vote) and the Ladybug snapshot written (bulk COPY), then published;
 - update: one experiment outcome posted through the API, then the projection brought up
   to date (a copy of the snapshot with the changed actions, experiment, models and
-  certainties re-written);
+  certainties re-written; small changes stay in the snapshot's log), and the first
+  answer on the updated snapshot (a reader opens it, replaying that log);
 - queries (warm, median of repeats): a 1-hop lookup (an object's values), a 3-hop one
   (objects sharing its shape, by environment) and an aggregate (objects the robot can
   carry, per property value); the same answers by SQL on the store and by grand-cypher
@@ -17,7 +18,7 @@ random value in each of the nine property categories (N = 100,000: about 100k no
   grand-cypher gets ``--gc-timeout`` seconds per question (it is pure Python).
 
 Run: ``.venv/bin/python bench/cypher.py [--objects 100000] [--repeats 20]
-[--postgres URL] [--gc-timeout 60] [--quick]`` (``--quick``: 5,000 objects, 5 repeats).
+[--postgres URL] [--gc-timeout 60] [--rounds 6] [--quick]`` (``--quick``: 5,000 objects, 5 repeats).
 grand-cypher comes with ``pip install -e '.[bench]' -c constraints.txt``.
 """
 
@@ -142,6 +143,13 @@ def _timed(run, profile: bool):
     return result, (time.perf_counter() - started) * 1000
 
 
+def _first_answer(reader, manifest) -> float:
+    """Milliseconds of the first query on ``manifest``'s snapshot (it opens the file)."""
+    started = time.perf_counter()
+    reader.run("MATCH (o:Object) RETURN count(o)", manifest=manifest)
+    return (time.perf_counter() - started) * 1000
+
+
 class _Timeout(Exception):
     pass
 
@@ -183,6 +191,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--postgres", help="Use a fresh schema on this PostgreSQL URL.")
     parser.add_argument("--gc-timeout", type=int, default=60,
                         help="Seconds grand-cypher gets per question.")
+    parser.add_argument("--rounds", type=int, default=6,
+                        help="Claim-and-outcome rounds of the update loop.")
     parser.add_argument("--quick", action="store_true", help="5,000 objects, 5 repeats")
     parser.add_argument("--profile", action="store_true", help="Profile the update.")
     parser.add_argument("--show", action="store_true", help="Print the answers.")
@@ -250,6 +260,9 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  update (1 outcome){update:7.1f} ms  (target <= 100 ms; state check, copy "
               "of the snapshot, changed rows re-written, publish)")
         print(f"                               changed: {updated.changes}")
+        first = _first_answer(reader, updated)
+        print(f"  first answer     {first:7.1f} ms  (a query on the updated snapshot: opening "
+              "it read-only, replaying its log)")
         # A change that moves no posterior: a new experiment proposed and claimed.
         time.sleep(OVERLAP.total_seconds())
         [other] = client.post("/experiments/select", json={
@@ -259,10 +272,54 @@ def main(argv: list[str] | None = None) -> None:
         assert claimed.kind == "update"
         print(f"  update (1 claim) {claim:7.1f} ms  (no posterior moved: the experiment node "
               "and its relationships)")
+        first = _first_answer(reader, claimed)
+        print(f"  first answer     {first:7.1f} ms  (a query on it, as above)")
         started = time.perf_counter()
         projection.current()
         check = (time.perf_counter() - started) * 1000
         print(f"  unchanged check  {check:7.2f} ms  (the store's state in two queries)")
+        # The learning loop as a robot drives it: claim, outcome, each followed by a query.
+        # Each update opens the last snapshot (replaying what an earlier one left in its
+        # log) and may checkpoint: single samples mislead, so the median of the rounds.
+        # Side by side, a second projection of the same store that checkpoints every
+        # update (``wal_limit=0``), each brought up to date after every change, in turn.
+        from graph.cypher.build import WAL_LIMIT
+        always = Projection(tmp / "cypher-checkpointed", sessions, wal_limit=0)
+        always.refresh(full=True)
+        ways = {f"log up to {WAL_LIMIT // 1024} kB": (projection, reader),
+                "checkpoint each": (always, Reader(always))}
+        loop = {w: {"claim": [], "outcome": [], "first answer": []} for w in ways}
+
+        def bring_up(kind: str, round_: int) -> None:
+            for way in (list(ways) if round_ % 2 else list(ways)[::-1]):
+                built, answering = ways[way]
+                _, ms = _timed(built.current, False)
+                loop[way][kind].append(ms)
+                loop[way]["first answer"].append(_first_answer(answering, built.manifest()))
+
+        for round_ in range(args.rounds):
+            time.sleep(OVERLAP.total_seconds())
+            [proposal] = client.post("/experiments/select", json={
+                "environment": "toy", "affordances": ["carry"]}).json()
+            client.post(f"/experiments/{proposal['id']}/claim", json={"actor": "pr2"})
+            bring_up("claim", round_)
+            time.sleep(OVERLAP.total_seconds())
+            posted = client.post(f"/experiments/{proposal['id']}/outcome",
+                                 json={"actor": "pr2", "success": round_ % 2 == 0})
+            assert posted.status_code == 200, posted.text
+            bring_up("outcome", round_)
+        if args.rounds:
+            claimed = projection.manifest()
+            print(f"  loop of {args.rounds} claims and outcomes (each followed by a query), "
+                  "median (max):")
+            for way, figures in loop.items():
+                print(f"    {way:<18}" + ", ".join(
+                    f"{k} {statistics.median(v):.1f} ({max(v):.1f}) ms"
+                    for k, v in figures.items()))
+            for kind in ("claim", "outcome"):
+                a, b = (statistics.median(loop[w][kind]) for w in ways)
+                print(f"    {kind}: checkpointing each update takes {b / a:.2f}x as long")
+            ways["checkpoint each"][1].close()
 
         name = f"gen {args.objects // 2}"
         print(f"\nqueries (warm, median of {args.repeats}; object {name!r})")
@@ -319,7 +376,10 @@ def main(argv: list[str] | None = None) -> None:
               "have to vote each object first)")
         if args.keep:
             import shutil
-            shutil.copyfile(projection.root / updated.file, args.keep)
+            shutil.copyfile(projection.root / claimed.file, args.keep)
+            wal = projection.root / (claimed.file + ".wal")
+            if wal.exists():  # changes not yet checkpointed into the file
+                shutil.copyfile(wal, args.keep.with_name(args.keep.name + ".wal"))
         reader.close()
 
 

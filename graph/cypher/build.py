@@ -61,6 +61,12 @@ MANIFEST = "manifest.json"
 #: service's writers commit within milliseconds of stamping a row; a change whose commit
 #: lagged longer than this behind a later one would wait for the next rebuild.
 OVERLAP = timedelta(seconds=10)
+#: An update leaves its changes in the snapshot's write-ahead log up to this size, and
+#: checkpoints them into the file beyond it. Each open of a snapshot replays its log: the
+#: builder's next update at about 230 ms per MB, a reader at about 65 ms per MB; a
+#: checkpoint costs 70-150 ms once. At 128 kB an open replays for at most ~30 ms, and
+#: a claim or a small outcome (a few kB) skips the checkpoint.
+WAL_LIMIT = 128 * 1024
 #: How long a process waits for another one's build before giving up.
 BUILD_WAIT_SECONDS = 120.0
 
@@ -100,10 +106,11 @@ class Projection:
     """
 
     def __init__(self, root: Path, open_session: Callable[[], AbstractContextManager[Session]],
-                 *, bound: ModelBound | None = None) -> None:
+                 *, bound: ModelBound | None = None, wal_limit: int = WAL_LIMIT) -> None:
         self.root = Path(root)
         self.open_session = open_session
         self.bound = bound or ModelBound()
+        self.wal_limit = wal_limit
         self._cached: tuple[float, Manifest] | None = None
 
     # -- the manifest ------------------------------------------------------------------
@@ -192,6 +199,9 @@ class Projection:
                 else:
                     assert manifest is not None
                     shutil.copyfile(self.root / manifest.file, target)
+                    wal = (self.root / manifest.file).with_name(manifest.file + ".wal")
+                    if wal.exists():  # changes of earlier updates not yet checkpointed
+                        shutil.copyfile(wal, target.with_name(target.name + ".wal"))
                     models, counts, changes = self._apply(target, session, manifest, plan,
                                                           kept)
                     kind, columns = "update", manifest.certainty_columns
@@ -318,6 +328,9 @@ class Projection:
         database = open_database(target)
         conn = ladybug.Connection(database)
         try:
+            # A small change stays in the snapshot's write-ahead log, which readers replay
+            # when they open it; a checkpoint is paid once the log grows past wal_limit.
+            conn.execute("CALL force_checkpoint_on_close=false")
             write_changes(conn, rows, plan)
             with tempfile.TemporaryDirectory(prefix="akg-cypher-") as tmp:
                 # Every column that moved, for the objects where any did (a value that
@@ -329,6 +342,9 @@ class Projection:
                     set_certainty_columns(
                         conn, object_ids[moved],
                         {c: certainties[n][moved] for n, c in columns.items()}, Path(tmp))
+            log = target.with_name(target.name + ".wal")
+            if log.exists() and log.stat().st_size > self.wal_limit:
+                conn.execute("CHECKPOINT")
         finally:
             conn.close()
             database.close()
