@@ -64,6 +64,12 @@ QUESTIONS = {
         "WITH o, v MATCH (v)<-[:HAS_VALUE]-(p:Object)-[:IN]->(e:Environment) WHERE p <> o "
         "RETURN e.name, count(p) ORDER BY e.name",
         None, None),  # the same question staged: filled in from "3-hop" below
+    "3-hop HINT": (
+        "MATCH (o:Object {name: $name})-[h:HAS_VALUE]->(v:PropertyValue {category: 'shape'})"
+        "<-[g:HAS_VALUE]-(p:Object)-[i:IN]->(e:Environment) WHERE p <> o "
+        "HINT ((((o JOIN h) JOIN v) JOIN g) JOIN p) JOIN (i JOIN e) "
+        "RETURN e.name, count(p) ORDER BY e.name",
+        None, None),  # one MATCH with Ladybug's join-order hint: from "3-hop" below
     "aggregate": (
         "MATCH (o:Object)-[:HAS_VALUE]->(v:PropertyValue) WHERE o.certainty_carry > 0.5 "
         "RETURN v.category, v.name, count(o) ORDER BY v.category, v.name",
@@ -331,8 +337,8 @@ def main(argv: list[str] | None = None) -> None:
         except ImportError:
             grandcypher = None
         questions = dict(QUESTIONS)
-        staged = questions["3-hop WITH"]
-        questions["3-hop WITH"] = (staged[0], *questions["3-hop"][1:])
+        for form in ("3-hop WITH", "3-hop HINT"):
+            questions[form] = (questions[form][0], *questions["3-hop"][1:])
         for label, (cypher, sql, grand) in questions.items():
             ms, answer = _median_ms(lambda: reader.run(cypher, {"name": name}, manifest=claimed),
                                     args.repeats)
@@ -372,7 +378,7 @@ def main(argv: list[str] | None = None) -> None:
                   f" {gc:>14} {ratio_sql:>11} {ratio_gc:>10}  {len(answer.rows):>4}  "
                   f"{', '.join('yes' if x else 'NO' for x in same)}")
         print("  (3-hop WITH: the same question in two MATCH clauses, which Ladybug plans from "
-              "the object outwards;\n   aggregate: the store holds no certainties, SQL would "
+              "the object outwards;\n   3-hop HINT: one MATCH, the join order given;\n   aggregate: the store holds no certainties, SQL would "
               "have to vote each object first)")
         if args.keep:
             import shutil
