@@ -109,6 +109,42 @@ def load_data(
                    f"updated {counts['updated']:>3}  kept {counts['kept']:>3}")
 
 
+@cli.command()
+def check(
+    as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+    show: Annotated[int, typer.Option(help="Violations to list (all with --json).")] = 50,
+) -> None:
+    """Check the store's invariants (AKG_DATABASE_URL): outcomes, beliefs against a replay
+    of their evidence, models, snapshots, events, storage. Exits 1 on any violation."""
+    import json
+
+    from app.services.consistency import check_store
+    from graph.db import make_sessionmaker
+
+    engine = _engine()
+    try:
+        with make_sessionmaker(engine)() as session:
+            report = check_store(session)
+            session.rollback()
+    finally:
+        engine.dispose()
+    if as_json:
+        typer.echo(json.dumps(report.as_dict(), indent=1))
+    else:
+        document = report.as_dict()
+        typer.echo(f"{'check':<10} {'examined':>9} {'violations':>10}")
+        for row in document["checks"]:
+            typer.echo(f"{row['check']:<10} {row['examined']:>9,} {row['violations']:>10,}")
+        for v in report.violations[:show]:
+            typer.echo(f"  {v.check}: {v.subject}: {v.detail}")
+        if len(report.violations) > show:
+            typer.echo(f"  ... and {len(report.violations) - show} more (--json lists all)")
+        typer.echo("ok: no violations" if report.ok
+                   else f"{len(report.violations)} violations")
+    if not report.ok:
+        raise typer.Exit(code=1)
+
+
 @cli.command("export")
 def export_(
     format: Annotated[str, typer.Option(
