@@ -51,9 +51,13 @@ def serve(
     settings = get_settings()
     # /ready inspects the migration state on every call; keep Alembic's notes out of the log.
     logging.getLogger("alembic.runtime.migration").setLevel(logging.WARNING)
+    from app.logs import logging_config
+
+    # akg's access line (app.middleware) carries the request id; uvicorn's would not.
     uvicorn.run("app.main:create_app", factory=True, host=host or settings.host,
                 port=port or settings.port, log_level=settings.log_level,
-                workers=settings.workers)
+                workers=settings.workers, access_log=False,
+                log_config=logging_config(level=settings.log_level, fmt=settings.log_format))
 
 
 @cli.command()

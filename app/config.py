@@ -28,6 +28,9 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=1, le=65535)
     log_level: Literal["critical", "error", "warning", "info", "debug"] = "info"
+    log_format: Literal["json", "text"] = Field(
+        "json", description="The server's log lines: one JSON object each (time, level, "
+        "logger, message, request_id, and an access line's fields), or text for people.")
     workers: int = Field(1, ge=1, le=64, description="Server processes (uvicorn workers).")
     max_active_runs: int = Field(
         2, ge=1, le=1000,

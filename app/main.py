@@ -25,6 +25,7 @@ from app.api.routes import (
     home,
     hypotheses,
     interchange,
+    metrics,
     objects,
     plans,
     predictions,
@@ -35,6 +36,7 @@ from app.api.routes import (
 from app.config import Settings, get_settings
 from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
+from app.metrics import Metrics
 from app.middleware import RequestIdMiddleware
 from app.openapi import document_request_models
 from app.services.plan_execution import launch_plan_worker
@@ -104,13 +106,14 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.write_sessionmaker = make_sessionmaker(engine, immediate=True)
     app.state.launch_worker = launch_worker
     app.state.launch_plan_worker = launch_plan_worker
+    app.state.metrics = Metrics(app.state)
     install_error_handlers(app)
     app.add_middleware(RequestIdMiddleware)
     # FastAPI matches a request against the included routers in order, at a cost per route:
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, cypher, interchange, reports, events, home):
+                   plans, cypher, interchange, reports, events, metrics, home):
         app.include_router(module.router)
     mount_dashboard(app)
     document_request_models(app)

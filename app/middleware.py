@@ -1,8 +1,11 @@
-"""Request tagging and the body limit as plain ASGI middleware (no per-request task or body copy).
+"""Request tagging, the access log and metrics, and the body limit as plain ASGI
+middleware (no per-request task or body copy).
 
 Every request gets an id (the client's ``X-Request-ID`` if it is short and printable, else
-a fresh one), kept in ``request.state.request_id`` for problem bodies and logs and echoed
-in the response header. Bodies whose declared length is above the limit are refused with
+a fresh one), kept in ``request.state.request_id`` for problem bodies and in
+:data:`app.logs.REQUEST_ID` for every log line written while it is answered, and echoed
+in the response header. When it has been answered, one access line is logged and the
+app's metrics (:mod:`app.metrics`) count it by route template and status. Bodies whose declared length is above the limit are refused with
 413 before anything reads them; bodies without a length (``Transfer-Encoding: chunked``)
 are counted while they are read and refused with 413 as soon as they pass the limit, so
 no more than the limit is ever held.
@@ -10,6 +13,7 @@ no more than the limit is ever held.
 
 from __future__ import annotations
 
+import time
 import uuid
 from typing import Any
 
@@ -17,6 +21,7 @@ from starlette.requests import Request
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.errors import MAX_BODY_BYTES, REQUEST_ID_HEADER, problem
+from app.logs import ACCESS, REQUEST_ID
 
 __all__ = ["RequestIdMiddleware"]
 
@@ -53,12 +58,23 @@ class RequestIdMiddleware:
         state: dict[str, Any] = scope.setdefault("state", {})
         state["request_id"] = request_id
         tag = (_HEADER, request_id.encode("latin-1"))
+        token = REQUEST_ID.set(request_id)
+        started = time.perf_counter()
+        answered = {"status": 500}
 
         async def tagged(message: Message) -> None:
             if message["type"] == "http.response.start":
                 message["headers"] = [*message.get("headers", ()), tag]
+                answered["status"] = message["status"]
             await send(message)
 
+        try:
+            await self._answer(scope, receive, tagged)
+        finally:
+            _record(scope, answered["status"], time.perf_counter() - started)
+            REQUEST_ID.reset(token)
+
+    async def _answer(self, scope: Scope, receive: Receive, tagged: Send) -> None:
         length = (_header(scope, b"content-length") or b"0").decode("latin-1")
         if not length.isdigit() or int(length) > MAX_BODY_BYTES:
             if length.isdigit():
@@ -98,3 +114,15 @@ class RequestIdMiddleware:
                 raise
         if refused and not started:
             await _too_large(scope)(scope, receive, tagged)
+
+
+def _record(scope: Scope, status: int, seconds: float) -> None:
+    """The access line and the metrics of one answered request."""
+    route = getattr(scope.get("route"), "path", None) or "unmatched"
+    app = scope.get("app")
+    metrics = getattr(getattr(app, "state", None), "metrics", None)
+    if metrics is not None:
+        metrics.observe(scope["method"], route, status, seconds)
+    ACCESS.info("%s %s %d %.1f ms", scope["method"], scope["path"], status, seconds * 1000,
+                extra={"method": scope["method"], "path": scope["path"], "route": route,
+                       "status": status, "duration_ms": round(seconds * 1000, 3)})
