@@ -60,6 +60,38 @@ def serve(
                 log_config=logging_config(level=settings.log_level, fmt=settings.log_format))
 
 
+@cli.command("wait-for-db")
+def wait_for_db(
+    timeout: Annotated[float, typer.Option(help="Seconds to wait before giving up.")] = 60.0,
+) -> None:
+    """Wait until the database (AKG_DATABASE_URL) answers; exit 1 if it does not in time."""
+    import time
+
+    from sqlalchemy import text
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import SQLAlchemyError
+
+    settings = get_settings()
+    where = make_url(settings.database_url).render_as_string(hide_password=True)
+    started = time.monotonic()
+    engine = _engine()
+    try:
+        while True:
+            try:
+                with engine.connect() as connection:
+                    connection.execute(text("SELECT 1"))
+                break
+            except SQLAlchemyError as error:
+                if time.monotonic() - started > timeout:
+                    typer.echo(f"error: the database at {where} did not answer within "
+                               f"{timeout:g} s: {error.__cause__ or error}", err=True)
+                    raise typer.Exit(code=1) from None
+                time.sleep(0.5)
+    finally:
+        engine.dispose()
+    typer.echo(f"the database at {where} answered after {time.monotonic() - started:.1f} s")
+
+
 @cli.command()
 def migrate(
     revision: Annotated[str, typer.Argument(help="Target revision.")] = "head",
