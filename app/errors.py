@@ -19,6 +19,7 @@ from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.exceptions import AppError
+from graph.db import TRANSACTION_ATTEMPTS, retryable
 from graph.errors import (
     DuplicateNode,
     GraphError,
@@ -156,6 +157,14 @@ def _on_integrity(request: Request, exc: IntegrityError) -> JSONResponse:
 
 
 def _on_operational(request: Request, exc: OperationalError) -> JSONResponse:
+    why = retryable(exc)
+    if why is not None:  # still aborted after graph.db.retrying ran it again
+        log.warning("transaction aborted by a %s, %d times: %s", why, TRANSACTION_ATTEMPTS,
+                    exc.orig)
+        return problem(503, "Concurrent writes", f"The change was aborted by a {why} with "
+                       f"concurrent writers {TRANSACTION_ATTEMPTS} times; nothing was "
+                       "written. Retry.", slug="contention", request=request,
+                       headers={"Retry-After": "1"})
     log.error("database unavailable request_id=%s: %s", getattr(request.state, "request_id", "-"),
               exc.orig)
     return problem(503, "Database unavailable", "The database could not be reached; retry later.",

@@ -22,7 +22,7 @@ from app.schemas.experiments import OutcomeIn, SelectIn
 from app.services import experiments as experiment_service
 from app.services.runs import HOST
 from graph.beliefs import current_universe, load_all
-from graph.db import make_engine, make_sessionmaker
+from graph.db import make_engine, make_sessionmaker, retrying
 from graph.learning_store import object_codes
 from graph.models import Experiment, Run
 from graph.repositories.agents import all_affordances
@@ -142,17 +142,17 @@ def execute_run(sessions, run_id: int) -> str:
             experiment = chosen[0]
             actor = session.get(Run, run_id).actor.name
         with sessions() as session:
-            experiment_service.claim(
+            retrying(session, lambda: experiment_service.claim(
                 session=session, actor=actor, ttl=LEASE_SECONDS,
-                experiment=get_node(session, Experiment, experiment.id, field="experiment_id"))
+                experiment=get_node(session, Experiment, experiment.id, field="experiment_id")))
         execution = executor.execute(experiment.affordance, experiment.tool_id,
                                      experiment.affected_id)
         with sessions() as session:
-            experiment_service.record_outcome(
+            retrying(session, lambda: experiment_service.record_outcome(
                 session=session,
                 experiment=get_node(session, Experiment, experiment.id, field="experiment_id"),
                 data=OutcomeIn(actor=actor, success=execution.success, effects=execution.effects),
-                key=f"run-{run_id}-experiment-{experiment.id}", snapshots=execution.snapshots)
+                key=f"run-{run_id}-experiment-{experiment.id}", snapshots=execution.snapshots))
         with sessions() as session:
             run = session.get(Run, run_id)
             run.experiments_done += 1

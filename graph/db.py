@@ -2,21 +2,38 @@
 
 SQLite connections run in WAL mode with foreign keys on and a busy timeout, and
 SQLAlchemy, not the sqlite3 module, decides where transactions begin, so that
-savepoints and transactional DDL behave as on PostgreSQL.
+savepoints and transactional DDL behave as on PostgreSQL. On PostgreSQL, a transaction
+that a serialization failure or a deadlock aborted runs again (:func:`retrying`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import logging
+import random
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, sessionmaker
 
+T = TypeVar("T")
+log = logging.getLogger("akg.db")
+
+#: PostgreSQL's SQLSTATEs after which the whole transaction may simply run again.
+RETRYABLE = {"40001": "serialization failure", "40P01": "deadlock"}
+#: How many times a transaction runs before its last retryable error is raised.
+TRANSACTION_ATTEMPTS = 5
+
 __all__ = [
+    "RETRYABLE",
+    "TRANSACTION_ATTEMPTS",
+    "retryable",
+    "retrying",
     "DEFAULT_DATABASE_URL",
     "SQLITE_BUSY_TIMEOUT_MS",
     "make_engine",
@@ -140,3 +157,31 @@ def schema_change(engine: Engine) -> Iterator[Connection]:
                     raise RuntimeError(f"The migration broke foreign keys: {broken[:10]}")
         finally:
             driver.execute("PRAGMA foreign_keys=ON")
+
+
+def retryable(error: BaseException) -> str | None:
+    """What PostgreSQL aborted the transaction for, when running it again may succeed."""
+    if not isinstance(error, DBAPIError):
+        return None
+    return RETRYABLE.get(getattr(error.orig, "sqlstate", None) or "")
+
+
+def retrying(session: Session, work: Callable[[], T], *,
+             attempts: int = TRANSACTION_ATTEMPTS, pause: float = 0.02) -> T:
+    """``work()`` (a whole transaction on ``session``, committed at its end), run again
+    after a serialization failure or a deadlock: the session is rolled back and, after a
+    short randomised pause that doubles each time, ``work`` runs from the start. After
+    ``attempts`` runs the last error is raised (the API answers 503 with Retry-After)."""
+    for attempt in range(1, attempts + 1):
+        try:
+            return work()
+        except DBAPIError as error:
+            why = retryable(error)
+            if why is None or attempt == attempts:
+                raise
+            session.rollback()
+            wait = pause * 2 ** (attempt - 1) * random.uniform(0.5, 1.5)
+            log.warning("transaction aborted by a %s (attempt %d of %d); running it again "
+                        "in %.0f ms", why, attempt, attempts, wait * 1000)
+            time.sleep(wait)
+    raise AssertionError("unreachable")

@@ -80,7 +80,8 @@ def check_store(session: Session, *, checks: tuple[str, ...] = CHECKS) -> Report
     unknown = set(checks) - set(CHECKS)
     if unknown:
         raise ValueError(f"unknown checks: {sorted(unknown)}")
-    read_one_snapshot(session)
+    if not session.in_transaction():  # else it reads in the transaction it is in
+        read_one_snapshot(session)
     report = Report()
     for name in CHECKS:
         if name in checks:

@@ -28,6 +28,7 @@ from app.schemas.plans import ExecuteIn
 from app.services import experiments as experiment_service
 from app.services.plans import replan, tray_of
 from app.services.runs import HOST, worker_gone
+from graph.db import retrying
 from graph.errors import NodeInUse
 from graph.models import Actor, Affordance, Experiment, Plan
 from graph.names import name_key
@@ -119,13 +120,15 @@ def _record(session: Session, plan: Plan, environment, actor: str, affordance: s
     emit(session, "experiment.proposed", experiment=experiment.id, affordance=affordance,
          gain=0.0, p_success=certainty, run=None, plan=plan.id)
     session.commit()
-    experiment_service.claim(session=session, actor=actor, ttl=LEASE_SECONDS,
-                             experiment=experiment)
-    experiment_service.record_outcome(
-        session=session, experiment=session.get(Experiment, experiment.id),
+    experiment_id = experiment.id
+    retrying(session, lambda: experiment_service.claim(
+        session=session, actor=actor, ttl=LEASE_SECONDS,
+        experiment=session.get(Experiment, experiment_id)))
+    retrying(session, lambda: experiment_service.record_outcome(
+        session=session, experiment=session.get(Experiment, experiment_id),
         data=OutcomeIn(actor=actor, success=success, effects=effects), key=key,
-        snapshots=snapshots)
-    return experiment.id
+        snapshots=snapshots))
+    return experiment_id
 
 
 #: Objects a plan leaves out for these causes are laid out within reach too, where there is

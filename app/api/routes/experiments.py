@@ -19,6 +19,7 @@ from app.schemas.experiments import (
     SelectIn,
 )
 from app.services import experiments as service
+from graph.db import retrying
 
 router = APIRouter(prefix="/experiments", tags=["experiments"])
 IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", min_length=1,
@@ -50,7 +51,8 @@ def select(data: SelectIn, session: SessionDep) -> list[ExperimentRead]:
 def claim_next(data: ClaimNextIn, session: SessionDep,
                idempotency_key: IdempotencyKey = None) -> Response:
     """With an ``Idempotency-Key``, a retried request gets the same claim."""
-    code, body = service.claim_next(session=session, data=data, key=idempotency_key)
+    code, body = retrying(session, lambda: service.claim_next(session=session, data=data,
+                                                             key=idempotency_key))
     if body is None:
         return Response(status_code=status.HTTP_204_NO_CONTENT)
     return Response(body, status_code=code, media_type="application/json")
@@ -73,16 +75,16 @@ def read(experiment: CurrentExperiment) -> ExperimentRead:
 
 @router.post("/{experiment_id}/claim", summary="Take an experiment under a lease")
 def claim(experiment: CurrentExperiment, data: ClaimIn, session: SessionDep) -> ExperimentRead:
-    return service.claim(session=session, experiment=experiment, actor=data.actor,
-                         ttl=data.ttl_seconds)
+    return retrying(session, lambda: service.claim(session=session, experiment=experiment,
+                                                   actor=data.actor, ttl=data.ttl_seconds))
 
 
 @router.post("/{experiment_id}/outcome", response_model=OutcomeRead,
              summary="Record the outcome: action, posterior update and history in one transaction")
 def outcome(experiment: CurrentExperiment, data: OutcomeIn, session: SessionDep,
             idempotency_key: IdempotencyKey = None) -> Response:
-    code, body = service.record_outcome(session=session, experiment=experiment, data=data,
-                                        key=idempotency_key)
+    code, body = retrying(session, lambda: service.record_outcome(
+        session=session, experiment=experiment, data=data, key=idempotency_key))
     return Response(body, status_code=code, media_type="application/json")
 
 
