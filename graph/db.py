@@ -105,6 +105,21 @@ def _configure_sqlite(engine: Engine) -> None:
         cursor.execute("PRAGMA synchronous=NORMAL")
         cursor.close()
 
+    @event.listens_for(engine, "checkout")
+    def _on_checkout(dbapi_connection: Any, _record: Any, _proxy: Any) -> None:
+        # Checked on every checkout from the pool: a schema change turns foreign keys off
+        # on its connection (schema_change) and on again after; one that died between
+        # would hand a connection that enforces nothing to the next request.
+        cursor = dbapi_connection.cursor()
+        try:
+            if cursor.execute("PRAGMA foreign_keys").fetchone()[0] != 1:
+                log.warning("a pooled SQLite connection had foreign keys off; turned on")
+                cursor.execute("PRAGMA foreign_keys=ON")
+            if cursor.execute("PRAGMA busy_timeout").fetchone()[0] < SQLITE_BUSY_TIMEOUT_MS:
+                cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
+        finally:
+            cursor.close()
+
     @event.listens_for(engine, "begin")
     def _on_begin(connection: Any) -> None:
         # Writers that must not interleave (claims, outcomes) ask for IMMEDIATE: the

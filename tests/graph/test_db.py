@@ -20,6 +20,21 @@ def test_sqlite_pragmas(tmp_path):
     assert (tmp_path / "sub" / "akg.db").exists()
 
 
+def test_every_pooled_sqlite_connection_enforces_foreign_keys(tmp_path):
+    engine = make_engine(f"sqlite:///{tmp_path / 'akg.db'}")
+    with engine.connect() as connection:
+        raw = connection.connection.driver_connection
+        raw.execute("PRAGMA foreign_keys=OFF")  # as a schema change that died would leave it
+        raw.execute("PRAGMA busy_timeout=10")
+        first = id(raw)
+    with engine.connect() as connection:
+        assert id(connection.connection.driver_connection) == first  # the same, pooled
+        assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
+        assert connection.exec_driver_sql("PRAGMA busy_timeout").scalar() == SQLITE_BUSY_TIMEOUT_MS
+        assert connection.exec_driver_sql("PRAGMA synchronous").scalar() == 1  # NORMAL
+    engine.dispose()
+
+
 def test_sqlite_transactions_roll_back_ddl_and_savepoints(tmp_path):
     """SQLAlchemy, not the sqlite3 module, owns transactions: savepoints really roll back."""
     engine = make_engine(f"sqlite:///{tmp_path / 'akg.db'}")
