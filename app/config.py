@@ -55,6 +55,10 @@ class Settings(BaseSettings):
                                        description="Largest timeout_ms a query may ask for.")
     cypher_max_rows: int = Field(10_000, ge=1, le=1_000_000,
                                  description="Row cap of a Cypher answer (sets truncated).")
+    cors_origins: list[str] = Field(
+        default_factory=list, description="Browser origins (scheme://host[:port]) other "
+        "web pages may call the API from (CORS); empty, the default: none. A JSON list, "
+        'e.g. AKG_CORS_ORIGINS=\'["http://lab-dashboard:3000"]\'.')
 
 
 @lru_cache

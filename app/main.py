@@ -8,6 +8,7 @@ from contextlib import asynccontextmanager
 from importlib.metadata import PackageNotFoundError, version
 
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 from fastapi_offline import FastAPIOffline
 from sqlalchemy import Engine
 
@@ -108,6 +109,14 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.launch_plan_worker = launch_plan_worker
     app.state.metrics = Metrics(app.state)
     install_error_handlers(app)
+    if settings.cors_origins:
+        # Off by default: the dashboard is served from the API's own origin.
+        app.add_middleware(
+            CORSMiddleware, allow_origins=list(settings.cors_origins),
+            allow_methods=["GET", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"],
+            allow_headers=["Content-Type", "Idempotency-Key", "X-Request-ID",
+                           "Last-Event-ID", "Authorization"],
+            expose_headers=["X-Request-ID", "Retry-After", "Location"], max_age=600)
     app.add_middleware(RequestIdMiddleware)
     # FastAPI matches a request against the included routers in order, at a cost per route:
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
