@@ -1,7 +1,7 @@
 """Alembic environment: runs the static migrations against a connection or a URL.
 
 A caller may hand in a live connection as ``config.attributes["connection"]`` (the
-CLI and the tests do); otherwise the URL is ``sqlalchemy.url`` from the config, or
+CLI and the tests do), or an engine (pytest-alembic does); otherwise the URL is ``sqlalchemy.url`` from the config, or
 ``AKG_DATABASE_URL``, or the embedded default.
 """
 
@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 
 from alembic import context
+from sqlalchemy import Engine
 
 from graph.db import DEFAULT_DATABASE_URL, make_engine, schema_change
 from graph.models import Base
@@ -46,6 +47,10 @@ def run_migrations_offline() -> None:
 
 def run_migrations_online() -> None:
     connection = config.attributes.get("connection")
+    if isinstance(connection, Engine):  # pytest-alembic hands in an engine
+        with schema_change(connection) as live:
+            _run(live)
+        return
     if connection is not None:
         _run(connection)
         return
