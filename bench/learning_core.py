@@ -191,35 +191,34 @@ def two_role(sizes: Sizes) -> None:
     many = random_objects(rng, n)
     marginal = pair._marginal("tool")
     matrix = timed(lambda: groups.accepted_counts(many) @ marginal / pair.total, repeat)
-    contracted = timed(lambda: belief.role_vote("tool", many), repeat)
-    # The same contraction grouping each category's value prefixes by sorting them
-    # (np.unique), as it did before it marked them in a table.
-    bound = contraction._COUNTING_BOUND
-    contraction._COUNTING_BOUND = 0
-    try:
-        sorted_ = timed(lambda: belief.role_vote("tool", many), repeat)
-        by_sort = belief.role_vote("tool", many)
-    finally:
-        contraction._COUNTING_BOUND = bound
+    contracted, sorted_ = _counted_and_sorted(belief, many, repeat)
     assert np.allclose(groups.accepted_counts(many) @ marginal / pair.total,
                        belief.role_vote("tool", many), rtol=0, atol=1e-12)
-    assert np.array_equal(by_sort, belief.role_vote("tool", many))
     print(f"tool role vote of {n:,} objects ({groups.n_groups} groups): acceptance matrix "
           f"{matrix * 1e3:.1f} ms, contraction {contracted * 1e3:.1f} ms "
           f"({matrix / contracted:.0f}x); prefixes grouped by sorting {sorted_ * 1e3:.1f} ms "
           f"({sorted_ / contracted:.1f}x)")
     # As many objects as the Cypher projection votes after an outcome (bench/cypher.py).
     many = random_objects(rng, 100 * n)
-    contracted = timed(lambda: belief.role_vote("tool", many), repeat)
-    contraction._COUNTING_BOUND = 0
-    try:
-        sorted_ = timed(lambda: belief.role_vote("tool", many), repeat)
-        by_sort = belief.role_vote("tool", many)
-    finally:
-        contraction._COUNTING_BOUND = bound
-    assert np.array_equal(by_sort, belief.role_vote("tool", many))
+    contracted, sorted_ = _counted_and_sorted(belief, many, repeat)
     print(f"tool role vote of {100 * n:,} objects: contraction {contracted * 1e3:.1f} ms, "
           f"prefixes grouped by sorting {sorted_ * 1e3:.1f} ms ({sorted_ / contracted:.1f}x)")
+
+
+def _counted_and_sorted(belief, objects, repeat: int) -> tuple[float, float]:
+    """Seconds of the tool role's vote as the contraction groups value prefixes (marked in
+    a table), and as it did before (sorted by np.unique); the two answers are checked
+    equal."""
+    counted = timed(lambda: belief.role_vote("tool", objects), repeat)
+    bound = contraction._COUNTING_BOUND
+    contraction._COUNTING_BOUND = 0
+    try:
+        by_sort = timed(lambda: belief.role_vote("tool", objects), repeat)
+        answer = belief.role_vote("tool", objects)
+    finally:
+        contraction._COUNTING_BOUND = bound
+    assert np.array_equal(answer, belief.role_vote("tool", objects))
+    return counted, by_sort
 
 
 def toy_ideal_pair(sizes: Sizes) -> None:

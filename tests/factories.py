@@ -89,3 +89,22 @@ def migration_head() -> str:
 
     [head] = ScriptDirectory.from_config(alembic_config()).get_heads()
     return head
+
+
+def bundled_app(engine, folder):
+    """The service on ``engine``'s empty database, migrated and loaded with the bundled
+    data (committed: other connections and processes see it); its Cypher projection
+    under ``folder``."""
+    from sqlalchemy.orm import sessionmaker
+
+    from app.config import PROJECT_ROOT, Settings
+    from app.main import create_app
+    from app.migrate import upgrade
+    from app.services.bundled_data import load_bundled_data
+
+    upgrade(engine)
+    with sessionmaker(bind=engine)() as session:
+        load_bundled_data(session=session, data_dir=PROJECT_ROOT / "data")
+    app = create_app(Settings(database_url=str(engine.url)), engine=engine)
+    app.state.cypher_root = folder / "cypher"
+    return app

@@ -19,7 +19,7 @@ import yaml
 from sqlalchemy.engine import make_url
 
 from app.config import PROJECT_ROOT
-from tests.app.servers import child_url, free_port
+from tests.app.servers import child_url, free_port, wait_until_answers
 from tests.backends import fresh_database
 
 ENTRYPOINT = PROJECT_ROOT / "docker" / "entrypoint.sh"
@@ -72,19 +72,6 @@ def _start(url: str, port: int, log: Path, **extra: str) -> subprocess.Popen:
                             stderr=subprocess.STDOUT, cwd=log.parent)
 
 
-def _ready(base: str, proc: subprocess.Popen, log: Path, seconds: float = 120) -> None:
-    deadline = time.monotonic() + seconds
-    while True:
-        try:
-            if httpx.get(f"{base}/ready", timeout=1).status_code == 200:
-                return
-        except httpx.TransportError:
-            pass
-        assert proc.poll() is None, log.read_text()
-        assert time.monotonic() < deadline, log.read_text()
-        time.sleep(0.3)
-
-
 def _stop(proc: subprocess.Popen) -> None:
     proc.terminate()
     proc.wait(timeout=20)
@@ -100,7 +87,7 @@ def test_the_entrypoint_waits_migrates_loads_and_serves_and_restarts(tmp_path):
             proc = _start(url, port, log)
             try:
                 base = f"http://127.0.0.1:{port}"
-                _ready(base, proc, log)
+                wait_until_answers(base, proc, log.read_text, path="/ready", seconds=120)
                 toy = httpx.get(f"{base}/objects", params={"environment": "toy"}).json()
                 assert toy["total"] == 15
             finally:

@@ -8,6 +8,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -38,6 +39,22 @@ def free_port() -> int:
         return sock.getsockname()[1]
 
 
+def wait_until_answers(base: str, proc: subprocess.Popen, output: Callable[[], str], *,
+                       path: str = "/health", seconds: float = 30) -> None:
+    """Poll ``base + path`` until it answers 200; fail with ``output()`` (what the server
+    wrote) if ``proc`` exits first or ``seconds`` pass."""
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            if httpx.get(f"{base}{path}", timeout=1).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        assert proc.poll() is None, output()
+        assert time.monotonic() < deadline, f"no answer within {seconds:g} s: {output()}"
+        time.sleep(0.2)
+
+
 @contextmanager
 def servers(url: str, count: int = 2, workers: int = 1):
     """Start ``count`` server processes on one database; yield their base URLs."""
@@ -51,16 +68,7 @@ def servers(url: str, count: int = 2, workers: int = 1):
                                           stderr=subprocess.STDOUT, text=True))
             bases.append(f"http://127.0.0.1:{port}")
         for proc, base in zip(procs, bases):
-            deadline = time.monotonic() + 30
-            while True:
-                try:
-                    if httpx.get(f"{base}/health", timeout=1).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
-                assert time.monotonic() < deadline, "server did not start within 30 s"
-                time.sleep(0.2)
+            wait_until_answers(base, proc, lambda p=proc: p.stdout.read() if p.stdout else "")
         yield bases
     finally:
         for proc in procs:

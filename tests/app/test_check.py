@@ -9,10 +9,6 @@ import pytest
 from sqlalchemy import delete, select, update
 from sqlalchemy.orm import sessionmaker
 
-from app.config import PROJECT_ROOT, Settings
-from app.main import create_app
-from app.migrate import upgrade
-from app.services.bundled_data import load_bundled_data
 from app.services.consistency import CHECKS, check_store
 from graph.beliefs import load
 from graph.learning_store import store_update
@@ -20,6 +16,7 @@ from graph.models import Affordance, Belief, Event, Experiment, Model, Pool, Sna
 from tests.app.servers import akg, child_url
 from tests.app.test_learning_api import _objects, _run_outcome
 from tests.backends import BACKENDS, fresh_database
+from tests.factories import bundled_app
 
 
 def _outcomes(client, n: int) -> list[dict]:
@@ -118,12 +115,8 @@ def test_a_store_the_api_wrote_passes_and_every_damage_is_found(client, session)
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_the_command_exits_1_and_lists_what_it_found(backend, tmp_path):
     with fresh_database(backend, tmp_path) as (engine, _):
-        upgrade(engine)
+        app = bundled_app(engine, tmp_path)
         sessions = sessionmaker(bind=engine, expire_on_commit=False)
-        with sessions() as session:
-            load_bundled_data(session=session, data_dir=PROJECT_ROOT / "data")
-        app = create_app(Settings(database_url=str(engine.url)), engine=engine)
-        app.state.cypher_root = tmp_path / "cypher"
         from fastapi.testclient import TestClient
         with TestClient(app) as client:
             assert client.post("/hypotheses/generate", json={}).status_code == 200

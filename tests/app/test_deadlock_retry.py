@@ -19,14 +19,11 @@ from sqlalchemy import select, text
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import sessionmaker
 
-from app.config import PROJECT_ROOT, Settings
-from app.main import create_app
-from app.migrate import upgrade
-from app.services.bundled_data import load_bundled_data
 from app.services.consistency import check_store
 from graph.db import retrying
 from graph.models import Action, Affordance, Belief
 from tests.backends import fresh_database
+from tests.factories import bundled_app
 from tests.app.test_learning_api import _objects, _run_outcome
 
 pytestmark = pytest.mark.postgres
@@ -34,12 +31,8 @@ pytestmark = pytest.mark.postgres
 
 def test_an_outcome_aborted_by_a_deadlock_runs_again_and_counts_once(tmp_path, caplog):
     with fresh_database("postgresql", tmp_path) as (engine, _):
-        upgrade(engine)
+        app = bundled_app(engine, tmp_path)
         sessions = sessionmaker(bind=engine, expire_on_commit=False)
-        with sessions() as session:
-            load_bundled_data(session=session, data_dir=PROJECT_ROOT / "data")
-        app = create_app(Settings(database_url=str(engine.url)), engine=engine)
-        app.state.cypher_root = tmp_path / "cypher"
         with TestClient(app) as client:
             assert client.post("/hypotheses/generate", json={}).status_code == 200
             objects = _objects(client, "toy")

@@ -18,7 +18,7 @@ from sqlalchemy import func, select
 
 from app.logs import logging_config
 from graph.models import Experiment
-from tests.app.servers import AKG, free_port
+from tests.app.servers import AKG, free_port, wait_until_answers
 from tests.app.test_learning_api import _objects, _run_outcome
 
 
@@ -145,15 +145,7 @@ def test_the_server_writes_json_lines(tmp_path):
                                 stdout=sink, stderr=subprocess.STDOUT)
         try:
             base = f"http://127.0.0.1:{port}"
-            deadline = time.monotonic() + 30
-            while True:
-                try:
-                    if httpx.get(f"{base}/health", timeout=1).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
-                time.sleep(0.2)
+            wait_until_answers(base, proc, log.read_text)
             answer = httpx.get(f"{base}/objects/77", headers={"X-Request-ID": "from-robot-7"})
             assert answer.status_code == 404
             assert "akg_requests_total" in httpx.get(f"{base}/metrics").text

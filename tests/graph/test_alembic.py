@@ -87,22 +87,15 @@ def test_an_upgrade_keeps_the_data_of_the_previous_revision(backend, tmp_path):
     revisions have)."""
     from alembic.script import ScriptDirectory
     from fastapi.testclient import TestClient
-    from sqlalchemy.orm import sessionmaker
 
-    from app.config import PROJECT_ROOT, Settings
-    from app.main import create_app
     from app.migrate import downgrade, upgrade
-    from app.services.bundled_data import load_bundled_data
     from tests.app.test_learning_api import _objects, _run_outcome
+    from tests.factories import bundled_app
 
     script = ScriptDirectory.from_config(alembic_config())
     previous = script.get_revision(script.get_current_head()).down_revision
     with fresh_database(backend, tmp_path) as (engine, _):
-        upgrade(engine)
-        with sessionmaker(bind=engine)() as session:
-            load_bundled_data(session=session, data_dir=PROJECT_ROOT / "data")
-        app = create_app(Settings(database_url=str(engine.url)), engine=engine)
-        app.state.cypher_root = tmp_path / "cypher"
+        app = bundled_app(engine, tmp_path)
         with TestClient(app) as client:
             assert client.post("/hypotheses/generate", json={}).status_code == 200
             objects = _objects(client, "toy")
