@@ -28,6 +28,7 @@ browser:
 run: install
 	$(BIN)/akg migrate
 	$(BIN)/akg load-data
+	$(BIN)/akg keys local
 	$(BIN)/akg serve
 
 test: install browser

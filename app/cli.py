@@ -365,8 +365,10 @@ def evaluate(
 
 def _register_http_commands() -> None:
     from app.cli_http import register
+    from app.cli_keys import keys
 
     register(cli)
+    cli.add_typer(keys, name="keys")
 
 
 _register_http_commands()

@@ -25,9 +25,21 @@ DEFAULT_URL = os.environ.get("AKG_URL", "http://127.0.0.1:8000")
 console = Console()
 
 
+def _key_headers() -> dict[str, str]:
+    """The API key: AKG_API_KEY, else the local admin key file (``akg keys local``)."""
+    from app.config import get_settings
+
+    key = os.environ.get("AKG_API_KEY")
+    if not key:
+        path = get_settings().local_key_file
+        key = path.read_text().strip() if path.is_file() else None
+    return {"Authorization": f"Bearer {key}"} if key else {}
+
+
 def _call(url: str, method: str, path: str, *, retries: int = 0, **kwargs: Any) -> Any:
-    """One request; ``retries`` more attempts after a transport error (only for requests
-    that are safe to repeat: reads, or writes with an Idempotency-Key)."""
+    """One request with the API key; ``retries`` more attempts after a transport error
+    (only for requests that are safe to repeat: reads, or writes with an Idempotency-Key)."""
+    kwargs["headers"] = {**_key_headers(), **kwargs.get("headers", {})}
     for attempt in range(retries + 1):
         try:
             response = httpx.request(method, url.rstrip("/") + path, timeout=60, **kwargs)

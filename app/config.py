@@ -6,7 +6,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from graph.db import DEFAULT_DATABASE_URL
@@ -59,6 +59,31 @@ class Settings(BaseSettings):
         default_factory=list, description="Browser origins (scheme://host[:port]) other "
         "web pages may call the API from (CORS); empty, the default: none. A JSON list, "
         'e.g. AKG_CORS_ORIGINS=\'["http://lab-dashboard:3000"]\'.')
+
+    read_access: Literal["open", "key"] = Field(
+        "open", description="open: reads (GET, predictions, Cypher) need no key; key: "
+        "they need a key with the read scope. Writes always need a key (app.auth).")
+    rate_limit: str = Field(
+        "100/second", description="Requests allowed per API key (per client address "
+        "without a key) in each server process, as moving windows such as "
+        "'100/second;3000/minute'; beyond them 429 with Retry-After. Empty: no limit. "
+        "With several workers each counts its own share.")
+    local_key_file: Path = Field(
+        PROJECT_ROOT / "var" / "local-admin.key", description="Where `akg keys local` "
+        "(run by `make run`) keeps the laptop's admin key, and where the HTTP commands "
+        "of `akg` look for a key when AKG_API_KEY is not set.")
+
+    @field_validator("rate_limit")
+    @classmethod
+    def _parse_rate_limit(cls, value: str) -> str:
+        from limits import parse_many
+
+        if value.strip():
+            try:
+                parse_many(value)
+            except ValueError as error:
+                raise ValueError(f"not a rate such as '100/second;3000/minute': {error}")
+        return value
 
 
 @lru_cache

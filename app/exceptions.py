@@ -16,6 +16,9 @@ __all__ = [
     "EvidenceConflict",
     "InvalidSetting",
     "TooManyRuns",
+    "Unauthenticated",
+    "Forbidden",
+    "RateLimited",
 ]
 
 
@@ -69,4 +72,30 @@ class TooManyRuns(AppError):
         super().__init__(detail, field="runs", active=active)
         self.active = active
         self.retry_after = retry_after
+        self.headers = {"Retry-After": str(retry_after)}
+
+
+class Unauthenticated(AppError):
+    """The operation needs an API key and none (or an unknown or revoked one) was sent."""
+
+    status, slug, title = 401, "unauthenticated", "API key needed"
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(detail, field="Authorization")
+        self.headers = {"WWW-Authenticate": 'Bearer realm="akg"'}
+
+
+class Forbidden(AppError):
+    """The key is valid but its scopes do not allow this operation (or this actor)."""
+
+    status, slug, title = 403, "forbidden", "Not allowed for this key"
+
+
+class RateLimited(AppError):
+    """This key (or address, without a key) sent more requests than ``rate_limit`` allows."""
+
+    status, slug, title = 429, "rate-limited", "Too many requests"
+
+    def __init__(self, detail: str, *, retry_after: int) -> None:
+        super().__init__(detail, field="Authorization")
         self.headers = {"Retry-After": str(retry_after)}

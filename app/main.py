@@ -7,7 +7,7 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from importlib.metadata import PackageNotFoundError, version
 
-from fastapi import FastAPI
+from fastapi import Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi_offline import FastAPIOffline
 from sqlalchemy import Engine
@@ -16,6 +16,7 @@ from app.api.routes import (
     actions,
     actors,
     affordances,
+    auth,
     cypher,
     demonstrations,
     environments,
@@ -34,6 +35,7 @@ from app.api.routes import (
     reports,
     runs,
 )
+from app.auth import RateLimiter, authorize
 from app.config import Settings, get_settings
 from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
@@ -100,7 +102,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
 
     # Swagger UI and ReDoc assets are served from the installed package, never a CDN.
     app = FastAPIOffline(title="akg", version=_version(), description=DESCRIPTION,
-                         lifespan=lifespan)
+                         lifespan=lifespan, dependencies=[Depends(authorize)])
     app.state.settings = settings
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)
@@ -108,6 +110,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.launch_worker = launch_worker
     app.state.launch_plan_worker = launch_plan_worker
     app.state.metrics = Metrics(app.state)
+    app.state.rate_limiter = RateLimiter(settings.rate_limit)
     install_error_handlers(app)
     if settings.cors_origins:
         # Off by default: the dashboard is served from the API's own origin.
@@ -122,7 +125,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, cypher, interchange, reports, events, metrics, home):
+                   plans, cypher, interchange, reports, events, metrics, auth, home):
         app.include_router(module.router)
     mount_dashboard(app)
     document_request_models(app)

@@ -1,5 +1,6 @@
-"""OpenAPI documentation of request bodies that a route reads itself (raw) rather than
-through a parameter: the model's schema goes into the components like any other."""
+"""Additions to the OpenAPI document: request bodies that a route reads itself (raw)
+rather than through a parameter (the model's schema goes into the components like any
+other), and the scope every operation needs (``x-akg-scope``, :mod:`app.auth`)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from typing import Any
 
 from fastapi import FastAPI
 from pydantic import BaseModel
+
+from app.auth import SCOPE_EXTENSION, default_scope
 
 __all__ = ["request_body", "document_request_models"]
 
@@ -22,7 +25,8 @@ def request_body(model: type[BaseModel]) -> dict[str, Any]:
 
 
 def document_request_models(app: FastAPI) -> None:
-    """Add the models named by :func:`request_body` to the app's OpenAPI components."""
+    """Add the models named by :func:`request_body` to the app's OpenAPI components, and
+    each operation's scope (its method's default where the route names none)."""
     generate = app.openapi
 
     def openapi() -> dict[str, Any]:
@@ -34,6 +38,13 @@ def document_request_models(app: FastAPI) -> None:
                 for name, definition in document.pop("$defs", {}).items():
                     components.setdefault(name, definition)
                 components.setdefault(model.__name__, document)
+            for operations in schema.get("paths", {}).values():
+                for method, operation in operations.items():
+                    scope = operation.setdefault(SCOPE_EXTENSION, default_scope(method))
+                    if scope == "public":
+                        operation["security"] = []  # no key is looked at
+                    elif scope == "read" and app.state.settings.read_access == "open":
+                        operation.setdefault("security", []).append({})  # a key is optional
         return app.openapi_schema
 
     app.openapi = openapi  # type: ignore[method-assign]

@@ -7,14 +7,19 @@ the same experiment while it runs), and each outcome is posted with an Idempoten
 so a retry after a lost response never counts twice. The service is reached over its
 REST API only; the simulator (``sim``) is this robot's body.
 
-Run against a running service (``make run``) after ``POST /hypotheses/generate``:
+Run against a running service (``make run``) after ``POST /hypotheses/generate``, with a
+key (``--key`` or ``AKG_API_KEY``): a robot key (``akg keys create pr2-robot --scope robot
+--actor pr2``) claims and posts outcomes as its actor only; ``--propose`` also needs the
+``write`` scope (``make run`` prints the local admin key):
 
-    .venv/bin/python examples/robot_client.py --environment toy --actor pr2 --max 5 --propose
+    AKG_API_KEY=akg_... .venv/bin/python examples/robot_client.py --environment toy \
+        --actor pr2 --max 5 --propose
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import uuid
 from pathlib import Path
@@ -33,12 +38,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--propose", action="store_true",
                         help="ask the service for the best experiment when none is open")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--key", default=os.environ.get("AKG_API_KEY"),
+                        help="API key (default: AKG_API_KEY)")
     args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except httpx.HTTPStatusError as error:  # the service's problem+json says what and why
+        body = error.response.json() if error.response.content else {}
+        print(f"error {error.response.status_code}: {body.get('detail', error)}"
+              f"{' (' + body['field'] + ')' if body.get('field') else ''}", file=sys.stderr)
+        return 1
+
+
+def _run(args: argparse.Namespace) -> int:
 
     from sim.bodies import spec_of       # this robot's body: the simulated PR2
     from sim.primitives import attempt
 
-    with httpx.Client(base_url=args.url, timeout=60) as api:
+    headers = {"Authorization": f"Bearer {args.key}"} if args.key else {}
+    with httpx.Client(base_url=args.url, timeout=60, headers=headers) as api:
         objects = {o["id"]: o for o in api.get("/objects", params={
             "environment": args.environment, "limit": 1000}).raise_for_status().json()["items"]}
         done = 0

@@ -64,6 +64,8 @@ __all__ = [
     "RUN_STATUSES",
     "Event",
     "SchemaRevision",
+    "ApiKey",
+    "SCOPES",
 ]
 
 NAMING_CONVENTION = {
@@ -517,8 +519,44 @@ class Run(Base):
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
 
+    #: The API key that started the run (None: from the command line, or before keys).
+    api_key_id: Mapped[int | None] = mapped_column(
+        ForeignKey("api_key.id", ondelete="SET NULL"), index=True)
+
     environment: Mapped[Environment] = relationship(lazy="joined")
     actor: Mapped[Actor] = relationship(lazy="joined")
+
+
+#: What an API key may do (app.auth says which operation needs which).
+SCOPES = ("read", "write", "robot", "admin")
+
+
+class ApiKey(Base):
+    """An API key: only the SHA-256 of its secret is kept, with its scopes and, for a
+    ``robot`` key, the one actor it acts as. Keys are revoked, never deleted, so what a
+    key did stays attributable."""
+
+    __tablename__ = "api_key"
+    __table_args__ = (UniqueConstraint("name_key"), UniqueConstraint("secret_hash"))
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(String(128))
+    name_key: Mapped[str] = mapped_column(String(128))
+    #: The secret's first characters, to tell keys apart in listings and logs.
+    prefix: Mapped[str] = mapped_column(String(16))
+    secret_hash: Mapped[str] = mapped_column(String(64))
+    scopes: Mapped[list[str]] = mapped_column(JSONDocument)
+    actor_id: Mapped[int | None] = mapped_column(ForeignKey("actor.id", ondelete="RESTRICT"))
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    revoked_at: Mapped[datetime | None]
+
+    actor: Mapped[Actor | None] = relationship(lazy="joined")
+
+    @validates("name")
+    def _set_name_key(self, _attribute: str, name: str) -> str:
+        name = normal_name(name)
+        self.name_key = name_key(name)
+        return name
 
 
 class Event(Base):

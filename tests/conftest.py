@@ -17,6 +17,7 @@ from app.config import PROJECT_ROOT, Settings
 from app.main import create_app
 from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
+from app.services.keys import create_key
 from tests.backends import BACKENDS, fresh_database
 
 DATA_DIR = PROJECT_ROOT / "data"
@@ -29,7 +30,18 @@ def engine(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
         upgrade(engine)
         with sessionmaker(bind=engine)() as session:
             load_bundled_data(session=session, data_dir=DATA_DIR)
+            ADMIN_KEYS[engine] = create_key(session=session, name="tests-admin",
+                                            scopes=["admin"]).secret
         yield engine
+
+
+#: The committed admin key of each test database, which the ``client`` fixture sends.
+ADMIN_KEYS: dict[Engine, str] = {}
+
+
+@pytest.fixture
+def admin_key(engine: Engine) -> str:
+    return ADMIN_KEYS[engine]
 
 
 @pytest.fixture
@@ -62,7 +74,9 @@ def session(sessions: sessionmaker[Session]) -> Iterator[Session]:
 
 @pytest.fixture
 def app(engine: Engine, sessions: sessionmaker[Session], tmp_path):
-    app = create_app(Settings(database_url=str(engine.url)), engine=engine)
+    # No rate limit: tests send requests as fast as they can (tests/app/test_limits.py
+    # checks the limit).
+    app = create_app(Settings(database_url=str(engine.url), rate_limit=""), engine=engine)
     app.state.sessionmaker = sessions
     # The test's data is rolled back at its end: its Cypher projection is its own.
     app.state.cypher_root = tmp_path / "cypher"
@@ -76,6 +90,14 @@ def app(engine: Engine, sessions: sessionmaker[Session], tmp_path):
 
 
 @pytest.fixture
-def client(app) -> Iterator[TestClient]:
+def client(app, admin_key: str) -> Iterator[TestClient]:
+    """The app, called with an admin key (tests/app/test_auth.py calls it with others)."""
+    with TestClient(app, headers={"Authorization": f"Bearer {admin_key}"}) as client:
+        yield client
+
+
+@pytest.fixture
+def anonymous(app) -> Iterator[TestClient]:
+    """The app, called without a key."""
     with TestClient(app) as client:
         yield client

@@ -91,6 +91,25 @@ def migration_head() -> str:
     return head
 
 
+def admin_headers(sessions) -> dict[str, str]:
+    """Headers with a new admin key, committed through ``sessions`` (a sessionmaker)."""
+    import secrets
+
+    from app.services.keys import create_key
+
+    with sessions() as session:
+        secret = create_key(session=session, name=f"tests-{secrets.token_hex(4)}",
+                            scopes=["admin"]).secret
+    return {"Authorization": f"Bearer {secret}"}
+
+
+def keyed_client(app):
+    """A TestClient of ``app`` that sends a new admin key (app.auth)."""
+    from fastapi.testclient import TestClient
+
+    return TestClient(app, headers=admin_headers(app.state.write_sessionmaker))
+
+
 def bundled_app(engine, folder):
     """The service on ``engine``'s empty database, migrated and loaded with the bundled
     data (committed: other connections and processes see it); its Cypher projection

@@ -41,8 +41,11 @@ __all__ = ["FORMAT", "VERSION", "export_store", "import_store", "ImportRejected"
 
 FORMAT = "akg"
 VERSION = 1
-#: Tables whose rows are not knowledge: kept out of an export.
-SKIPPED = ("alembic_version",)
+#: Tables whose rows are not knowledge: kept out of an export (API keys are credentials
+#: of one deployment: a restored store gets its own).
+SKIPPED = ("alembic_version", "api_key")
+#: Columns kept out of an export, by table: references into skipped tables.
+OMITTED = {"run": ("api_key_id",)}
 #: Tables a migration seeds with their one row: an import replaces it.
 SEEDED = ("schema_revision",)
 _BATCH = 5_000
@@ -93,10 +96,11 @@ def export_store(session: Session) -> Iterator[str]:
             columns = ["pool_id", "first_id", "first_flat_index", "count"]
             rows: Iterable[list[Any]] = _model_runs(session)
         else:
-            columns = [c.name for c in table.columns]
-            encoders = [_encoder(c) for c in table.columns]
+            kept = [c for c in table.columns if c.name not in OMITTED.get(table.name, ())]
+            columns = [c.name for c in kept]
+            encoders = [_encoder(c) for c in kept]
             order = list(table.primary_key.columns)
-            result = session.execute(select(table).order_by(*order)
+            result = session.execute(select(*kept).order_by(*order)
                                      .execution_options(stream_results=True,
                                                         yield_per=_BATCH))
             rows = ([e(v) for e, v in zip(encoders, row)] for row in result)

@@ -8,7 +8,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from graph.errors import InvalidReference, NodeInUse, NodeNotFound
-from graph.models import ACTOR_KINDS, ROLES, Action, Actor, Affordance, Experiment, Run
+from graph.models import ACTOR_KINDS, ROLES, Action, Actor, Affordance, ApiKey, Experiment, Run
 from graph.names import name_key
 from graph.repositories.common import Page, ensure_unique, ensure_unreferenced, page
 
@@ -190,6 +190,7 @@ def delete_actor(session: Session, actor: Actor) -> None:
         "actions": _actions_of(Action.actor_id, actor.id),
         "experiments": select(func.count()).select_from(Experiment)
         .where(Experiment.claimed_by_id == actor.id),
-        "runs": select(func.count()).select_from(Run).where(Run.actor_id == actor.id)})
+        "runs": select(func.count()).select_from(Run).where(Run.actor_id == actor.id),
+        "API keys": select(func.count()).select_from(ApiKey).where(ApiKey.actor_id == actor.id)})
     session.delete(actor)
     session.flush()

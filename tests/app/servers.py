@@ -27,10 +27,25 @@ def child_url(engine) -> str:
     return url.render_as_string(hide_password=False)
 
 
-def akg(*args: str, url: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_LOG_LEVEL": "warning"}
+def akg(*args: str, url: str, timeout: float = 120, key: str | None = None,
+        env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """Run ``akg`` on the database ``url``; ``key`` is its AKG_API_KEY (the HTTP commands
+    send it). Without one, no key file of the developer's is picked up either."""
+    env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_LOG_LEVEL": "warning",
+           "AKG_API_KEY": key or "", "AKG_LOCAL_KEY_FILE": os.devnull, **(env or {})}
     return subprocess.run([AKG, *args], env=env, capture_output=True, text=True,
                           timeout=timeout, check=False)
+
+
+def admin_key(url: str) -> str:
+    """A new admin key in the (migrated) database ``url``, made by ``akg keys create``."""
+    import json
+    import secrets
+
+    made = akg("keys", "create", f"tests-{secrets.token_hex(4)}", "--scope", "admin",
+               "--json", url=url)
+    assert made.returncode == 0, made.stdout + made.stderr
+    return json.loads(made.stdout)["secret"]
 
 
 def free_port() -> int:
@@ -55,18 +70,49 @@ def wait_until_answers(base: str, proc: subprocess.Popen, output: Callable[[], s
         time.sleep(0.2)
 
 
+#: The admin key's headers for each base URL :func:`servers` started.
+HEADERS: dict[str, dict[str, str]] = {}
+
+
+def headers_for(base: str) -> dict[str, str]:
+    """Headers with an admin key of the server at ``base`` (started by :func:`servers`)."""
+    return HEADERS[base]
+
+
+def _admin_headers(url: str) -> dict[str, str]:
+    import secrets
+
+    from app.services.keys import create_key
+    from graph.db import make_engine, make_sessionmaker
+
+    engine = make_engine(url)
+    try:
+        with make_sessionmaker(engine)() as session:
+            secret = create_key(session=session, name=f"tests-{secrets.token_hex(4)}",
+                                scopes=["admin"]).secret
+    finally:
+        engine.dispose()
+    return {"Authorization": f"Bearer {secret}"}
+
+
 @contextmanager
-def servers(url: str, count: int = 2, workers: int = 1):
-    """Start ``count`` server processes on one database; yield their base URLs."""
+def servers(url: str, count: int = 2, workers: int = 1, env: dict[str, str] | None = None):
+    """Start ``count`` server processes on one (migrated) database; yield their base URLs.
+    An admin key is made for them: :func:`headers_for` gives it. Their rate limit is off
+    unless ``env`` sets ``AKG_RATE_LIMIT``."""
     procs, bases = [], []
+    headers = _admin_headers(url)
     try:
         for _ in range(count):
             port = free_port()
-            env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_PORT": str(port),
-                   "AKG_LOG_LEVEL": "warning", "AKG_WORKERS": str(workers)}
-            procs.append(subprocess.Popen([AKG, "serve"], env=env, stdout=subprocess.PIPE,
-                                          stderr=subprocess.STDOUT, text=True))
+            environment = {**os.environ, "AKG_DATABASE_URL": url, "AKG_PORT": str(port),
+                           "AKG_LOG_LEVEL": "warning", "AKG_WORKERS": str(workers),
+                           "AKG_RATE_LIMIT": "", **(env or {})}
+            procs.append(subprocess.Popen([AKG, "serve"], env=environment,
+                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                          text=True))
             bases.append(f"http://127.0.0.1:{port}")
+            HEADERS[bases[-1]] = headers
         for proc, base in zip(procs, bases):
             wait_until_answers(base, proc, lambda p=proc: p.stdout.read() if p.stdout else "")
         yield bases

@@ -16,7 +16,7 @@ from graph.models import Affordance, Belief, Event, Experiment, Model, Pool, Sna
 from tests.app.servers import akg, child_url
 from tests.app.test_learning_api import _objects, _run_outcome
 from tests.backends import BACKENDS, fresh_database
-from tests.factories import bundled_app
+from tests.factories import bundled_app, keyed_client
 
 
 def _outcomes(client, n: int) -> list[dict]:
@@ -117,8 +117,7 @@ def test_the_command_exits_1_and_lists_what_it_found(backend, tmp_path):
     with fresh_database(backend, tmp_path) as (engine, _):
         app = bundled_app(engine, tmp_path)
         sessions = sessionmaker(bind=engine, expire_on_commit=False)
-        from fastapi.testclient import TestClient
-        with TestClient(app) as client:
+        with keyed_client(app) as client:
             assert client.post("/hypotheses/generate", json={}).status_code == 200
             done = _outcomes(client, 2)
         url = child_url(engine)

@@ -57,11 +57,25 @@ def test_http_commands_drive_the_loop(tmp_path):
     url = f"sqlite:///{tmp_path / 'akg.db'}"
     assert akg("migrate", url=url).returncode == 0
     assert akg("load-data", url=url).returncode == 0
+    # The laptop's way (make run): `akg keys local` keeps an admin key in a file, which
+    # the HTTP commands read when AKG_API_KEY is not set.
+    keyfile = {"AKG_LOCAL_KEY_FILE": str(tmp_path / "local-admin.key")}
+    made = akg("keys", "local", url=url, env=keyfile)
+    assert made.returncode == 0 and "created" in made.stderr, made.stderr
+    secret = made.stdout.strip()
+    assert (tmp_path / "local-admin.key").stat().st_mode & 0o777 == 0o600
+    again = akg("keys", "local", url=url, env=keyfile)
+    assert again.stdout.strip() == secret and "using" in again.stderr
+    headers = {"Authorization": f"Bearer {secret}"}
     with servers(url, count=1) as [base]:
         def cli(*args):
-            result = akg(*args, "--url", base, url=url)
+            result = akg(*args, "--url", base, url=url, env=keyfile)
             assert result.returncode == 0, result.stdout + result.stderr
             return result.stdout
+
+        anonymous = akg("demonstrate", "--affordance", "carry", "--tool", "Red Cube",
+                        "--environment", "toy", "--url", base, url=url)
+        assert anonymous.returncode == 1 and "error 401" in anonymous.stdout
 
         assert "Red Cube" in cli("demonstrate", "--affordance", "carry", "--tool", "Red Cube",
                                  "--environment", "toy")
@@ -75,9 +89,10 @@ def test_http_commands_drive_the_loop(tmp_path):
         assert cli("outcome", str(claimed["id"]), "--failure", "--key", "cli-1", "--json") == first
         table = cli("predict", "--environment", "breakfast", "--affordance", "carry")
         assert "Cereal Box" in table and "certainty" in table
-        refused = akg("outcome", str(claimed["id"]), "--success", "--url", base, url=url)
+        refused = akg("outcome", str(claimed["id"]), "--success", "--url", base, url=url,
+                      env=keyfile)
         assert refused.returncode == 1 and "error 409" in refused.stdout
-        httpx.put(f"{base}/ground-truth", json={"environment": "toy",
+        httpx.put(f"{base}/ground-truth", headers=headers, json={"environment": "toy",
                                                 "labels": toy_labels(httpx.Client(base_url=base))})
         final = _json.loads(cli("run", "--environment", "toy", "--max-experiments", "60",
                                 "--json"))
@@ -86,17 +101,17 @@ def test_http_commands_drive_the_loop(tmp_path):
         assert "steps" in printed and "left out" in printed and "/pddl" in printed
         assert "Honey Wheat" in printed and "cannot carry" in printed
         strict = akg("plan", "--environment", "breakfast", "--planner", "pyperplan", "--slots",
-                     "0", "--strict", "--url", base, url=url)
+                     "0", "--strict", "--url", base, url=url, env=keyfile)
         assert strict.returncode == 1 and "unsolvable" in strict.stdout
         # One object, one slot: the plan worker process runs it on the simulated PR2.
         names = [o["name"] for o in httpx.get(f"{base}/objects", params={
             "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]
-        one = httpx.post(f"{base}/plans", timeout=60, json={
+        one = httpx.post(f"{base}/plans", timeout=60, headers=headers, json={
             "environment": "breakfast", "trust": 0.99, "overrides": [
                 {"affordance": a, "tool": n, "certainty": 1.0 if n == "Butter" else 0.0}
                 for n in names for a in ("carry", "place")]}).json()
         assert [s["action"] for s in one["steps"]] == ["pick", "carry", "place"]
-        executed = akg("execute", str(one["id"]), "--url", base, url=url)
+        executed = akg("execute", str(one["id"]), "--url", base, url=url, env=keyfile)
         assert "steps" in executed.stdout and "Butter" in executed.stdout, executed.stdout
         followed = httpx.get(f"{base}/plans/{one['id']}").json()
         assert followed["execution_status"] in ("done", "failed")

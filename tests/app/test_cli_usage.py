@@ -21,7 +21,7 @@ from app.config import PROJECT_ROOT, Settings
 from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
 from graph.db import make_engine
-from tests.app.servers import AKG, servers
+from tests.app.servers import AKG, headers_for, servers
 from tests.conftest import DATA_DIR
 
 README = PROJECT_ROOT / "README.md"
@@ -158,6 +158,7 @@ def test_client_commands_log_requests_only_when_asked(tmp_path):
         return result.stdout + result.stderr
 
     with servers(url, count=1) as [base]:
+        env["AKG_API_KEY"] = headers_for(base)["Authorization"].removeprefix("Bearer ")
         quiet = akg("generate", "--affordance", "carry", "--url", base)
         assert "consistent" in quiet and "HTTP Request" not in quiet
         assert "HTTP Request: POST" in akg("--verbose", "generate", "--affordance", "carry",

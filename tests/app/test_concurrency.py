@@ -17,7 +17,7 @@ from sqlalchemy.orm import sessionmaker
 from graph.beliefs import load
 from graph.models import Action, Affordance, Experiment
 from tests import rules
-from tests.app.servers import child_url, servers
+from tests.app.servers import child_url, headers_for, servers
 from tests.app.test_learning_api import _replayed_posterior
 
 OUTCOMES = 100
@@ -38,7 +38,7 @@ def _objects(http):
 @pytest.mark.slow
 def test_eight_robots_post_a_hundred_outcomes(shared):
     engine, bases = shared
-    with httpx.Client(base_url=bases[0], timeout=30) as http:
+    with httpx.Client(base_url=bases[0], timeout=30, headers=headers_for(bases[0])) as http:
         assert http.post("/hypotheses/generate", json={}).status_code == 200
         for i in range(ROBOTS):
             assert http.post("/actors", json={"name": f"robot-{i}", "kind": "robot"}).status_code == 201
@@ -51,7 +51,7 @@ def test_eight_robots_post_a_hundred_outcomes(shared):
 
     def robot(i: int) -> None:
         name = f"robot-{i}"
-        with httpx.Client(base_url=bases[i % 2], timeout=30) as http:
+        with httpx.Client(base_url=bases[i % 2], timeout=30, headers=headers_for(bases[i % 2])) as http:
             while True:
                 with lock:
                     if len(posted) >= OUTCOMES:
@@ -118,13 +118,13 @@ def stored_evidence(session, affordance) -> int:
 @pytest.mark.slow
 def test_twenty_concurrent_requests_with_one_key_have_one_effect(shared):
     engine, bases = shared
-    with httpx.Client(base_url=bases[0], timeout=30) as http:
+    with httpx.Client(base_url=bases[0], timeout=30, headers=headers_for(bases[0])) as http:
         http.post("/hypotheses/generate", json={"affordances": ["carry"]})
         [e] = http.post("/experiments/select", json={"environment": "toy"}).json()
         assert http.post(f"/experiments/{e['id']}/claim", json={"actor": "pr2"}).status_code == 200
 
     def post(i: int):
-        with httpx.Client(base_url=bases[i % 2], timeout=30) as http:
+        with httpx.Client(base_url=bases[i % 2], timeout=30, headers=headers_for(bases[i % 2])) as http:
             return http.post(f"/experiments/{e['id']}/outcome",
                              json={"actor": "pr2", "success": False},
                              headers={"Idempotency-Key": "one-key"})

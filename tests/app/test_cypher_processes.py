@@ -7,7 +7,7 @@ from __future__ import annotations
 import httpx2 as httpx
 import pytest
 
-from tests.app.servers import akg, child_url, servers
+from tests.app.servers import akg, child_url, headers_for, servers
 from tests.backends import BACKENDS, fresh_database
 
 WEIGHTS = ("MATCH (m:Model)-[r:MODEL_OF]->(:Affordance {name: 'carry'}) "
@@ -15,7 +15,7 @@ WEIGHTS = ("MATCH (m:Model)-[r:MODEL_OF]->(:Affordance {name: 'carry'}) "
 
 
 def _ask(base, query, **body):
-    answer = httpx.post(f"{base}/cypher", json={"query": query, **body}, timeout=60)
+    answer = httpx.post(f"{base}/cypher", headers=headers_for(base), json={"query": query, **body}, timeout=60)
     assert answer.status_code == 200, answer.text
     return answer.json()
 
@@ -28,17 +28,17 @@ def test_two_servers_answer_the_same_and_follow_the_store(backend, tmp_path, mon
         assert akg("migrate", url=url).returncode == 0
         assert akg("load-data", url=url).returncode == 0
         with servers(url, count=2) as [a, b]:
-            assert httpx.post(f"{a}/hypotheses/generate", json={"affordances": ["carry"]},
+            assert httpx.post(f"{a}/hypotheses/generate", headers=headers_for(a), json={"affordances": ["carry"]},
                               timeout=60).status_code == 200
             first_a, first_b = _ask(a, WEIGHTS), _ask(b, WEIGHTS)
             assert first_a == {**first_b, "elapsed_ms": first_a["elapsed_ms"]}
             assert first_a["rows"]
 
-            [proposal] = httpx.post(f"{b}/experiments/select", json={
+            [proposal] = httpx.post(f"{b}/experiments/select", headers=headers_for(b), json={
                 "environment": "toy", "affordances": ["carry"]}).json()
-            assert httpx.post(f"{b}/experiments/{proposal['id']}/claim",
+            assert httpx.post(f"{b}/experiments/{proposal['id']}/claim", headers=headers_for(b),
                               json={"actor": "pr2"}).status_code == 200
-            done = httpx.post(f"{b}/experiments/{proposal['id']}/outcome",
+            done = httpx.post(f"{b}/experiments/{proposal['id']}/outcome", headers=headers_for(b),
                               json={"actor": "pr2", "success": False})
             assert done.status_code == 200, done.text
 
@@ -96,7 +96,7 @@ def test_queries_keep_answering_while_outcomes_arrive(tmp_path, monkeypatch):
     assert akg("migrate", url=url).returncode == 0
     assert akg("load-data", url=url).returncode == 0
     with servers(url, count=2) as bases:
-        assert httpx.post(f"{bases[0]}/hypotheses/generate", json={},
+        assert httpx.post(f"{bases[0]}/hypotheses/generate", headers=headers_for(bases[0]), json={},
                           timeout=120).status_code == 200
         errors, versions, done = [], {}, threading.Event()
 
@@ -104,7 +104,7 @@ def test_queries_keep_answering_while_outcomes_arrive(tmp_path, monkeypatch):
             base = bases[index % 2]
             seen = versions.setdefault(index, [])
             while not done.is_set():
-                answer = httpx.post(f"{base}/cypher", json={"query": WEIGHTS}, timeout=60)
+                answer = httpx.post(f"{base}/cypher", headers=headers_for(base), json={"query": WEIGHTS}, timeout=60)
                 if answer.status_code != 200:
                     errors.append(answer.text)
                     return
@@ -115,11 +115,11 @@ def test_queries_keep_answering_while_outcomes_arrive(tmp_path, monkeypatch):
             thread.start()
         try:
             for _ in range(5):
-                [proposal] = httpx.post(f"{bases[1]}/experiments/select", json={
+                [proposal] = httpx.post(f"{bases[1]}/experiments/select", headers=headers_for(bases[1]), json={
                     "environment": "toy", "affordances": ["carry", "place"]}).json()
-                httpx.post(f"{bases[1]}/experiments/{proposal['id']}/claim",
+                httpx.post(f"{bases[1]}/experiments/{proposal['id']}/claim", headers=headers_for(bases[1]),
                            json={"actor": "pr2"})
-                posted = httpx.post(f"{bases[1]}/experiments/{proposal['id']}/outcome",
+                posted = httpx.post(f"{bases[1]}/experiments/{proposal['id']}/outcome", headers=headers_for(bases[1]),
                                     json={"actor": "pr2", "success": True})
                 assert posted.status_code == 200, posted.text
         finally:

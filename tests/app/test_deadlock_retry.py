@@ -14,7 +14,6 @@ import time
 
 import psycopg
 import pytest
-from fastapi.testclient import TestClient
 from sqlalchemy import select, text
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import sessionmaker
@@ -23,7 +22,7 @@ from app.services.consistency import check_store
 from graph.db import retrying
 from graph.models import Action, Affordance, Belief
 from tests.backends import fresh_database
-from tests.factories import bundled_app
+from tests.factories import bundled_app, keyed_client
 from tests.app.test_learning_api import _objects, _run_outcome
 
 pytestmark = pytest.mark.postgres
@@ -33,7 +32,7 @@ def test_an_outcome_aborted_by_a_deadlock_runs_again_and_counts_once(tmp_path, c
     with fresh_database("postgresql", tmp_path) as (engine, _):
         app = bundled_app(engine, tmp_path)
         sessions = sessionmaker(bind=engine, expire_on_commit=False)
-        with TestClient(app) as client:
+        with keyed_client(app) as client:
             assert client.post("/hypotheses/generate", json={}).status_code == 200
             objects = _objects(client, "toy")
             [experiment] = client.post("/experiments/select", json={

@@ -25,7 +25,7 @@ from graph.errors import ImportRejected
 from graph.interchange.store_json import export_store, import_store
 from tests.backends import BACKENDS, fresh_database
 from tests.conftest import DATA_DIR
-from tests.factories import assert_problem
+from tests.factories import admin_headers, assert_problem
 
 
 def _client(engine, tmp_path, name):
@@ -40,6 +40,7 @@ def _learned(engine, client):
     upgrade(engine)
     with sessionmaker(bind=engine)() as session:
         load_bundled_data(session=session, data_dir=DATA_DIR)
+    client.headers.update(admin_headers(sessionmaker(bind=engine)))
     beliefs._CACHE.clear()
     assert client.post("/hypotheses/generate", json={}).status_code == 200
     run = client.post("/runs", json={"environment": "toy", "max_experiments": 8}).json()
@@ -68,6 +69,7 @@ def test_json_round_trip_through_an_empty_store(backend, tmp_path):
 
         upgrade(target)
         with _client(target, tmp_path, "target") as client:
+            client.headers.update(admin_headers(sessionmaker(bind=target)))
             imported = client.post("/import", content=text,
                                    headers={"content-type": "application/json"})
             assert imported.status_code == 201, imported.text

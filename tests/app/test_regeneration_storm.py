@@ -18,7 +18,7 @@ from sqlalchemy.orm import sessionmaker
 from graph.beliefs import load
 from graph.models import Action, Affordance, Belief, Pool, PoolHistory
 from tests import rules
-from tests.app.servers import child_url, servers
+from tests.app.servers import child_url, headers_for, servers
 from tests.app.test_learning_api import _replayed_posterior
 
 ROBOTS = 8
@@ -30,7 +30,7 @@ GENERATIONS, OUTCOMES, DEADLINE_SECONDS = 10, 20, 120.0
 
 def _robot(base, name, objects, seed, stop, errors, counter, lock):
     rng = np.random.default_rng(seed)
-    with httpx.Client(base_url=base, timeout=60) as http:
+    with httpx.Client(base_url=base, timeout=60, headers=headers_for(base)) as http:
         while not stop.is_set():
             http.post("/experiments/select", json={"environment": "toy", "k": 2,
                                                     "strategy": "random",
@@ -59,7 +59,7 @@ def _robot(base, name, objects, seed, stop, errors, counter, lock):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_regenerating_during_outcomes_loses_none(database, seed):
     with servers(child_url(database), count=2) as bases:
-        with httpx.Client(base_url=bases[0], timeout=60) as http:
+        with httpx.Client(base_url=bases[0], timeout=60, headers=headers_for(bases[0])) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             for i in range(ROBOTS):
                 assert http.post("/actors", json={"name": f"robot-{i}",
@@ -74,7 +74,7 @@ def test_regenerating_during_outcomes_loses_none(database, seed):
             robots = [pool.submit(_robot, bases[i % 2], f"robot-{i}", objects, seed * 100 + i,
                                   stop, errors, counter, lock) for i in range(ROBOTS)]
             deadline = time.monotonic() + DEADLINE_SECONDS
-            with httpx.Client(base_url=bases[1], timeout=60) as http:
+            with httpx.Client(base_url=bases[1], timeout=60, headers=headers_for(bases[1])) as http:
                 while (time.monotonic() < deadline and not errors
                        and (generations < GENERATIONS or counter[0] < OUTCOMES)):
                     regenerated = http.post("/hypotheses/generate", json={})

@@ -23,7 +23,7 @@ from sqlalchemy.orm import sessionmaker
 from graph.beliefs import load
 from graph.models import Action, Affordance, Belief, Experiment, Run
 from tests import rules
-from tests.app.servers import child_url, servers
+from tests.app.servers import child_url, headers_for, servers
 from tests.app.test_learning_api import _replayed_posterior
 from tests.factories import copy_of
 
@@ -43,7 +43,7 @@ def toy_labels(http) -> list[dict]:
 
 
 def _prepare(base):
-    with httpx.Client(base_url=base, timeout=30) as http:
+    with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
         written = http.put("/ground-truth", json={"environment": "toy", "labels": toy_labels(http)})
         assert written.status_code == 200, written.text
         assert http.post("/hypotheses/generate", json={}).status_code == 200
@@ -101,7 +101,7 @@ def _consistent(engine):
 def test_a_run_reaches_the_stopping_rule(database):
     with servers(child_url(database), count=1) as [base]:
         _prepare(base)
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             started = http.post("/runs", json={"environment": "toy", "max_experiments": 100})
             assert started.status_code == 202, started.text
             run = _wait(http, started.json()["id"], {"done", "failed"})
@@ -120,7 +120,7 @@ def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
     url = child_url(database)
     with servers(url, count=1) as [base]:
         _prepare(base)
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             run = http.post("/runs", json={"environment": "toy", "max_experiments": 40,
                                            "min_gain": 0, "pace_seconds": 0.3}).json()
             _running_with(http, run["id"], 3)
@@ -132,7 +132,7 @@ def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
     # The server is gone; now the worker dies mid-run.
     os.kill(pid, signal.SIGKILL)
     with servers(url, count=1) as [base]:
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             # Seen as soon as the process is gone, or once its heartbeat is stale (a
             # killed process nobody has reaped yet still answers kill(0)).
             def interrupted(run):
@@ -152,7 +152,7 @@ def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
 def test_a_cancelled_run_stops(database):
     with servers(child_url(database), count=1) as [base]:
         _prepare(base)
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             run = http.post("/runs", json={"environment": "toy", "max_experiments": 100,
                                            "min_gain": 0, "pace_seconds": 0.2}).json()
             _running_with(http, run["id"], 1)
@@ -168,7 +168,7 @@ def test_a_cancelled_run_stops(database):
 @pytest.mark.slow
 def test_a_run_without_ground_truth_fails_with_the_reason(database):
     with servers(child_url(database), count=1) as [base]:
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             env, _ = copy_of(http, "breakfast")
             run = http.post("/runs", json={"environment": env}).json()
@@ -183,7 +183,7 @@ def test_a_sim_run_reaches_the_stopping_rule_with_pictures(database):
     """The sim executor: every experiment is a physical attempt on the simulated PR2 whose
     outcome the perception pipeline decides; no ground truth is stored or read."""
     with servers(child_url(database), count=1) as [base]:
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             assert http.post("/runs", json={"environment": "toy", "executor": "sim",
                                             "noise": 0.2}).status_code == 422

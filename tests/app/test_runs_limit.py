@@ -63,14 +63,14 @@ def test_concurrent_starts_on_two_servers_admit_no_more_than_the_limit(database)
 
     import httpx2 as httpx
 
-    from tests.app.servers import child_url, servers
+    from tests.app.servers import child_url, headers_for, servers
 
     with servers(child_url(database), count=2) as bases:
-        with httpx.Client(base_url=bases[0], timeout=60) as http:
+        with httpx.Client(base_url=bases[0], timeout=60, headers=headers_for(bases[0])) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
 
         def start(i: int) -> int:
-            with httpx.Client(base_url=bases[i % 2], timeout=60) as http:
+            with httpx.Client(base_url=bases[i % 2], timeout=60, headers=headers_for(bases[i % 2])) as http:
                 return http.post("/runs", json={"environment": "toy", "max_experiments": 1,
                                                 "pace_seconds": 2}).status_code
 

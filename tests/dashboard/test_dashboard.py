@@ -20,7 +20,7 @@ from sqlalchemy.orm import sessionmaker
 from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
 from graph.db import make_engine
-from tests.app.servers import servers
+from tests.app.servers import headers_for, servers
 from tests.conftest import DATA_DIR
 
 CHROMIUM = os.environ.get("AKG_CHROMIUM") or shutil.which("chromium")
@@ -38,7 +38,7 @@ from playwright.sync_api import expect, sync_playwright  # noqa: E402
 
 
 @contextmanager
-def _served(tmp_path_factory, name: str):
+def _served(tmp_path_factory, name: str, env: dict[str, str] | None = None):
     """A real server on a fresh SQLite store with the bundled data; its base URL."""
     path = tmp_path_factory.mktemp(name) / "akg.db"
     engine = make_engine(f"sqlite:///{path}")
@@ -47,14 +47,14 @@ def _served(tmp_path_factory, name: str):
         load_bundled_data(session=session, data_dir=DATA_DIR)
         session.commit()
     engine.dispose()
-    with servers(f"sqlite:///{path}", count=1) as [url]:
+    with servers(f"sqlite:///{path}", count=1, env=env) as [url]:
         yield url
 
 
 @pytest.fixture(scope="module")
 def base(tmp_path_factory):
     with _served(tmp_path_factory, "dashboard") as url:
-        with httpx.Client(base_url=url, timeout=120) as http:
+        with httpx.Client(base_url=url, timeout=120, headers=headers_for(url)) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             # something in every list: proposed experiments, one with its outcome, a plan
             [done, *_] = http.post("/experiments/select", json={"environment": "toy",
@@ -96,6 +96,14 @@ def _open(page, base: str, name: str) -> None:
     page.goto(f"{base}/dashboard/#{name}")
     expect(page.locator(f'main[data-view="{name}"][data-ready="true"]')).to_be_attached(
         timeout=30_000)
+
+
+def _login(page, base: str) -> None:
+    """Log in with the server's admin key, as a person would: paste it into the form."""
+    _open(page, base, "login")
+    page.fill("#api-key", headers_for(base)["Authorization"].removeprefix("Bearer "))
+    page.click("#login-form button[type=submit]")
+    expect(page.locator("#who-name")).to_contain_text("admin", timeout=30_000)
 
 
 @pytest.mark.parametrize("width, height", [(1280, 800), (390, 844)])
@@ -160,6 +168,7 @@ def test_a_table_run_moves_the_progress_bar_and_the_pool_chart(browser, page, ba
     before = chart.get_attribute("points")
     runner = browser.new_page()
     try:
+        _login(runner, base)
         _open(runner, base, "experiments")
         runner.select_option("#run-environment", "toy")
         runner.select_option("#run-executor", "table")
@@ -216,6 +225,7 @@ def test_a_prediction_cell_shows_its_explanation(page, base):
 
 
 def test_the_plan_view_shows_the_tray_tasks_steps(page, base):
+    _login(page, base)
     _open(page, base, "plans")
     page.select_option("#plan-environment", "breakfast")
     before = page.locator("#plan-view h3").first.inner_text()   # the newest plan, shown
@@ -237,7 +247,7 @@ def big_pool(tmp_path_factory):
     the 11, and three demonstrations alike in every value, so every category can be
     constrained."""
     with _served(tmp_path_factory, "big") as url:
-        with httpx.Client(base_url=url, timeout=300) as http:
+        with httpx.Client(base_url=url, timeout=300, headers=headers_for(url)) as http:
             for k in range(9):
                 assert http.post("/property-categories", json={
                     "name": f"extra{k}", "values": ["a", "b"],
@@ -275,6 +285,7 @@ def test_the_dashboard_stays_usable_with_a_million_model_pool(page, big_pool):
 @pytest.mark.slow
 def test_a_plan_executed_from_the_page_shows_its_trace_with_pictures(page, base):
     """The simulated PR2 runs the plan in a worker process; the page follows the trace."""
+    _login(page, base)
     _open(page, base, "plans")
     page.select_option("#plan-environment", "breakfast")
     before = page.locator("#plan-view h3").first.inner_text()   # the newest plan, shown
@@ -288,3 +299,59 @@ def test_a_plan_executed_from_the_page_shows_its_trace_with_pictures(page, base)
     expect(rows.first.locator("img").first).to_be_visible(timeout=30_000)
     assert page.locator("#plan-trace img").first.evaluate("img => img.naturalWidth") > 0
     assert page.errors == []
+
+
+def test_changes_need_a_key_that_the_page_keeps_out_of_urls_and_storage(page, base):
+    """Without a key a change is refused with the reason; a wrong key is refused at log-in;
+    the right one is kept in the tab's sessionStorage only (no URL, no localStorage, no
+    cookie), and logging out forgets it."""
+    _open(page, base, "experiments")
+    page.click("#run-form button[type=submit]")
+    expect(page.locator("#run-info .error")).to_contain_text("401", timeout=30_000)
+    _open(page, base, "login")
+    page.fill("#api-key", "akg_not-a-key")
+    page.click("#login-form button[type=submit]")
+    expect(page.locator("#login-message .error")).to_contain_text("401")
+    _login(page, base)
+    secret = headers_for(base)["Authorization"].removeprefix("Bearer ")
+    assert secret not in page.url
+    assert page.evaluate("() => sessionStorage.getItem('akg.key')") == secret
+    assert page.evaluate("() => JSON.stringify(localStorage)") == "{}"
+    assert page.context.cookies() == []
+    page.click("#logout")
+    expect(page.locator("#login")).to_be_visible()
+    assert page.evaluate("() => sessionStorage.getItem('akg.key')") is None
+    assert page.errors == [] or all("401" in e for e in page.errors)
+
+
+@pytest.fixture(scope="module")
+def closed(tmp_path_factory):
+    """A server whose reads need a key too (AKG_READ_ACCESS=key)."""
+    with _served(tmp_path_factory, "closed", env={"AKG_READ_ACCESS": "key"}) as url:
+        with httpx.Client(base_url=url, timeout=120, headers=headers_for(url)) as http:
+            assert http.post("/hypotheses/generate", json={}).status_code == 200
+        yield url
+
+
+def test_where_reads_need_a_key_the_page_asks_for_one_and_then_streams_events(page, closed):
+    """The page asks for a key, then shows every view; the event stream (read through
+    fetch, as EventSource cannot send the key) redraws the pools after an outcome."""
+    assert httpx.get(f"{closed}/pools").status_code == 401
+    page.goto(f"{closed}/dashboard/#learning")
+    expect(page.locator("#login-form")).to_be_visible(timeout=30_000)
+    _login(page, closed)
+    _open(page, closed, "learning")
+    before = page.locator("#pool-table").inner_text()
+    with httpx.Client(base_url=closed, timeout=60, headers=headers_for(closed)) as http:
+        [proposed] = http.post("/experiments/select", json={
+            "environment": "toy", "affordances": ["carry"]}).json()
+        assert http.post(f"/experiments/{proposed['id']}/claim",
+                         json={"actor": "pr2"}).status_code == 200
+        assert http.post(f"/experiments/{proposed['id']}/outcome",
+                         json={"actor": "pr2", "success": False}).status_code == 200
+    page.wait_for_function("before => document.querySelector('#pool-table').innerText"
+                           " !== before", arg=before, timeout=30_000)
+    for name in VIEWS:
+        _open(page, closed, name)
+        assert not page.locator("main .error").count(), (name, page.locator("main").inner_text())
+    assert [e for e in page.errors if "401" not in e] == []

@@ -86,17 +86,16 @@ def test_an_upgrade_keeps_the_data_of_the_previous_revision(backend, tmp_path):
     to head: every table keeps its rows (row counts, and checksums of the columns both
     revisions have)."""
     from alembic.script import ScriptDirectory
-    from fastapi.testclient import TestClient
 
     from app.migrate import downgrade, upgrade
     from tests.app.test_learning_api import _objects, _run_outcome
-    from tests.factories import bundled_app
+    from tests.factories import bundled_app, keyed_client
 
     script = ScriptDirectory.from_config(alembic_config())
     previous = script.get_revision(script.get_current_head()).down_revision
     with fresh_database(backend, tmp_path) as (engine, _):
         app = bundled_app(engine, tmp_path)
-        with TestClient(app) as client:
+        with keyed_client(app) as client:
             assert client.post("/hypotheses/generate", json={}).status_code == 200
             objects = _objects(client, "toy")
             for i in range(3):

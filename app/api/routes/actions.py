@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth import needs
 from app.deps import CurrentAction, Limit, Offset, SessionDep
 from app.schemas.actions import ActionCreate, ActionRead, ActionSource, ActionUpdate
 from app.schemas.common import Id, Page
@@ -48,6 +49,7 @@ def update_action(action: CurrentAction, data: ActionUpdate, session: SessionDep
     return service.update_action(session=session, action=action, data=data)
 
 
-@router.delete("/{action_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/{action_id}", status_code=status.HTTP_204_NO_CONTENT,
+               openapi_extra=needs("admin"))
 def delete_action(action: CurrentAction, session: SessionDep) -> None:
     service.delete_action(session=session, action=action)

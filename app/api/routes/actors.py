@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth import needs
 from app.deps import CurrentActor, Limit, Offset, SessionDep
 from app.schemas.agents import ActorCreate, ActorKind, ActorRead, ActorUpdate
 from app.schemas.common import Name, Page
@@ -40,6 +41,7 @@ def update_actor(actor: CurrentActor, data: ActorUpdate, session: SessionDep) ->
     return service.update_actor(session=session, actor=actor, data=data)
 
 
-@router.delete("/{actor_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/{actor_id}", status_code=status.HTTP_204_NO_CONTENT,
+               openapi_extra=needs("admin"))
 def delete_actor(actor: CurrentActor, session: SessionDep) -> None:
     service.delete_actor(session=session, actor=actor)

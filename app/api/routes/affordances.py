@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth import needs
 from app.deps import CurrentAffordance, Limit, Offset, SessionDep
 from app.schemas.agents import AffordanceCreate, AffordanceRead, AffordanceUpdate
 from app.schemas.common import Name, Page
@@ -41,6 +42,7 @@ def update_affordance(
     return service.update_affordance(session=session, affordance=affordance, data=data)
 
 
-@router.delete("/{affordance_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/{affordance_id}", status_code=status.HTTP_204_NO_CONTENT,
+               openapi_extra=needs("admin"))
 def delete_affordance(affordance: CurrentAffordance, session: SessionDep) -> None:
     service.delete_affordance(session=session, affordance=affordance)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request
 
+from app.auth import needs
 from app.schemas.cypher import CypherIn, CypherRead, ProjectionRead
 from app.services import cypher as service
 
@@ -11,6 +12,7 @@ router = APIRouter(prefix="/cypher", tags=["graph"])
 
 
 @router.post("", summary="Answer a read-only Cypher query over the knowledge graph",
+             openapi_extra=needs("read"),
              description="Answered from a projection of the store into embedded Ladybug, "
                          "opened read-only; `as_of` names the snapshot. Writes, file access "
                          "and unbounded variable-length patterns answer 400; a query out "

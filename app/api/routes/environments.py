@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth import needs
 from app.deps import CurrentEnvironment, Limit, Offset, SessionDep
 from app.schemas.common import Name, Page
 from app.schemas.environments import EnvironmentCreate, EnvironmentRead, EnvironmentUpdate
@@ -41,6 +42,7 @@ def update_environment(
     return service.update_environment(session=session, environment=environment, data=data)
 
 
-@router.delete("/{environment_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/{environment_id}", status_code=status.HTTP_204_NO_CONTENT,
+               openapi_extra=needs("admin"))
 def delete_environment(environment: CurrentEnvironment, session: SessionDep) -> None:
     service.delete_environment(session=session, environment=environment)

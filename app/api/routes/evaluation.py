@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 
+from app.auth import needs
 from app.deps import ReadSessionDep, SessionDep
 from app.schemas.common import Name
 from app.schemas.evaluation import EvaluateIn, EvaluateRead, GroundTruthIn, LabelRead
@@ -24,6 +25,7 @@ def list_labels(environment: Annotated[Name, Query()], session: SessionDep) -> l
     return service.list_labels(session=session, environment=environment)
 
 
-@router.post("/evaluations", summary="Accuracy of predictions against ground-truth labels")
+@router.post("/evaluations", summary="Accuracy of predictions against ground-truth labels",
+             openapi_extra=needs("read"))
 def evaluate(data: EvaluateIn, session: ReadSessionDep) -> EvaluateRead:
     return service.evaluate(session=session, data=data)

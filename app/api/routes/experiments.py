@@ -8,6 +8,7 @@ from fastapi import APIRouter, Header, Query, Response, status
 
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.auth import PrincipalDep, needs
 from app.deps import CurrentExperiment, Limit, Offset, SessionDep
 from app.schemas.common import Id, Name, Page
 from app.schemas.experiments import (
@@ -47,10 +48,13 @@ def select(data: SelectIn, session: SessionDep) -> list[ExperimentRead]:
 
 @router.post("/next", summary="Claim the open experiment of largest gain (204 when none)",
              response_model=ExperimentRead,
-             responses={204: {"description": "No open experiment"}})
-def claim_next(data: ClaimNextIn, session: SessionDep,
+             responses={204: {"description": "No open experiment"}},
+             openapi_extra=needs("robot"))
+def claim_next(data: ClaimNextIn, session: SessionDep, principal: PrincipalDep,
                idempotency_key: IdempotencyKey = None) -> Response:
     """With an ``Idempotency-Key``, a retried request gets the same claim."""
+    principal.ensure_acts_as(data.actor)
+    idempotency_key = principal.idempotency_key(idempotency_key)
     code, body = retrying(session, lambda: service.claim_next(session=session, data=data,
                                                              key=idempotency_key))
     if body is None:
@@ -73,16 +77,25 @@ def read(experiment: CurrentExperiment) -> ExperimentRead:
     return service.experiment_read(experiment)
 
 
-@router.post("/{experiment_id}/claim", summary="Take an experiment under a lease")
-def claim(experiment: CurrentExperiment, data: ClaimIn, session: SessionDep) -> ExperimentRead:
+@router.post("/{experiment_id}/claim", summary="Take an experiment under a lease",
+             openapi_extra=needs("robot"))
+def claim(experiment: CurrentExperiment, data: ClaimIn, session: SessionDep,
+          principal: PrincipalDep) -> ExperimentRead:
+    principal.ensure_acts_as(data.actor)
     return retrying(session, lambda: service.claim(session=session, experiment=experiment,
                                                    actor=data.actor, ttl=data.ttl_seconds))
 
 
 @router.post("/{experiment_id}/outcome", response_model=OutcomeRead,
-             summary="Record the outcome: action, posterior update and history in one transaction")
+             summary="Record the outcome: action, posterior update and history in one transaction",
+             openapi_extra=needs("robot"))
 def outcome(experiment: CurrentExperiment, data: OutcomeIn, session: SessionDep,
-            idempotency_key: IdempotencyKey = None) -> Response:
+            principal: PrincipalDep, idempotency_key: IdempotencyKey = None) -> Response:
+    """A robot key posts only as its own actor, for experiments that actor claimed. An
+    ``Idempotency-Key`` is the caller's own: another key's use of the same string is
+    another request."""
+    principal.ensure_acts_as(data.actor)
+    idempotency_key = principal.idempotency_key(idempotency_key)
     code, body = retrying(session, lambda: service.record_outcome(
         session=session, experiment=experiment, data=data, key=idempotency_key))
     return Response(body, status_code=code, media_type="application/json")

@@ -5,19 +5,20 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 
+from app.auth import needs
 from app.errors import problem
 from app.services.health import check_readiness
 
 router = APIRouter(tags=["health"])
 
 
-@router.get("/health", summary="The process is up")
+@router.get("/health", summary="The process is up", openapi_extra=needs("public"))
 def health() -> dict[str, str]:
     return {"status": "ok"}
 
 
 @router.get(
-    "/ready",
+    "/ready", openapi_extra=needs("public"),
     summary="The database is reachable and its schema is at the migrations' head",
     responses={503: {"description": "Not ready", "content": {"application/problem+json": {}}}},
 )

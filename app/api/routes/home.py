@@ -5,10 +5,12 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.responses import RedirectResponse
 
+from app.auth import needs
+
 router = APIRouter()
 
 
-@router.get("/", include_in_schema=False)
+@router.get("/", include_in_schema=False, openapi_extra=needs("public"))
 def home() -> RedirectResponse:
     # 307, not 301/308: browsers must not cache where the root sends them.
     return RedirectResponse("/dashboard/", status_code=307)

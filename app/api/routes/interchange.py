@@ -8,6 +8,7 @@ from fastapi import APIRouter, Query, Request, status
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
+from app.auth import needs
 from app.deps import WriteSessionDep
 from app.services import interchange as service
 
@@ -37,8 +38,8 @@ def export(request: Request,
              description="The store must be migrated and hold no rows (409 otherwise); the "
                          "export must be of the same schema revision (422). Bodies are "
                          "limited to 16 MiB: `akg import FILE` has no limit.",
-             openapi_extra={"requestBody": {"required": True, "content": {
-                 "application/json": {"schema": {"type": "object"}}}}})
+             openapi_extra=needs("admin", requestBody={"required": True, "content": {
+                 "application/json": {"schema": {"type": "object"}}}}))
 async def import_(request: Request, session: WriteSessionDep) -> dict[str, int]:
     body = await request.body()
     return await run_in_threadpool(service.restore, session=session,

@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Response, status
 from fastapi.responses import JSONResponse
 
+from app.auth import needs
 from app.deps import CurrentObject, Limit, Offset, SessionDep
 from app.schemas.common import Id, Name, Page
 from app.schemas.objects import ObjectBulkCreate, ObjectCreate, ObjectRead, ObjectUpdate
@@ -62,6 +63,7 @@ def update_object(obj: CurrentObject, data: ObjectUpdate, session: SessionDep) -
 
 
 @router.delete("/{object_id}", status_code=status.HTTP_204_NO_CONTENT,
+               openapi_extra=needs("admin"),
                responses={200: {"description": "Deleted with ?cascade=true: what went with it"}})
 def delete_object(obj: CurrentObject, session: SessionDep,
                   cascade: Annotated[bool, Query(description="Also delete the object's "

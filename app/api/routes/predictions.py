@@ -10,6 +10,7 @@ from pydantic import ValidationError
 from sqlalchemy.exc import DBAPIError
 from starlette.concurrency import run_in_threadpool
 
+from app.auth import needs
 from app.openapi import request_body
 from app.schemas.predictions import PredictIn, PredictRead
 from app.services import predictions as service
@@ -34,7 +35,7 @@ _FLIGHTS: dict[tuple, asyncio.Future] = {}
 
 
 @router.post("/predictions", summary="Certainty, label and explanation per object and pair",
-             response_model=PredictRead, openapi_extra=request_body(PredictIn))
+             response_model=PredictRead, openapi_extra=needs("read", **request_body(PredictIn)))
 async def predict(request: Request) -> Response:
     # Dashboards and robots ask the same question again and again. The body is read raw
     # and a repeated one is answered from the cache after one small indexed query, run

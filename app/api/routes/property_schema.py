@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
+from app.auth import needs
 from app.deps import CurrentCategory, SessionDep
 from app.schemas.property_schema import (
     PropertyCategoryCreate,
@@ -37,6 +38,7 @@ def update_category(
     return service.update_category(session=session, category=category, data=data)
 
 
-@router.delete("/{category_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/{category_id}", status_code=status.HTTP_204_NO_CONTENT,
+               openapi_extra=needs("admin"))
 def delete_category(category: CurrentCategory, session: SessionDep) -> None:
     service.delete_category(session=session, category=category)

@@ -30,8 +30,18 @@ function s(tag, attrs = {}, ...children) {
     el.append(c instanceof Node ? c : document.createTextNode(String(c)));
   return el;
 }
+// The API key lives in this tab's sessionStorage only: never in a URL, gone with the tab.
+const KEY = "akg.key";
+function apiKey() { return sessionStorage.getItem(KEY); }
+function withKey(headers = {}, key = apiKey()) {
+  return key ? { ...headers, authorization: `Bearer ${key}` } : headers;
+}
+class ApiError extends Error {
+  constructor(status, message) { super(message); this.status = status; }
+}
 async function api(path, options = {}) {
-  const init = { headers: { accept: "application/json" }, ...options };
+  const { key, ...rest } = options;
+  const init = { ...rest, headers: withKey({ accept: "application/json" }, key === undefined ? apiKey() : key) };
   if (options.json !== undefined) {
     init.method = init.method || "POST";
     init.headers = { ...init.headers, "content-type": "application/json" };
@@ -43,9 +53,92 @@ async function api(path, options = {}) {
   if (!response.ok) {
     const detail = body && body.detail ? body.detail : String(body);
     const field = body && body.field ? ` (${body.field})` : "";
-    throw new Error(`${response.status}: ${detail}${field}`);
+    const hint = response.status === 401 || response.status === 403 ? " Log in with a key that may do this." : "";
+    throw new ApiError(response.status, `${response.status}: ${detail}${field}${hint}`);
   }
   return body;
+}
+// Pictures are fetched with the key (an <img src> could not send it) and shown from memory.
+function picture(path, alt, attrs = {}, onMissing = (img) => { img.alt = `${alt} (not available)`; }) {
+  const img = h("img", { alt, ...attrs });
+  fetch(path, { headers: withKey() }).then((r) => (r.ok ? r.blob() : Promise.reject(r.status)))
+    .then((blob) => { img.src = URL.createObjectURL(blob); }).catch(() => onMissing(img));
+  return img;
+}
+// The event stream: EventSource without a key; with one, the same stream read through
+// fetch (EventSource cannot send a header), resumed with Last-Event-ID after a drop.
+// Calls onEvent(kind) per event; returns a function that closes the stream.
+const EVENT_KINDS = ["pool.changed", "run.progress", "run.finished", "experiment.proposed",
+  "experiment.claimed", "experiment.outcome"];
+function subscribe(onEvent) {
+  const key = apiKey();
+  if (!key) {
+    const source = new EventSource("/events");
+    source.onmessage = () => onEvent("message");
+    EVENT_KINDS.forEach((kind) => source.addEventListener(kind, () => onEvent(kind)));
+    return () => source.close();
+  }
+  let stopped = false; let last = null; let controller = null;
+  (async () => {
+    while (!stopped) {
+      controller = new AbortController();
+      try {
+        const headers = withKey({ accept: "text/event-stream" }, key);
+        if (last) headers["last-event-id"] = last;
+        const response = await fetch("/events", { headers, signal: controller.signal });
+        const reader = response.body.pipeThrough(new TextDecoderStream()).getReader();
+        let buffer = "";
+        for (;;) {
+          const { value, done } = await reader.read();
+          if (done) break;
+          buffer = (buffer + value).replace(/\r\n?/g, "\n");
+          let end;
+          while ((end = buffer.indexOf("\n\n")) >= 0) {
+            const lines = buffer.slice(0, end).split("\n"); buffer = buffer.slice(end + 2);
+            let kind = "message"; let data = false;
+            for (const line of lines) {
+              if (line.startsWith("event:")) kind = line.slice(6).trim();
+              else if (line.startsWith("id:")) last = line.slice(3).trim();
+              else if (line.startsWith("data:")) data = true;
+            }
+            if (data) onEvent(kind);
+          }
+        }
+      } catch (error) { if (stopped) return; }
+      await new Promise((resolve) => setTimeout(resolve, 1000));
+    }
+  })();
+  return () => { stopped = true; if (controller) controller.abort(); };
+}
+
+// --- log in --------------------------------------------------------------------------
+const who = document.getElementById("who");
+async function showWho() {
+  const me = await api("/auth/me").catch(() => null);
+  const out = h("button", { type: "button", class: "secondary", id: "logout",
+    onclick: () => { sessionStorage.removeItem(KEY); showWho(); route(); } }, "Log out");
+  const into = h("button", { type: "button", class: "secondary", id: "login",
+    onclick: () => { location.hash = "#login"; } }, "Log in");
+  fill(who, me && me.authenticated
+    ? [h("span", { id: "who-name" }, `${me.name} (${me.scopes.join(", ")})`), out]
+    : [h("span", { class: "muted" }, "not logged in"), into]);
+}
+function loginForm(reason) {
+  const key = h("input", { id: "api-key", type: "password", autocomplete: "off", size: 50,
+    placeholder: "akg_…", required: true });
+  const message = h("p", { id: "login-message", class: "muted" }, reason ||
+    "An API key from `akg keys create` (make run prints the local admin key). It is kept in this tab only.");
+  const form = h("form", { id: "login-form", onsubmit: async (ev) => {
+    ev.preventDefault();
+    try {
+      const me = await api("/auth/me", { key: key.value.trim() });
+      if (!me.authenticated) throw new Error("not a key");
+      sessionStorage.setItem(KEY, key.value.trim());
+      await showWho();
+      location.hash = "#overview";
+    } catch (e) { fill(message, errorBox(e)); }
+  } }, h("label", {}, "API key", key), h("button", { type: "submit" }, "Log in"));
+  return [h("h2", {}, "Log in"), message, form];
 }
 function table(columns, rows, cell = (row, column) => row[column]) {
   return h("div", { class: "scroll" }, h("table", {},
@@ -95,10 +188,13 @@ async function route() {
     view.dataset.view = name;
     view.dataset.ready = "true";
   } catch (error) {
-    fill(view, errorBox(error));
+    // Reads need a key on this server (read_access = key): ask for one.
+    if (error.status === 401 && !apiKey()) fill(view, ...loginForm("This server needs a key to read."));
+    else fill(view, errorBox(error));
   }
 }
 window.addEventListener("hashchange", () => { view.dataset.ready = "false"; route(); });
+views.login = async () => loginForm();
 
 // --- overview ------------------------------------------------------------------------
 views.overview = async () => {
@@ -272,10 +368,10 @@ views.learning = async () => {
   }
   await drawPools();
   let pending = null;
-  const events = new EventSource("/events");
-  ["pool.changed", "run.progress", "experiment.outcome"].forEach((kind) => events.addEventListener(kind, () => {
-    if (!pending) pending = setTimeout(() => { pending = null; drawPools().catch(() => {}); }, 400); }));
-  cleanup.push(() => { events.close(); if (pending) clearTimeout(pending); });
+  const close = subscribe((kind) => {
+    if (!["pool.changed", "run.progress", "experiment.outcome"].includes(kind)) return;
+    if (!pending) pending = setTimeout(() => { pending = null; drawPools().catch(() => {}); }, 400); });
+  cleanup.push(() => { close(); if (pending) clearTimeout(pending); });
   const models = h("div", { id: "models" });
   const pick = h("select", { id: "pool" }, pools.map((p) => h("option", { value: `${p.affordance}/${p.role}` }, `${p.affordance}/${p.role}`)));
   async function showModels() {
@@ -308,7 +404,7 @@ views.experiments = async () => {
   async function showSnapshots(id) {
     const kinds = await api(`/experiments/${id}/snapshots`);
     fill(snapshots, h("h3", {}, `Experiment ${id}`), kinds.length ? kinds.map((k) =>
-      h("img", { src: `/experiments/${id}/snapshots/${k}`, alt: `${k} experiment ${id}` }))
+      picture(`/experiments/${id}/snapshots/${k}`, `${k} experiment ${id}`))
       : h("p", { class: "muted" }, "No pictures (the table executor takes none)."));
   }
   function schedule() { if (!timer) timer = setTimeout(() => { timer = null; refresh().catch(() => {}); }, 300); }
@@ -318,11 +414,7 @@ views.experiments = async () => {
     progress.max = run.max_experiments; progress.value = run.experiments_done;
     runInfo.textContent = `run ${run.id}: ${run.status}, ${run.experiments_done} of ${run.max_experiments} experiments${run.result && run.result.reason ? ` (${run.result.reason})` : ""}`;
   }
-  const events = new EventSource("/events");
-  events.onmessage = () => schedule();
-  ["experiment.proposed", "experiment.claimed", "experiment.outcome", "run.progress", "run.finished"].forEach((kind) =>
-    events.addEventListener(kind, () => { schedule(); follow().catch(() => {}); }));
-  cleanup.push(() => events.close());
+  cleanup.push(subscribe((kind) => { schedule(); if (kind !== "message") follow().catch(() => {}); }));
   const strategy = h("select", { id: "run-strategy" }, ["info_gain", "random", "linear", "learning_progress"].map((x) => h("option", {}, x)));
   const executor = h("select", { id: "run-executor" }, ["table", "sim", "sim-scene"].map((x) => h("option", {}, x)));
   const budget = h("input", { id: "run-max", type: "number", min: 1, max: 1000, value: 30 });
@@ -429,8 +521,8 @@ views.plans = async () => {
   function traceTable(plan) {
     const entries = plan.trace && plan.trace.steps ? plan.trace.steps : [];
     const pictures = (t) => (t.evidence && t.evidence.experiment ? h("span", { class: "snapshots" },
-      ["before", "after"].map((k) => h("img", { src: `/experiments/${t.evidence.experiment}/snapshots/${k}`,
-        alt: `${k} attempt ${t.n}`, loading: "lazy", width: 160, onerror: (e) => e.target.remove() }))) : "");
+      ["before", "after"].map((k) => picture(`/experiments/${t.evidence.experiment}/snapshots/${k}`,
+        `${k} attempt ${t.n}`, { width: 160 }, (img) => img.remove()))) : "");
     return [h("p", { class: "muted" }, `Execution: ${plan.execution_status || "not started"}${plan.trace && plan.trace.replans ? `, ${plan.trace.replans.length} replans` : ""}.`),
       entries.length ? table(["n", "action", "tool", "affected", "success", "failure", "pictures"], entries,
         (t, c) => (c === "pictures" ? pictures(t) : t[c])) : null];
@@ -495,7 +587,7 @@ views.reports = async () => {
   async function show(r) {
     const text = await api(`/reports/${encodeURIComponent(r.name)}/report.md`);
     fill(shown, h("h3", {}, r.title), r.figures.filter((f) => f.endsWith(".png")).map((f) =>
-      h("img", { src: `/reports/${encodeURIComponent(r.name)}/${encodeURIComponent(f)}`, alt: f })), h("pre", {}, text));
+      picture(`/reports/${encodeURIComponent(r.name)}/${encodeURIComponent(f)}`, f)), h("pre", {}, text));
   }
   if (reports.length) await show(reports[0]);
   return [h("h2", {}, "Evaluation reports"),
@@ -504,4 +596,4 @@ views.reports = async () => {
       : h("p", { class: "muted" }, "No reports: run akg evaluate."), shown];
 };
 
-route();
+showWho(); route();

@@ -1,0 +1,187 @@
+"""Who is asking and what they may do: API keys, scopes, the per-key rate limit.
+
+Every route needs one scope. A route names it with ``openapi_extra=needs(...)``; the rest
+take the default of their method: reads (``GET``) need ``read``, everything else
+``write``. The OpenAPI document shows each operation's scope as ``x-akg-scope``.
+
+============  ==========================================================================
+scope         what it allows
+============  ==========================================================================
+``public``    anyone, always: ``/health``, ``/ready``, the root
+``read``      every read, and the POSTs that only compute (predictions, Cypher,
+              evaluations); anonymous too while ``read_access`` is ``open`` (default)
+``robot``     claim experiments and post their outcomes, as the key's own actor only
+``write``     every change except the ``admin`` ones; claims and outcomes as any actor
+``admin``     deletes and imports (what can empty or replace the store)
+============  ==========================================================================
+
+A key's scopes imply others: ``admin`` gives ``write``; ``write`` gives ``robot`` (for
+any actor) and ``read``; ``robot`` gives ``read``.
+
+Keys travel as ``Authorization: Bearer <secret>`` (or ``X-API-Key: <secret>``), never in
+URLs. The rate limit (``rate_limit``, e.g. ``100/second``) counts requests per key, or
+per client address for requests without one, in each server process.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal
+
+from fastapi import Depends, Request
+from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
+from limits import RateLimitItem, parse_many
+from limits.storage import MemoryStorage
+from limits.strategies import MovingWindowRateLimiter
+
+from app.exceptions import Forbidden, RateLimited, Unauthenticated
+from app.services.keys import find_key
+from graph.names import name_key
+
+__all__ = [
+    "Scope",
+    "Principal",
+    "needs",
+    "scope_of",
+    "authorize",
+    "PrincipalDep",
+    "RateLimiter",
+    "SCOPE_EXTENSION",
+]
+
+Scope = Literal["public", "read", "robot", "write", "admin"]
+SCOPE_EXTENSION = "x-akg-scope"
+_IMPLIED: dict[str, frozenset[str]] = {
+    "admin": frozenset({"admin", "write", "robot", "read"}),
+    "write": frozenset({"write", "robot", "read"}),
+    "robot": frozenset({"robot", "read"}),
+    "read": frozenset({"read"}),
+}
+_READ_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+bearer = HTTPBearer(auto_error=False, description="An API key from `akg keys create`.")
+api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False,
+                              description="The same key, for clients that cannot set "
+                                          "Authorization.")
+
+
+def needs(scope: Scope, **openapi_extra: Any) -> dict[str, Any]:
+    """``openapi_extra`` of a route that needs ``scope`` rather than its method's default."""
+    return {**openapi_extra, SCOPE_EXTENSION: scope}
+
+
+def default_scope(method: str) -> Scope:
+    return "read" if method.upper() in _READ_METHODS else "write"
+
+
+def scope_of(request: Request) -> Scope:
+    route = request.scope.get("route")
+    extra = getattr(route, "openapi_extra", None) or {}
+    return extra.get(SCOPE_EXTENSION) or default_scope(request.method)
+
+
+@dataclass(frozen=True)
+class Principal:
+    """The caller: a key (its id, name, scopes with what they imply, a robot's actor) or
+    ``anonymous``."""
+
+    key_id: int | None
+    name: str
+    scopes: frozenset[str]
+    actor: str | None = None
+
+    def may(self, scope: Scope) -> bool:
+        return scope == "public" or scope in self.scopes
+
+    def ensure_acts_as(self, actor: str) -> None:
+        """A robot key acts only as its own actor; ``write`` keys as anyone."""
+        if "write" in self.scopes:
+            return
+        if self.actor is None or name_key(actor) != name_key(self.actor):
+            raise Forbidden(f"The key {self.name!r} acts only as the actor "
+                            f"{self.actor!r}, not {actor!r}.", field="actor")
+
+    def idempotency_key(self, key: str | None) -> str | None:
+        """The stored form of a client's Idempotency-Key: the same string from two keys
+        names two requests, so one robot cannot replay (or block) another's."""
+        if key is None or self.key_id is None:
+            return key
+        return hashlib.sha256(f"{self.key_id}:{key}".encode()).hexdigest()
+
+    @property
+    def rate_identity(self) -> str:
+        return f"key:{self.key_id}"
+
+
+def _granted(scopes: list[str]) -> frozenset[str]:
+    return frozenset().union(*(_IMPLIED[s] for s in scopes if s in _IMPLIED))
+
+
+class RateLimiter:
+    """Requests per identity (a key, or an address) within moving windows, in memory."""
+
+    def __init__(self, rule: str) -> None:
+        self.items: list[RateLimitItem] = parse_many(rule) if rule.strip() else []
+        self._limiter = MovingWindowRateLimiter(MemoryStorage())
+
+    def check(self, identity: str) -> None:
+        for item in self.items:
+            if not self._limiter.hit(item, identity):
+                reset = self._limiter.get_window_stats(item, identity).reset_time
+                raise RateLimited(f"At most {item} per key (or per address without a key).",
+                                  retry_after=max(1, math.ceil(reset - time.time())))
+
+
+def _secret(credentials: HTTPAuthorizationCredentials | None, header: str | None) -> str | None:
+    if credentials is not None and credentials.credentials:
+        return credentials.credentials
+    return header or None
+
+
+def _authenticate(request: Request, secret: str | None) -> Principal:
+    state = request.app.state
+    if secret is None:
+        scopes = frozenset({"read"}) if state.settings.read_access == "open" else frozenset()
+        return Principal(key_id=None, name="anonymous", scopes=scopes)
+    with state.sessionmaker() as session:
+        key = find_key(session, secret)
+        if key is None:
+            raise Unauthenticated("This API key is unknown or revoked.")
+        return Principal(key_id=key.id, name=key.name, scopes=_granted(key.scopes),
+                         actor=key.actor.name if key.actor is not None else None)
+
+
+def authorize(
+    request: Request,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)] = None,
+    header: Annotated[str | None, Depends(api_key_header)] = None,
+) -> Principal:
+    """The app-wide dependency: identify the caller, count it against the rate limit, and
+    check the route's scope; the principal is left on ``request.state.principal``."""
+    needed = scope_of(request)
+    if needed == "public":
+        principal = Principal(key_id=None, name="anonymous", scopes=frozenset())
+        request.state.principal = principal
+        return principal
+    principal = _authenticate(request, _secret(credentials, header))
+    request.state.principal = principal
+    identity = (principal.rate_identity if principal.key_id is not None
+                else f"address:{request.client.host if request.client else '-'}")
+    request.app.state.rate_limiter.check(identity)
+    if not principal.may(needed):
+        if principal.key_id is None:
+            raise Unauthenticated(f"This operation needs an API key with the {needed!r} "
+                                  "scope (Authorization: Bearer <key>).")
+        raise Forbidden(f"The key {principal.name!r} lacks the {needed!r} scope this "
+                        "operation needs.", field="Authorization", needed=needed)
+    return principal
+
+
+def current_principal(request: Request) -> Principal:
+    return request.state.principal
+
+
+PrincipalDep = Annotated[Principal, Depends(current_principal)]
