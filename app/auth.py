@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
@@ -36,9 +37,10 @@ from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBea
 from limits import RateLimitItem, parse_many
 from limits.storage import MemoryStorage
 from limits.strategies import MovingWindowRateLimiter
+from starlette.concurrency import run_in_threadpool
 
 from app.exceptions import Forbidden, RateLimited, Unauthenticated
-from app.services.keys import find_key
+from app.services.keys import find_key, hash_secret
 from graph.names import name_key
 
 __all__ = [
@@ -49,6 +51,7 @@ __all__ = [
     "authorize",
     "PrincipalDep",
     "RateLimiter",
+    "KeyCache",
     "SCOPE_EXTENSION",
 ]
 
@@ -141,32 +144,69 @@ def _secret(credentials: HTTPAuthorizationCredentials | None, header: str | None
     return header or None
 
 
-def _authenticate(request: Request, secret: str | None) -> Principal:
-    state = request.app.state
-    if secret is None:
-        scopes = frozenset({"read"}) if state.settings.read_access == "open" else frozenset()
-        return Principal(key_id=None, name="anonymous", scopes=scopes)
+class KeyCache:
+    """Recent answers of the key store, by the secret's hash, for ``seconds``: a robot's
+    every request (and a flood's) is not a query. A revoked key is refused by every
+    process within ``seconds``; 0 looks every key up each time."""
+
+    def __init__(self, seconds: float, size: int = 10_000) -> None:
+        self.seconds, self.size = seconds, size
+        self._entries: OrderedDict[str, tuple[float, Principal | None]] = OrderedDict()
+
+    def get(self, digest: str) -> tuple[bool, Principal | None]:
+        entry = self._entries.get(digest)
+        if entry is None or entry[0] < time.monotonic():
+            return False, None
+        return True, entry[1]
+
+    def put(self, digest: str, principal: Principal | None) -> None:
+        if self.seconds <= 0:
+            return
+        self._entries[digest] = (time.monotonic() + self.seconds, principal)
+        self._entries.move_to_end(digest)
+        while len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+
+
+def _looked_up(state, secret: str) -> Principal | None:
     with state.sessionmaker() as session:
         key = find_key(session, secret)
         if key is None:
-            raise Unauthenticated("This API key is unknown or revoked.")
+            return None
         return Principal(key_id=key.id, name=key.name, scopes=_granted(key.scopes),
                          actor=key.actor.name if key.actor is not None else None)
 
 
-def authorize(
+async def _authenticate(request: Request, secret: str | None) -> Principal:
+    state = request.app.state
+    if secret is None:
+        scopes = frozenset({"read"}) if state.settings.read_access == "open" else frozenset()
+        return Principal(key_id=None, name="anonymous", scopes=scopes)
+    digest = hash_secret(secret)
+    known, principal = state.key_cache.get(digest)
+    if not known:
+        principal = await run_in_threadpool(_looked_up, state, secret)
+        state.key_cache.put(digest, principal)
+    if principal is None:
+        raise Unauthenticated("This API key is unknown or revoked.")
+    return principal
+
+
+async def authorize(
     request: Request,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)] = None,
     header: Annotated[str | None, Depends(api_key_header)] = None,
 ) -> Principal:
     """The app-wide dependency: identify the caller, count it against the rate limit, and
-    check the route's scope; the principal is left on ``request.state.principal``."""
+    check the route's scope; the principal is left on ``request.state.principal``. It runs
+    on the event loop (a known key costs no thread and no query), so a flood's refusals
+    are cheap."""
     needed = scope_of(request)
     if needed == "public":
         principal = Principal(key_id=None, name="anonymous", scopes=frozenset())
         request.state.principal = principal
         return principal
-    principal = _authenticate(request, _secret(credentials, header))
+    principal = await _authenticate(request, _secret(credentials, header))
     request.state.principal = principal
     identity = (principal.rate_identity if principal.key_id is not None
                 else f"address:{request.client.host if request.client else '-'}")

@@ -9,6 +9,8 @@ from typing import Literal
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from app.errors import MAX_BODY_BYTES
+from app.schemas.common import MAX_PAGE_SIZE
 from graph.db import DEFAULT_DATABASE_URL
 
 __all__ = ["Settings", "get_settings", "PROJECT_ROOT"]
@@ -35,6 +37,18 @@ class Settings(BaseSettings):
     max_active_runs: int = Field(
         2, ge=1, le=1000,
         description="Learning runs queued or running at once (each is a worker process).")
+    max_body_bytes: int = Field(
+        MAX_BODY_BYTES, ge=1024, le=1 << 30, description="Largest request body (declared or "
+        "chunked); beyond it 413. `akg import FILE` has no limit.")
+    max_batch_items: int = Field(
+        1000, ge=1, le=1000, description="Items per batch request (objects/bulk, "
+        "demonstrations, ad-hoc objects of a prediction); beyond it 422 naming the field.")
+    max_page_size: int = Field(
+        MAX_PAGE_SIZE, ge=1, le=MAX_PAGE_SIZE, description="Largest `limit` of a listing; "
+        "beyond it 422 naming `limit`.")
+    max_runs_per_key: int = Field(
+        2, ge=1, le=1000, description="Learning runs one API key may have queued or running "
+        "at once (within max_active_runs).")
     data_dir: Path = Field(PROJECT_ROOT / "data", description="Folder of the bundled data.")
     reports_dir: Path = Field(PROJECT_ROOT / "reports", description="Folder of the "
                               "evaluation reports (`akg evaluate --out`) the API and the "
@@ -68,6 +82,10 @@ class Settings(BaseSettings):
         "without a key) in each server process, as moving windows such as "
         "'100/second;3000/minute'; beyond them 429 with Retry-After. Empty: no limit. "
         "With several workers each counts its own share.")
+    key_cache_seconds: float = Field(
+        2.0, ge=0, le=300, description="How long a server process trusts its last look-up "
+        "of a key: a revoked key is refused everywhere within this time (0: every "
+        "request looks its key up).")
     local_key_file: Path = Field(
         PROJECT_ROOT / "var" / "local-admin.key", description="Where `akg keys local` "
         "(run by `make run`) keeps the laptop's admin key, and where the HTTP commands "

@@ -19,6 +19,7 @@ __all__ = [
     "Unauthenticated",
     "Forbidden",
     "RateLimited",
+    "LimitExceeded",
 ]
 
 
@@ -99,3 +100,10 @@ class RateLimited(AppError):
     def __init__(self, detail: str, *, retry_after: int) -> None:
         super().__init__(detail, field="Authorization")
         self.headers = {"Retry-After": str(retry_after)}
+
+
+class LimitExceeded(AppError):
+    """A request asks for more than a limit setting allows (items in a batch, a page's
+    size); the detail names the setting."""
+
+    status, slug, title = 422, "limit-exceeded", "Over a limit"

@@ -35,10 +35,11 @@ from app.api.routes import (
     reports,
     runs,
 )
-from app.auth import RateLimiter, authorize
+from app.auth import KeyCache, RateLimiter, authorize
 from app.config import Settings, get_settings
 from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
+from app.limits import page_size_within_limit
 from app.metrics import Metrics
 from app.middleware import RequestIdMiddleware
 from app.openapi import document_request_models
@@ -102,7 +103,8 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
 
     # Swagger UI and ReDoc assets are served from the installed package, never a CDN.
     app = FastAPIOffline(title="akg", version=_version(), description=DESCRIPTION,
-                         lifespan=lifespan, dependencies=[Depends(authorize)])
+                         lifespan=lifespan,
+                         dependencies=[Depends(authorize), Depends(page_size_within_limit)])
     app.state.settings = settings
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)
@@ -111,6 +113,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.launch_plan_worker = launch_plan_worker
     app.state.metrics = Metrics(app.state)
     app.state.rate_limiter = RateLimiter(settings.rate_limit)
+    app.state.key_cache = KeyCache(settings.key_cache_seconds)
     install_error_handlers(app)
     if settings.cors_origins:
         # Off by default: the dashboard is served from the API's own origin.

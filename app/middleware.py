@@ -39,8 +39,15 @@ def _header(scope: Scope, name: bytes) -> bytes | None:
     return None
 
 
+def _body_limit(scope: Scope) -> int:
+    """The app's ``max_body_bytes`` (its settings), else the default."""
+    settings = getattr(getattr(scope.get("app"), "state", None), "settings", None)
+    return getattr(settings, "max_body_bytes", MAX_BODY_BYTES)
+
+
 def _too_large(scope: Scope):
-    return problem(413, "Request too large", f"Bodies are limited to {MAX_BODY_BYTES} bytes.",
+    return problem(413, "Request too large",
+                   f"Bodies are limited to {_body_limit(scope)} bytes (AKG_MAX_BODY_BYTES).",
                    slug="too-large", field="body", request=Request(scope))
 
 
@@ -75,8 +82,9 @@ class RequestIdMiddleware:
             REQUEST_ID.reset(token)
 
     async def _answer(self, scope: Scope, receive: Receive, tagged: Send) -> None:
+        limit = _body_limit(scope)
         length = (_header(scope, b"content-length") or b"0").decode("latin-1")
-        if not length.isdigit() or int(length) > MAX_BODY_BYTES:
+        if not length.isdigit() or int(length) > limit:
             if length.isdigit():
                 response = _too_large(scope)
             else:
@@ -95,7 +103,7 @@ class RequestIdMiddleware:
             message = await receive()
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
-                if received > MAX_BODY_BYTES:
+                if received > limit:
                     refused = True
                     raise _BodyTooLarge
             return message

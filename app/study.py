@@ -178,7 +178,8 @@ def _learn(sessions, config: StudyConfig, *, environment: str, strategy: str, se
     stopping rule ends it. Returns (experiments, why it ended); a run whose outcomes
     contradict every hypothesis (ε = 0) ends there."""
     with sessions() as session:
-        run = run_service.create_run(session=session, max_active=1, data=RunIn(
+        run = run_service.create_run(
+            session=session, admission=run_service.Admission(max_active=1), data=RunIn(
             environment=environment, strategy=strategy, executor=executor, noise=noise,
             seed=seed, min_gain=config.min_gain, max_experiments=max(caps)))
         run_id = run.id

@@ -32,12 +32,15 @@ __all__ = [
     "UTCTimestamp",
     "Page",
     "MAX_ID",
+    "MAX_PAGE_SIZE",
     "MAX_JSON_BYTES",
 ]
 
 MAX_NAME_LENGTH = 128
 #: Ids are 32-bit on every backend.
 MAX_ID = 2**31 - 1
+#: The largest page a listing returns (``max_page_size`` may lower it).
+MAX_PAGE_SIZE = 1000
 MAX_JSON_BYTES = 256 * 1024
 _MAX_DEPTH = 32
 

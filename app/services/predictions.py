@@ -12,7 +12,8 @@ from pydantic_core import PydanticCustomError, to_json
 from sqlalchemy import Connection, bindparam, select, true
 from sqlalchemy.orm import Session
 
-from app.schemas.predictions import MAX_RANKED_PAIRS, PredictIn
+from app.exceptions import LimitExceeded
+from app.schemas.predictions import MAX_OBJECTS, MAX_RANKED_PAIRS, PredictIn
 from graph.beliefs import beliefs_by_name, current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
@@ -95,10 +96,14 @@ def cached_answer(*, db: Session | Connection, digest: bytes) -> tuple[bytes | N
     return answer, now
 
 
-def compute_answer(*, session: Session, body: bytes, digest: bytes) -> bytes:
-    """Validate the body (pydantic's ``ValidationError`` if bad), answer it and cache the
-    answer under its digest."""
+def compute_answer(*, session: Session, body: bytes, digest: bytes,
+                   max_objects: int = MAX_OBJECTS) -> bytes:
+    """Validate the body (pydantic's ``ValidationError`` if bad; ``LimitExceeded`` past
+    ``max_objects`` ad-hoc objects), answer it and cache the answer under its digest."""
     data = PredictIn.model_validate_json(body)
+    if data.objects is not None and len(data.objects) > max_objects:
+        raise LimitExceeded(f"{len(data.objects)} objects in one prediction; at most "
+                            f"{max_objects} (AKG_MAX_BATCH_ITEMS).", field="objects")
     state = _state(session, data.environment)
     answer = to_json(_answer(session, data))
     with _CACHE_LOCK:

@@ -12,6 +12,7 @@ import socket
 import subprocess
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from datetime import timedelta
 
 from sqlalchemy import select
@@ -28,7 +29,7 @@ from graph.repositories.experiments import done_count
 from graph.types import utcnow
 from learning.executors import MAX_POSE_NOISE
 
-__all__ = ["run_read", "list_runs", "create_run", "launch_worker", "start_run", "read_run", "cancel_run",
+__all__ = ["Admission", "run_read", "list_runs", "create_run", "launch_worker", "start_run", "read_run", "cancel_run",
            "resume_run", "mark_stale_runs", "worker_gone", "STALE_SECONDS", "HOST",
            "RETRY_AFTER_SECONDS",
            "Launcher"]
@@ -51,28 +52,47 @@ def run_read(run: Run) -> RunRead:
                    updated_at=run.updated_at)
 
 
-def _check_capacity(session: Session, max_active: int) -> None:
-    """Refuse one more active run when ``max_active`` are queued or running: each starts a
-    worker process (~100 MB). Runs whose worker died are marked interrupted first, so they
-    do not hold a place."""
+@dataclass(frozen=True)
+class Admission:
+    """How many runs may be active at once, in all and per API key (``key_id`` is the
+    caller's, None from the command line)."""
+
+    max_active: int
+    per_key: int | None = None
+    key_id: int | None = None
+
+
+def _check_capacity(session: Session, admission: Admission) -> None:
+    """Refuse one more active run when ``max_active`` are queued or running (or ``per_key``
+    of the caller's key): each starts a worker process (~100 MB). Runs whose worker died
+    are marked interrupted first, so they do not hold a place."""
     mark_stale_runs(session=session)
     repo.lock_admission(session)
     active = repo.active_ids(session)
-    if len(active) >= max_active:
+    if len(active) >= admission.max_active:
         raise TooManyRuns(
             f"{len(active)} runs are active (runs {', '.join(map(str, active))}), the most "
-            f"AKG_MAX_ACTIVE_RUNS allows ({max_active}); retry when one has finished, or "
-            "cancel one.", active=active, retry_after=RETRY_AFTER_SECONDS)
+            f"AKG_MAX_ACTIVE_RUNS allows ({admission.max_active}); retry when one has "
+            "finished, or cancel one.", active=active, retry_after=RETRY_AFTER_SECONDS)
+    if admission.key_id is None or admission.per_key is None:
+        return
+    mine = repo.active_ids(session, api_key_id=admission.key_id)
+    if len(mine) >= admission.per_key:
+        raise TooManyRuns(
+            f"This key has {len(mine)} active runs (runs {', '.join(map(str, mine))}), the "
+            f"most AKG_MAX_RUNS_PER_KEY allows ({admission.per_key}); retry when one has "
+            "finished, or cancel one.", active=mine, retry_after=RETRY_AFTER_SECONDS)
 
 
-def create_run(*, session: Session, data: RunIn, max_active: int) -> Run:
+def create_run(*, session: Session, data: RunIn, admission: Admission) -> Run:
     if data.executor in ("sim", "sim-scene") and data.noise > MAX_POSE_NOISE:
         raise InvalidSetting(f"the sim executor's noise is a pose noise of at most "
                              f"{MAX_POSE_NOISE} m", field="noise")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     actor = get_node_by_name(session, Actor, data.actor, field="actor")
-    _check_capacity(session, max_active)
+    _check_capacity(session, admission)
     run = Run(environment=environment, actor=actor, strategy=data.strategy,
+              api_key_id=admission.key_id,
               executor=data.executor, max_experiments=data.max_experiments,
               min_gain=data.min_gain, max_trials=data.max_trials, noise=data.noise,
               seed=data.seed,
@@ -171,12 +191,15 @@ def cancel_run(*, session: Session, run: Run) -> RunRead:
     return run_read(run)
 
 
-def resume_run(*, session: Session, run: Run, max_active: int) -> Run:
-    """Queue an interrupted run again (its worker is started by :func:`start_run`)."""
+def resume_run(*, session: Session, run: Run, admission: Admission) -> Run:
+    """Queue an interrupted run again (its worker is started by :func:`start_run`); it
+    counts against the key that resumed it."""
     if run.status != "interrupted":
         raise NodeInUse(f"Run {run.id} is {run.status}; only an interrupted run resumes.",
                         field="run_id")
-    _check_capacity(session, max_active)
+    _check_capacity(session, admission)
+    if admission.key_id is not None:
+        run.api_key_id = admission.key_id
     run.status, run.error, run.heartbeat_at = "queued", None, utcnow()
     session.commit()
     return run

@@ -23,9 +23,13 @@ def active_runs(session: Session) -> Sequence[Run]:
     return session.scalars(select(Run).where(Run.status.in_(ACTIVE))).all()
 
 
-def active_ids(session: Session) -> list[int]:
-    """The ids of the runs that are queued or running, in id order."""
-    return list(session.scalars(select(Run.id).where(Run.status.in_(ACTIVE)).order_by(Run.id)))
+def active_ids(session: Session, *, api_key_id: int | None = None) -> list[int]:
+    """The ids of the runs that are queued or running (those started with one API key,
+    if given), in id order."""
+    stmt = select(Run.id).where(Run.status.in_(ACTIVE)).order_by(Run.id)
+    if api_key_id is not None:
+        stmt = stmt.where(Run.api_key_id == api_key_id)
+    return list(session.scalars(stmt))
 
 
 def lock_admission(session: Session) -> None:

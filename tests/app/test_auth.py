@@ -8,11 +8,13 @@ be forgotten: it must appear in ``EXPECTED`` below, with the scope it should nee
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Iterator
 
 import pytest
 from fastapi.testclient import TestClient
 
+from app.auth import KeyCache
 from app.services.keys import create_key, ensure_local_key, find_key, revoke_key
 from graph.models import Actor
 from tests.factories import assert_problem
@@ -160,13 +162,17 @@ def test_a_bad_key_is_401_even_where_none_is_needed(anonymous, keys):
     assert anonymous.get("/environments", headers={"X-API-Key": keys["read"]}).status_code == 200
 
 
-def test_a_revoked_key_is_refused_from_its_next_request(anonymous, keys, session):
+def test_a_revoked_key_is_refused_once_the_cache_forgets_it(app, anonymous, keys, session):
+    """Each process trusts a look-up for key_cache_seconds (here 0.3 s), no longer."""
+    app.state.key_cache = KeyCache(0.3)
     headers = _as(anonymous, keys["write"])
     assert anonymous.post("/environments", json={"name": "kept"}, headers=headers).status_code == 201
     revoke_key(session=session, name="t-write")
+    assert find_key(session, keys["write"]) is None
+    time.sleep(0.4)
     assert_problem(anonymous.post("/environments", json={"name": "not-kept"}, headers=headers),
                    401, field="Authorization")
-    assert find_key(session, keys["write"]) is None
+    assert anonymous.get("/environments", params={"name": "not-kept"}).json()["total"] == 0
 
 
 def test_a_refused_write_changes_nothing(anonymous, keys):

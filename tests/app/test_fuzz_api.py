@@ -29,15 +29,17 @@ CASES = [(op.label, POSITIVE) for op in _OPERATIONS] + [
 
 
 @pytest.mark.parametrize("label, mode", CASES, ids=[f"{label} {mode.value}" for label, mode in CASES])
-def test_no_request_gets_a_server_error(app, label, mode):
+def test_no_request_gets_a_server_error(app, admin_key, label, mode):
     operation = schemathesis.openapi.from_asgi("/openapi.json", app).find_operation_by_label(label)
 
     @given(case=operation.as_strategy(generation_mode=mode))
     @settings(max_examples=25, deadline=None, derandomize=True, database=None,
               suppress_health_check=list(HealthCheck))
     def check(case):
-        response = case.call()
+        # with an admin key: every operation is let through to its validation and service
+        response = case.call(headers={"Authorization": f"Bearer {admin_key}"})
         assert response.status_code < 500, (case.method, case.formatted_path, response.text)
+        assert response.status_code not in (401, 403), response.text  # the key may do anything
         if response.status_code >= 400:
             assert response.headers["content-type"][0].startswith(PROBLEM_JSON), response.text
             body = response.json()

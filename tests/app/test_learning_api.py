@@ -518,7 +518,8 @@ def test_a_run_tries_no_case_more_often_than_its_max_trials(client, sessions):
 
     client.post("/hypotheses/generate", json={})
     with sessions() as session:
-        run_id = run_service.create_run(session=session, max_active=1, data=RunIn(
+        run_id = run_service.create_run(
+            session=session, admission=run_service.Admission(max_active=1), data=RunIn(
             environment="toy", max_trials=1, max_experiments=40)).id
     assert execute_run(sessions, run_id) == "done"
     run = client.get(f"/runs/{run_id}").json()

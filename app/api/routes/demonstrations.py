@@ -9,6 +9,7 @@ from fastapi import APIRouter, Depends, Query, Request, status
 from fastapi.exceptions import RequestValidationError
 
 from app.deps import SessionDep
+from app.limits import within_batch
 from app.schemas.actions import ActionRead
 from app.schemas.common import Name
 from app.schemas.learning import DemonstrationBatch, DemonstrationIn
@@ -20,8 +21,10 @@ router = APIRouter(prefix="/demonstrations", tags=["learning"])
 
 @router.post("", status_code=status.HTTP_201_CREATED,
              summary="Record one demonstration or a batch (all or none) as successful actions")
-def record(data: DemonstrationIn | DemonstrationBatch, session: SessionDep) -> list[ActionRead]:
+def record(data: DemonstrationIn | DemonstrationBatch, session: SessionDep,
+           request: Request) -> list[ActionRead]:
     items = data.items if isinstance(data, DemonstrationBatch) else [data]
+    within_batch(request, len(items))
     return service.record_demonstrations(session=session, items=items)
 
 

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Response, status
+from fastapi import APIRouter, Query, Request, Response, status
 from fastapi.responses import JSONResponse
 
 from app.auth import needs
 from app.deps import CurrentObject, Limit, Offset, SessionDep
+from app.limits import within_batch
 from app.schemas.common import Id, Name, Page
 from app.schemas.objects import ObjectBulkCreate, ObjectCreate, ObjectRead, ObjectUpdate
 from app.services import objects as service
@@ -48,7 +49,9 @@ def create_object(data: ObjectCreate, session: SessionDep) -> ObjectRead:
 
 
 @router.post("/bulk", status_code=status.HTTP_201_CREATED, summary="Create objects, all or none")
-def create_objects(data: ObjectBulkCreate, session: SessionDep) -> list[ObjectRead]:
+def create_objects(data: ObjectBulkCreate, session: SessionDep,
+                   request: Request) -> list[ObjectRead]:
+    within_batch(request, len(data.items))
     return service.create_objects(session=session, data=data)
 
 

@@ -21,7 +21,9 @@ router = APIRouter(tags=["learning"])
 def _compute(request: Request, body: bytes, digest: bytes) -> bytes:
     with request.app.state.sessionmaker() as session:
         try:
-            return service.compute_answer(session=session, body=body, digest=digest)
+            return service.compute_answer(
+                session=session, body=body, digest=digest,
+                max_objects=request.app.state.settings.max_batch_items)
         except ValidationError as error:
             raise RequestValidationError(
                 [{**e, "loc": ("body", *e["loc"])} for e in error.errors(include_url=False)]

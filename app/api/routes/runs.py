@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, status
 
+from app.auth import Principal, PrincipalDep
 from app.deps import CurrentRun, Limit, Offset, SessionDep
 from app.schemas.common import Page
 from app.schemas.runs import RunIn, RunRead
@@ -21,19 +22,23 @@ def _start(request: Request, session: SessionDep, run: Run) -> RunRead:
                              database_url=state.settings.database_url)
 
 
-def _max_active(request: Request) -> int:
-    return request.app.state.settings.max_active_runs
+def _admission(request: Request, principal: Principal) -> service.Admission:
+    settings = request.app.state.settings
+    return service.Admission(max_active=settings.max_active_runs,
+                             per_key=settings.max_runs_per_key, key_id=principal.key_id)
 
 
-_REFUSED = {429: {"description": "As many runs are active as AKG_MAX_ACTIVE_RUNS allows "
-                                 "(problem+json with `active`, and `Retry-After`)."}}
+_REFUSED = {429: {"description": "As many runs are active as AKG_MAX_ACTIVE_RUNS allows, "
+                                 "or this key's AKG_MAX_RUNS_PER_KEY (problem+json with "
+                                 "`active`, and `Retry-After`)."}}
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED, responses=_REFUSED,
              summary="Start the learning loop in a background worker process")
-def create(data: RunIn, request: Request, session: SessionDep) -> RunRead:
-    return _start(request, session, service.create_run(session=session, data=data,
-                                                       max_active=_max_active(request)))
+def create(data: RunIn, request: Request, session: SessionDep,
+           principal: PrincipalDep) -> RunRead:
+    return _start(request, session, service.create_run(
+        session=session, data=data, admission=_admission(request, principal)))
 
 
 RunStatus = Literal["queued", "running", "done", "cancelled", "interrupted", "failed"]
@@ -57,6 +62,7 @@ def cancel(run: CurrentRun, session: SessionDep) -> RunRead:
 
 @router.post("/{run_id}/resume", status_code=status.HTTP_202_ACCEPTED, responses=_REFUSED,
              summary="Resume an interrupted run")
-def resume(run: CurrentRun, request: Request, session: SessionDep) -> RunRead:
-    return _start(request, session, service.resume_run(session=session, run=run,
-                                                       max_active=_max_active(request)))
+def resume(run: CurrentRun, request: Request, session: SessionDep,
+           principal: PrincipalDep) -> RunRead:
+    return _start(request, session, service.resume_run(
+        session=session, run=run, admission=_admission(request, principal)))

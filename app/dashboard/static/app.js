@@ -173,7 +173,9 @@ function say(text) { statusLine.textContent = text; }
 // --- router --------------------------------------------------------------------------
 const views = {};
 let cleanup = [];
+let routed = 0;   // the latest route(): a slower render it replaced must not overwrite it
 async function route() {
+  const mine = ++routed;
   cleanup.forEach((f) => f()); cleanup = []; say("");
   const name = (location.hash || "#overview").slice(1).split("?")[0];
   const render = views[name] || views.overview;
@@ -184,10 +186,12 @@ async function route() {
   fill(view, h("p", { class: "muted" }, "Loading…"));
   try {
     const content = await render();
+    if (mine !== routed) return;
     fill(view, ...[content].flat());
     view.dataset.view = name;
     view.dataset.ready = "true";
   } catch (error) {
+    if (mine !== routed) return;
     // Reads need a key on this server (read_access = key): ask for one.
     if (error.status === 401 && !apiKey()) fill(view, ...loginForm("This server needs a key to read."));
     else fill(view, errorBox(error));
