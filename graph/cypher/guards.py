@@ -14,11 +14,19 @@ import re
 from dataclasses import dataclass
 
 __all__ = ["GuardError", "check_query", "quote_reserved_types", "MAX_HOPS", "WRITE_KEYWORDS", "READ_CALLS",
-           "strip_literals", "is_explain"]
+           "strip_literals", "is_explain", "MAX_GENERATED", "GENERATORS"]
 
 #: The longest variable-length pattern allowed (``-[*1..6]->``): longer ones explode on a
 #: graph whose values are shared by thousands of models.
 MAX_HOPS = 10
+
+#: The most elements ``range()`` may make, and characters ``repeat``/``lpad``/``rpad``.
+#: The engine builds such a value in one step that its timeout cannot interrupt
+#: (``range(1, 1e9)`` is 8 GB), so the guard bounds them before they run.
+MAX_GENERATED = 1_000_000
+#: Functions whose result grows with an argument, and which argument that is: for
+#: ``range`` its (start, stop[, step]); for the others the count or length.
+GENERATORS = {"range": None, "repeat": 1, "lpad": 1, "rpad": 1}
 
 #: Clauses that write, read or write files, load code or change the database.
 WRITE_KEYWORDS = frozenset({
@@ -116,6 +124,52 @@ def check_query(query: str, *, max_hops: int = MAX_HOPS) -> None:
                              f"procedures {', '.join(sorted(READ_CALLS))} may be called.",
                              match.start())
     _check_patterns(text, max_hops)
+    _check_generators(text)
+
+
+_GENERATOR = re.compile(r"\b(" + "|".join(GENERATORS) + r")\s*\(", re.IGNORECASE)
+_INTEGER = re.compile(r"-?\s*\d+")
+
+
+def _arguments(text: str, start: int) -> list[str]:
+    """The top-level, comma-separated arguments of the call whose ``(`` is at ``start``."""
+    out, depth, begun = [], 0, start + 1
+    for i in range(start, len(text)):
+        ch = text[i]
+        if ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+            if depth == 0:
+                out.append(text[begun:i])
+                return [a.strip() for a in out]
+        elif ch == "," and depth == 1:
+            out.append(text[begun:i])
+            begun = i + 1
+    return [a.strip() for a in out]  # unbalanced: the engine rejects the query
+
+
+def _check_generators(text: str) -> None:
+    """``range``, ``repeat``, ``lpad`` and ``rpad`` take integer literals that bound what
+    they make by :data:`MAX_GENERATED` (a parameter or expression could be anything)."""
+    for match in _GENERATOR.finditer(text):
+        name = match.group(1).lower()
+        arguments = _arguments(text, match.end() - 1)
+        counted = arguments[:3] if GENERATORS[name] is None else arguments[1:2]
+        if not counted or not all(_INTEGER.fullmatch(a) for a in counted):
+            raise GuardError(f"{name}() takes integer literals here (at most "
+                             f"{MAX_GENERATED:,} {'elements' if name == 'range' else 'characters'}"
+                             "), not parameters or expressions.", match.start())
+        values = [int(a.replace(" ", "")) for a in counted]
+        if name == "range":
+            start, stop, step = (values + [1])[:3] if len(values) == 2 else values
+            size = 0 if step == 0 else max(0, (stop - start) // step + 1)
+        else:
+            size = values[0]
+        if size > MAX_GENERATED:
+            raise GuardError(f"{name}() would make {size:,} "
+                             f"{'elements' if name == 'range' else 'characters'}; at most "
+                             f"{MAX_GENERATED:,}.", match.start())
 
 
 def _relationship_brackets(text: str) -> list[tuple[int, int]]:

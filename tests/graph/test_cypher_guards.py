@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from graph.cypher.guards import (
+    MAX_GENERATED,
     MAX_HOPS,
     WRITE_KEYWORDS,
     GuardError,
@@ -75,3 +76,24 @@ def test_the_in_relationship_type_works_as_written():
     assert is_explain("  explain MATCH (n) RETURN n") == "EXPLAIN"
     assert is_explain("MATCH (n) RETURN 'EXPLAIN'") is None
 
+
+
+@pytest.mark.parametrize("query, refused", [
+    ("RETURN range(1, 10)", False), ("RETURN RANGE( -5 , 5 )", False),
+    ("RETURN range(10, 1, -1)", False), (f"UNWIND range(1, {MAX_GENERATED}) AS i RETURN i", False),
+    (f"UNWIND range(0, {MAX_GENERATED}) AS i RETURN i", True),
+    ("UNWIND range(1, 1000000000) AS i RETURN count(i)", True),
+    ("RETURN range(1, 10000000, 2)", True), ("RETURN range(1, $n)", True),
+    ("RETURN range(1, size([1, 2]))", True), ("RETURN repeat('x', 5)", False),
+    ("RETURN repeat('x', 2000000000)", True), ("RETURN lpad('x', $n, 'y')", True),
+    ("RETURN rpad('x', 10, 'y')", False), ("MATCH (n) WHERE n.range = 1 RETURN n", False),
+    ("RETURN 'range(1, 1000000000)'", False),
+])
+def test_values_the_engine_builds_in_one_step_are_bounded(query, refused):
+    """range/repeat/lpad/rpad make their value before the engine's timeout can act."""
+    if refused:
+        with pytest.raises(GuardError) as caught:
+            check_query(query)
+        assert caught.value.position is not None
+    else:
+        check_query(query)
