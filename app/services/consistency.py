@@ -7,7 +7,9 @@
   generated again from the demonstrations, every outcome applied in order, with the
   belief's own threshold, ε and floor) to 1e-9 in every model's weight, and counts the
   outcomes the evidence holds;
-- **models**: every pool holds exactly ``size`` model rows, belongs to a belief of its own
+- **models**: every pool holds one model row per model of its space (``consistent``:
+  its ``size``, the models still visible above the floor, may be fewer), belongs to a
+  belief of its own
   affordance, and no model or pool is left without its pool or belief;
 - **snapshots**: every experiment picture belongs to an experiment that is done (they are
   stored with the outcome, in its transaction);
@@ -169,7 +171,8 @@ def _models(session: Session, report: Report) -> int:
     counts = dict(session.execute(select(Model.pool_id, func.count())
                                   .group_by(Model.pool_id)).all())
     pools = session.execute(select(Pool.id, Pool.affordance_id, Pool.role, Pool.size,
-                                   Pool.belief_id, Belief.affordance_id.label("of"))
+                                   Pool.consistent, Pool.belief_id,
+                                   Belief.affordance_id.label("of"))
                             .outerjoin(Belief, Belief.id == Pool.belief_id)).all()
     for p in pools:
         subject = f"pool {p.id} ({p.role})"
@@ -179,11 +182,18 @@ def _models(session: Session, report: Report) -> int:
             report.add("models", subject, f"belongs to affordance {p.affordance_id}, its "
                                           f"belief to {p.of}")
         held = counts.pop(p.id, 0)
-        if held != p.size:
-            report.add("models", subject, f"holds {held} model rows; its size is {p.size}")
+        # One row per model of the pool's space: the hypotheses consistent with the
+        # demonstrations. Its ``size`` counts those still visible (above the floor), which
+        # evidence shrinks while the rows stay.
+        if held != p.consistent:
+            report.add("models", subject, f"holds {held} model rows; its space has "
+                                          f"{p.consistent} models")
+        elif p.size > p.consistent:
+            report.add("models", subject, f"shows {p.size} models of a space of "
+                                          f"{p.consistent}")
     for pool_id, held in sorted(counts.items()):
         report.add("models", f"pool {pool_id}", f"{held} model rows, but no such pool")
-    return sum(p.size for p in pools)
+    return sum(int(p.consistent) for p in pools)
 
 
 def _snapshots(session: Session, report: Report) -> int:

@@ -87,6 +87,20 @@ def test_a_store_the_api_wrote_passes_and_every_damage_is_found(client, session)
     session.rollback()
     assert _found(session, "beliefs") == []
 
+    # models: evidence hides models (size shrinks) while their rows stay: no violation
+    # (the crash loop's storm found the check had mistaken one for the other)
+    shrunk = session.scalars(select(Pool).where(Pool.role == "tool")
+                             .where(Pool.affordance_id == carry.id)).one()
+    shrunk.size = 1
+    session.flush()
+    assert _found(session, "models") == []
+    shrunk.size = shrunk.consistent + 1
+    session.flush()
+    assert _found(session, "models") == [
+        f"pool {shrunk.id} (tool): shows {shrunk.consistent + 1} models of a space of "
+        f"{shrunk.consistent}"]
+    session.rollback()
+
     # models: a model row gone; snapshots: a picture of an experiment never done.
     pool = session.scalars(select(Pool).where(Pool.role == "tool")
                            .where(Pool.affordance_id == carry.id)).one()
@@ -95,7 +109,8 @@ def test_a_store_the_api_wrote_passes_and_every_damage_is_found(client, session)
     session.add(Snapshot(experiment_id=proposed, kind="before", png=b"\x89PNG"))
     session.flush()
     assert _found(session, "models") == [
-        f"pool {pool.id} (tool): holds {pool.size - 1} model rows; its size is {pool.size}"]
+        f"pool {pool.id} (tool): holds {pool.consistent - 1} model rows; its space has "
+        f"{pool.consistent} models"]
     assert _found(session, "snapshots") == [
         f"snapshot {session.scalars(select(Snapshot.id)).one()} (before): its experiment "
         f"{proposed} is proposed, not done"]
