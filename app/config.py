@@ -11,6 +11,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from app.errors import MAX_BODY_BYTES
 from app.schemas.common import MAX_PAGE_SIZE
+from app.schemas.predictions import MAX_RANKED_PAIRS
 from graph.db import DEFAULT_DATABASE_URL
 
 __all__ = ["Settings", "get_settings", "PROJECT_ROOT"]
@@ -43,6 +44,9 @@ class Settings(BaseSettings):
     max_batch_items: int = Field(
         1000, ge=1, le=1000, description="Items per batch request (objects/bulk, "
         "demonstrations, ad-hoc objects of a prediction); beyond it 422 naming the field.")
+    max_ranked_pairs: int = Field(
+        MAX_RANKED_PAIRS, ge=1, le=MAX_RANKED_PAIRS, description="Ordered pairs a prediction "
+        "of a two-role affordance (stack, insert) may rank; beyond it 422 naming the objects.")
     max_page_size: int = Field(
         MAX_PAGE_SIZE, ge=1, le=MAX_PAGE_SIZE, description="Largest `limit` of a listing; "
         "beyond it 422 naming `limit`.")

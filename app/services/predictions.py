@@ -97,15 +97,17 @@ def cached_answer(*, db: Session | Connection, digest: bytes) -> tuple[bytes | N
 
 
 def compute_answer(*, session: Session, body: bytes, digest: bytes,
-                   max_objects: int = MAX_OBJECTS) -> bytes:
+                   max_objects: int = MAX_OBJECTS,
+                   max_ranked_pairs: int = MAX_RANKED_PAIRS) -> bytes:
     """Validate the body (pydantic's ``ValidationError`` if bad; ``LimitExceeded`` past
-    ``max_objects`` ad-hoc objects), answer it and cache the answer under its digest."""
+    ``max_objects`` ad-hoc objects), answer it (at most ``max_ranked_pairs`` ordered pairs
+    ranked for a two-role affordance) and cache the answer under its digest."""
     data = PredictIn.model_validate_json(body)
     if data.objects is not None and len(data.objects) > max_objects:
         raise LimitExceeded(f"{len(data.objects)} objects in one prediction; at most "
                             f"{max_objects} (AKG_MAX_BATCH_ITEMS).", field="objects")
     state = _state(session, data.environment)
-    answer = to_json(_answer(session, data))
+    answer = to_json(_answer(session, data, max_ranked_pairs))
     with _CACHE_LOCK:
         _CACHE[digest] = (data.environment, state, answer)
         while len(_CACHE) > _CACHE_SIZE:
@@ -113,12 +115,12 @@ def compute_answer(*, session: Session, body: bytes, digest: bytes,
     return answer
 
 
-def _answer(session: Session, data: PredictIn) -> dict:
+def _answer(session: Session, data: PredictIn, max_ranked_pairs: int) -> dict:
     universe = current_universe(session)
     names, ids, codes = _candidates(session, data, universe)
     loaded = load_all(session, data.affordances, universe=universe)
     ranked = len(codes) * (len(codes) - 1)
-    if ranked > MAX_RANKED_PAIRS and any(entry.belief.two_role for entry in loaded.values()):
+    if ranked > max_ranked_pairs and any(entry.belief.two_role for entry in loaded.values()):
         # Every ordered pair is voted on to rank them, whatever top_pairs asks for.
         field = "objects" if data.objects is not None else "environment"
         raise ValidationError.from_exception_data("PredictIn", [{
@@ -126,7 +128,7 @@ def _answer(session: Session, data: PredictIn) -> dict:
                 "too_many_pairs", "{objects} objects make {pairs} ordered pairs to rank for a "
                 "two-role affordance, above the limit of {limit}; predict fewer objects or "
                 "only single-role affordances", {"objects": len(codes), "pairs": ranked,
-                                                 "limit": MAX_RANKED_PAIRS}),
+                                                 "limit": max_ranked_pairs}),
             "loc": (field,), "input": len(codes)}])
     # Every belief, for the affordances the asked ones presuppose (cached, read-only).
     beliefs = beliefs_by_name(session, universe=universe)

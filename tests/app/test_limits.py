@@ -59,6 +59,15 @@ def test_batches_pages_and_predictions_are_bounded_by_settings(app, client):
                    422, field="objects")
     assert client.post("/predictions", json={"objects": adhoc[:2],
                                              "affordances": ["carry"]}).status_code == 200
+    # the work of ranking pairs: 15 toy objects make 210 ordered pairs
+    client.post("/hypotheses/generate", json={"affordances": ["stack"]})
+    _limited(app, max_ranked_pairs=200)
+    assert_problem(client.post("/predictions", json={"environment": "toy",
+                                                     "affordances": ["stack"]}),
+                   422, field="environment")
+    _limited(app, max_ranked_pairs=210)
+    assert client.post("/predictions", json={"environment": "toy",
+                                             "affordances": ["stack"]}).status_code == 200
 
 
 def test_runs_per_key(app, client, session):

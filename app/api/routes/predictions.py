@@ -23,7 +23,8 @@ def _compute(request: Request, body: bytes, digest: bytes) -> bytes:
         try:
             return service.compute_answer(
                 session=session, body=body, digest=digest,
-                max_objects=request.app.state.settings.max_batch_items)
+                max_objects=request.app.state.settings.max_batch_items,
+                max_ranked_pairs=request.app.state.settings.max_ranked_pairs)
         except ValidationError as error:
             raise RequestValidationError(
                 [{**e, "loc": ("body", *e["loc"])} for e in error.errors(include_url=False)]
