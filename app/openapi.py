@@ -14,6 +14,10 @@ from app.auth import SCOPE_EXTENSION, default_scope
 __all__ = ["request_body", "document_request_models"]
 
 _REF = "#/components/schemas/{model}"
+#: What every operation that looks at the key may answer (app.auth).
+_REFUSALS = {"401": "No key, or an unknown or revoked one (WWW-Authenticate: Bearer)",
+             "403": "The key lacks the scope (x-akg-scope) or acts as another actor",
+             "429": "The key's rate limit (AKG_RATE_LIMIT) is reached (Retry-After)"}
 _MODELS: list[type[BaseModel]] = []
 
 
@@ -43,8 +47,13 @@ def document_request_models(app: FastAPI) -> None:
                     scope = operation.setdefault(SCOPE_EXTENSION, default_scope(method))
                     if scope == "public":
                         operation["security"] = []  # no key is looked at
-                    elif scope == "read" and app.state.settings.read_access == "open":
+                        continue
+                    if scope == "read" and app.state.settings.read_access == "open":
                         operation.setdefault("security", []).append({})  # a key is optional
+                    responses = operation.setdefault("responses", {})
+                    for code, description in _REFUSALS.items():
+                        responses.setdefault(code, {"description": description, "content": {
+                            "application/problem+json": {}}})
         return app.openapi_schema
 
     app.openapi = openapi  # type: ignore[method-assign]
