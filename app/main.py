@@ -120,7 +120,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
         app.add_middleware(
             CORSMiddleware, allow_origins=list(settings.cors_origins),
             allow_methods=["GET", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"],
-            allow_headers=["Content-Type", "Idempotency-Key", "X-Request-ID",
+            allow_headers=["Content-Type", "Idempotency-Key", "X-Request-ID", "X-API-Key",
                            "Last-Event-ID", "Authorization"],
             expose_headers=["X-Request-ID", "Retry-After", "Location"], max_age=600)
     app.add_middleware(RequestIdMiddleware)
