@@ -16,6 +16,7 @@ from typer.testing import CliRunner
 
 import app.cli
 import app.cli_http
+import app.cli_keys
 from app.cli import cli
 from app.config import PROJECT_ROOT, Settings
 from app.migrate import upgrade
@@ -88,8 +89,10 @@ def offline(monkeypatch, tmp_path):
     data = tmp_path / "data"
     shutil.copytree(DATA_DIR, data, ignore=shutil.ignore_patterns("streams"))
     monkeypatch.chdir(tmp_path)  # files the commands write (akg export) land here
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 'akg.db'}", data_dir=data)
+    settings = Settings(database_url=f"sqlite:///{tmp_path / 'akg.db'}", data_dir=data,
+                        local_key_file=tmp_path / "var" / "local-admin.key")
     monkeypatch.setattr(app.cli, "get_settings", lambda: settings)
+    monkeypatch.setattr(app.cli_keys, "get_settings", lambda: settings)
     service = _Service()
     monkeypatch.setattr(app.cli_http, "_call", service)
     ran: dict[str, dict] = {}
