@@ -25,6 +25,7 @@ per client address for requests without one, in each server process.
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import math
 import time
@@ -52,6 +53,7 @@ __all__ = [
     "PrincipalDep",
     "RateLimiter",
     "KeyCache",
+    "RateLimitGate",
     "SCOPE_EXTENSION",
 ]
 
@@ -133,9 +135,69 @@ class RateLimiter:
     def check(self, identity: str) -> None:
         for item in self.items:
             if not self._limiter.hit(item, identity):
-                reset = self._limiter.get_window_stats(item, identity).reset_time
-                raise RateLimited(f"At most {item} per key (or per address without a key).",
-                                  retry_after=max(1, math.ceil(reset - time.time())))
+                raise self._refusal(item, identity)
+
+    def refusal(self, identity: str) -> RateLimited | None:
+        """The refusal ``identity`` would get now, without counting a request."""
+        for item in self.items:
+            if not self._limiter.test(item, identity):
+                return self._refusal(item, identity)
+        return None
+
+    def _refusal(self, item: RateLimitItem, identity: str) -> RateLimited:
+        reset = self._limiter.get_window_stats(item, identity).reset_time
+        return RateLimited(f"At most {item} per key (or per address without a key).",
+                           retry_after=max(1, math.ceil(reset - time.time())))
+
+
+async def _pause(state) -> None:
+    """Hold a refusal for ``rate_limit_delay_ms``: a client that retries in a loop waits
+    for each answer, so it slows down, and an idle coroutine costs the server nothing."""
+    delay = state.settings.rate_limit_delay_ms
+    if delay:
+        await asyncio.sleep(delay / 1000)
+
+
+class RateLimitGate:
+    """ASGI middleware: a request whose key this process knows (its key cache) and which
+    is over its rate limit is refused here, before routing, body and dependencies, so a
+    flood costs the server as little as it can. Everything else goes on to
+    :func:`authorize`, which counts it. ``/health`` and ``/ready`` are never refused."""
+
+    _OPEN = frozenset({"/health", "/ready"})
+
+    def __init__(self, app) -> None:
+        self.app = app
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] == "http" and scope["path"] not in self._OPEN:
+            refusal = self._refusal(scope)
+            if refusal is not None:
+                from app.errors import problem
+
+                await _pause(scope["app"].state)
+                response = problem(429, refusal.title, refusal.detail, slug=refusal.slug,
+                                   field=refusal.field, request=Request(scope),
+                                   headers=refusal.headers)
+                await response(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+    @staticmethod
+    def _refusal(scope) -> RateLimited | None:
+        secret = None
+        for name, value in scope["headers"]:
+            if name == b"authorization" and value[:7].lower() == b"bearer ":
+                secret = value[7:].strip().decode("latin-1")
+            elif name == b"x-api-key" and secret is None:
+                secret = value.strip().decode("latin-1")
+        if not secret:
+            return None
+        state = scope["app"].state
+        known, principal = state.key_cache.get(hash_secret(secret))
+        if not known or principal is None:
+            return None
+        return state.rate_limiter.refusal(principal.rate_identity)
 
 
 def _secret(credentials: HTTPAuthorizationCredentials | None, header: str | None) -> str | None:
@@ -210,7 +272,11 @@ async def authorize(
     request.state.principal = principal
     identity = (principal.rate_identity if principal.key_id is not None
                 else f"address:{request.client.host if request.client else '-'}")
-    request.app.state.rate_limiter.check(identity)
+    try:
+        request.app.state.rate_limiter.check(identity)
+    except RateLimited:
+        await _pause(request.app.state)
+        raise
     if not principal.may(needed):
         if principal.key_id is None:
             raise Unauthenticated(f"This operation needs an API key with the {needed!r} "

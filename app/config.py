@@ -86,6 +86,10 @@ class Settings(BaseSettings):
         "without a key) in each server process, as moving windows such as "
         "'100/second;3000/minute'; beyond them 429 with Retry-After. Empty: no limit. "
         "With several workers each counts its own share.")
+    rate_limit_delay_ms: int = Field(
+        100, ge=0, le=10_000, description="How long a request over the rate limit waits "
+        "for its 429: a client retrying in a loop slows down instead of taking the "
+        "server's time from the others.")
     key_cache_seconds: float = Field(
         2.0, ge=0, le=300, description="How long a server process trusts its last look-up "
         "of a key: a revoked key is refused everywhere within this time (0: every "

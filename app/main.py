@@ -35,7 +35,7 @@ from app.api.routes import (
     reports,
     runs,
 )
-from app.auth import KeyCache, RateLimiter, authorize
+from app.auth import KeyCache, RateLimitGate, RateLimiter, authorize
 from app.config import Settings, get_settings
 from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
@@ -115,6 +115,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.rate_limiter = RateLimiter(settings.rate_limit)
     app.state.key_cache = KeyCache(settings.key_cache_seconds)
     install_error_handlers(app)
+    app.add_middleware(RateLimitGate)  # innermost: inside the request id and the CORS policy
     if settings.cors_origins:
         # Off by default: the dashboard is served from the API's own origin.
         app.add_middleware(

@@ -149,7 +149,10 @@ def test_a_flooding_key_gets_429_while_another_robots_latency_holds(tmp_path, ca
     assert akg("migrate", url=url).returncode == 0
     assert akg("load-data", url=url).returncode == 0
     robot, flooder = admin_key(url), admin_key(url)
-    with servers(url, count=1, env={"AKG_RATE_LIMIT": "50/second"}) as [base]:
+    # 20 a second for each key: the robot polls at about 17 (20 a second, less its
+    # requests' time); the flooder, in a loop, is held 100 ms at each 429
+    # (AKG_RATE_LIMIT_DELAY_MS) and refused before routing once it is known to be over.
+    with servers(url, count=1, env={"AKG_RATE_LIMIT": "20/second"}) as [base]:
         _latencies(base, robot, 20)                                  # warm up
         quiet = _latencies(base, robot, 200)
         with multiprocessing.Manager() as manager:
@@ -164,10 +167,10 @@ def test_a_flooding_key_gets_429_while_another_robots_latency_holds(tmp_path, ca
         refused = httpx.get(f"{base}/experiments",
                             headers={"Authorization": f"Bearer {flooder}"})
     with capsys.disabled():
-        print(f"\nflooding key: {codes}; robot p99 quiet {_p99(quiet):.1f} ms, "
+        print(f"\nflooding key: {codes} in 14 s; robot p99 quiet {_p99(quiet):.1f} ms, "
               f"during the flood {_p99(loud):.1f} ms (median {statistics.median(quiet):.1f} "
               f"→ {statistics.median(loud):.1f} ms)")
-    assert codes.get(429, 0) > codes.get(200, 0) > 0
-    assert codes.get(200, 0) <= 50 * 16                              # the limit held
+    assert codes.get(429, 0) > 0 and codes.get(200, 0) > 0
+    assert codes.get(200, 0) <= 20 * 15                              # the limit held
     assert refused.status_code in (200, 429)
     assert _p99(loud) <= 2 * _p99(quiet)
