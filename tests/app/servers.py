@@ -80,19 +80,14 @@ def headers_for(base: str) -> dict[str, str]:
 
 
 def _admin_headers(url: str) -> dict[str, str]:
-    import secrets
-
-    from app.services.keys import create_key
     from graph.db import make_engine, make_sessionmaker
+    from tests.factories import admin_headers
 
     engine = make_engine(url)
     try:
-        with make_sessionmaker(engine)() as session:
-            secret = create_key(session=session, name=f"tests-{secrets.token_hex(4)}",
-                                scopes=["admin"]).secret
+        return admin_headers(make_sessionmaker(engine))
     finally:
         engine.dispose()
-    return {"Authorization": f"Bearer {secret}"}
 
 
 @contextmanager
