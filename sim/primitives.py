@@ -43,10 +43,10 @@ from sim import limits
 from sim.bodies import BodySpec
 from sim.grasps import Grasp, candidates, no_grasp
 from sim.judge import PLACE_TOLERANCE, judge
-from sim.robot import DOWN
+from sim.robot import DOWN, mirrored
 from sim.scene import TABLE_TOP, Scene
 
-__all__ = ["Attempt", "attempt", "grasp_and_lift", "lower_and_release", "Hold", "TOOL_XY",
+__all__ = ["Attempt", "attempt", "take", "grasp_and_lift", "lower_and_release", "Hold", "TOOL_XY",
            "TARGET_XY", "PLACE_TOLERANCE", "AFFORDANCES", "CLEARANCE", "LIFT", "PERCEPTION"]
 
 TOOL_XY = (0.62, -0.22)
@@ -107,6 +107,8 @@ def _reach(robot, grasp: Grasp):
     """(arm joints, height) of a point ``height`` above the pre-grasp from which the arm
     reaches the pre-grasp and the grasp in straight lines, or None."""
     seeds = (SIDE_SEED, DOWN_SEED) if grasp.kind == "side" else (DOWN_SEED, SIDE_SEED)
+    if robot.side == "l":
+        seeds = tuple(mirrored(seed) for seed in seeds)
     pre = grasp.pre()
     for lift in (ABOVE, 0.0):   # from above the pre-grasp, or from it where that is too high
         above = (pre[0], pre[1], pre[2] + lift)
@@ -120,10 +122,9 @@ def _reach(robot, grasp: Grasp):
     return None
 
 
-def grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
-    """Choose a grasp (:mod:`sim.grasps`), approach, close, lift a little and read the load
-    (an object over the payload is put down again), then lift by ``LIFT`` and at least until
-    the held object's bottom is at ``clearance``."""
+def take(scene: Scene, name: str) -> Hold:
+    """Choose a grasp (:mod:`sim.grasps`), approach and close on the object where it
+    stands; ``failure`` says why there is no grasp to try."""
     robot, spec, body = scene.robot, scene.specs[name], scene.bodies[name]
     position, _ = scene.pose(name)
     options = candidates(spec, position, TABLE_TOP)
@@ -144,8 +145,18 @@ def grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
     robot.move(grasp.position, grasp.orientation, 0.5, guard=body)
     grasped = robot.close(body)
     held_z = robot.tool_pose()[0][2]
-    offset = held_z - scene.bottom(name)
-    hold = Hold(grasp, grasped, offset)
+    return Hold(grasp, grasped, held_z - scene.bottom(name))
+
+
+def grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
+    """:func:`take` the object, lift a little and read the load (an object over the
+    payload is put down again), then lift by ``LIFT`` and at least until the held object's
+    bottom is at ``clearance``."""
+    robot, body = scene.robot, scene.bodies[name]
+    hold = take(scene, name)
+    if hold.failure is not None:
+        return hold
+    grasp, offset = hold.grasp, hold.offset
     now = robot.tool_pose()[0]
     robot.move([now[0], now[1], now[2] + TEST_LIFT], grasp.orientation, 0.3)
     loads = []

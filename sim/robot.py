@@ -33,25 +33,51 @@ from sim.quiet import quiet
 
 __all__ = ["PR2", "DOWN"]
 
-ARM = ("r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
-       "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint")
-FINGERS = ("r_gripper_l_finger_joint", "r_gripper_r_finger_joint")
-TIPS = ("r_gripper_l_finger_tip_joint", "r_gripper_r_finger_tip_joint")
-PARALLEL = ("r_gripper_l_parallel_root_joint", "r_gripper_r_parallel_root_joint")
-TOOL = "r_gripper_tool_frame"
+#: The arms' joint names without their side's prefix (``r_`` or ``l_``).
+_ARM = ("shoulder_pan_joint", "shoulder_lift_joint", "upper_arm_roll_joint",
+        "elbow_flex_joint", "forearm_roll_joint", "wrist_flex_joint", "wrist_roll_joint")
+_FINGERS = ("gripper_l_finger_joint", "gripper_r_finger_joint")
+_TIPS = ("gripper_l_finger_tip_joint", "gripper_r_finger_tip_joint")
+_PARALLEL = ("gripper_l_parallel_root_joint", "gripper_r_parallel_root_joint")
+_TOOL = "gripper_tool_frame"
+ARM = tuple("r_" + n for n in _ARM)
+FINGERS = tuple("r_" + n for n in _FINGERS)
+TIPS = tuple("r_" + n for n in _TIPS)
+PARALLEL = tuple("r_" + n for n in _PARALLEL)
+TOOL = "r_" + _TOOL
 LEFT_TUCKED = {"l_shoulder_pan_joint": 1.5, "l_shoulder_lift_joint": 1.2,
                "l_upper_arm_roll_joint": 1.6, "l_elbow_flex_joint": -2.0}
 ARM_START = (-0.5, 0.3, 0.0, -1.6, 0.0, -0.8, 0.0)
 TORSO = 0.30
 #: The posture of the joints an experiment does not move.
 STANDING = {"torso_lift_joint": TORSO, **LEFT_TUCKED}
+#: The arms are mirror images in the robot's xz plane: a joint turning about z (pan) or x
+#: (the rolls) turns the other way on the left, one about y (lift, flex) the same way.
+MIRROR = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+
+
+def mirrored(q: Sequence[float]) -> tuple[float, ...]:
+    """The right arm's joint vector as the left arm's (and back)."""
+    return tuple(float(v) for v in np.asarray(q) * MIRROR)
+
+
+def posture(side: str) -> dict[str, float]:
+    """The joints an experiment with the ``side`` arm does not move: the torso raised and
+    the other arm tucked."""
+    if side == "r":
+        return dict(STANDING)
+    tucked = {"r_" + name[2:]: value * MIRROR[_ARM.index(name[2:])]
+              for name, value in LEFT_TUCKED.items()}
+    return {"torso_lift_joint": TORSO, **tucked}
+
+
 #: Those joints fixed in their posture (:mod:`sim.model`); False loads the full model and
 #: holds them with motors, about four times the cost of a step of the robot.
 LOCKED = True
 #: Fingers geared to one motor (the URDF's mimic joints); False drives each separately,
 #: which makes them close unevenly and jitter under load.
 GEARED = True
-_COLLIDING = ("r_upper_arm", "r_elbow", "r_forearm", "r_wrist", "r_gripper")
+_COLLIDING = ("upper_arm", "elbow", "forearm", "wrist", "gripper")
 OPEN = 0.548                       # finger joint at the largest opening (0.09 m)
 #: The gripper pointing down; its fingers close along the world's y axis.
 DOWN = pb.getQuaternionFromEuler([0, math.pi / 2, 0])
@@ -68,12 +94,29 @@ def _minimum_jerk(s: float) -> float:
     return s * s * s * (10 - 15 * s + 6 * s * s)
 
 
+#: Share of a straight motion done at time share ``s`` (:meth:`PR2.move`).
+PROFILES = {"smooth": _minimum_jerk, "constant": lambda s: s, "accelerating": lambda s: s * s}
+
+
 class PR2:
-    def __init__(self, client: int, step) -> None:
+    """The PR2 with one arm in use: ``side`` ``"r"`` (the default) or ``"l"``, the other
+    arm tucked. ``gripper=False`` is the arm used without its gripper: the fingers are
+    fixed wide open in the model (the paper-000 "arm without a gripper"), so ``close``
+    never pinches anything."""
+
+    def __init__(self, client: int, step, *, side: str = "r", gripper: bool = True) -> None:
+        if side not in ("r", "l"):
+            raise ValueError(f"side must be 'r' or 'l', not {side!r}")
         self.client, self._step = client, step
+        self.side, self.gripper = side, gripper
+        names = {k: tuple(f"{side}_{n}" for n in v) for k, v in
+                 (("arm", _ARM), ("fingers", _FINGERS), ("tips", _TIPS),
+                  ("parallel", _PARALLEL))}
+        hand = names["fingers"] + names["tips"] + names["parallel"]
+        moving = names["arm"] + (hand if gripper else ())
+        still = {**posture(side), **({} if gripper else dict.fromkeys(hand, OPEN))}
         with quiet():
-            path = (locked_urdf(ARM + FINGERS + TIPS + PARALLEL, STANDING) if LOCKED
-                    else pr2_urdf())
+            path = locked_urdf(moving, still) if LOCKED else pr2_urdf()
             self.id = pb.loadURDF(path, [0, 0, 0], useFixedBase=True, physicsClientId=client)
         c = client
         self.joints: dict[str, int] = {}
@@ -88,23 +131,24 @@ class PR2:
                                   physicsClientId=c)
         self.movable = [i for i in range(pb.getNumJoints(self.id, physicsClientId=c))
                         if pb.getJointInfo(self.id, i, physicsClientId=c)[2] != pb.JOINT_FIXED]
-        self.arm = [self.joints[n] for n in ARM]
-        self.fingers = [self.joints[n] for n in FINGERS]
-        self.tips = [self.joints[n] for n in TIPS]
-        self.parallel = [self.joints[n] for n in PARALLEL]
+        self.arm = [self.joints[n] for n in names["arm"]]
+        self.fingers = [self.joints[n] for n in names["fingers"]]
+        self.tips = [self.joints[n] for n in names["tips"]]
+        self.parallel = [self.joints[n] for n in names["parallel"]]
         self.pads = set(self.fingers + self.tips)
-        self.tool = self.links[TOOL]
+        self.tool = self.links[f"{side}_{_TOOL}"]
         bounds = [pb.getJointInfo(self.id, i, physicsClientId=c)[8:10] for i in self.arm]
         # Continuous joints report lower 0 > upper -1.
         self.lower = np.array([lo if lo <= hi else -2 * math.pi for lo, hi in bounds])
         self.upper = np.array([hi if lo <= hi else 2 * math.pi for lo, hi in bounds])
-        posture = {**STANDING, **dict(zip(ARM, ARM_START))}
-        for name, value in posture.items():
+        start = ARM_START if side == "r" else mirrored(ARM_START)
+        for name, value in {**still, **dict(zip(names["arm"], start))}.items():
             if name not in self.joints or self.joints[name] not in self.movable:
                 continue   # fixed in the locked model
             pb.resetJointState(self.id, self.joints[name], value, physicsClientId=c)
         for j in self.fingers + self.tips + self.parallel:
-            pb.resetJointState(self.id, j, OPEN, physicsClientId=c)
+            if j in self.movable:
+                pb.resetJointState(self.id, j, OPEN, physicsClientId=c)
         for i in self.movable:  # hold every joint (unlocked, the torso carries ~100 kg)
             q = pb.getJointState(self.id, i, physicsClientId=c)[0]
             force = 10_000 if i == self.joints["torso_lift_joint"] else 500
@@ -116,7 +160,7 @@ class PR2:
         # The URDF's <mimic> joints (the other finger and both tips follow the left finger),
         # which PyBullet ignores, as gear constraints: the fingers close evenly, driven by
         # the one motor as on the PR2.
-        if GEARED:
+        if GEARED and gripper:
             master = self.fingers[0]
             for follower in (self.fingers[1], *self.tips):
                 gear = pb.createConstraint(self.id, master, self.id, follower, pb.JOINT_GEAR,
@@ -129,10 +173,10 @@ class PR2:
         # the robot (base, torso, head, left arm) is taken out of collision detection,
         # which halves the cost of a step.
         for name, link in self.links.items():
-            if not name.startswith(_COLLIDING):
+            if not name.startswith(tuple(f"{side}_{n}" for n in _COLLIDING)):
                 pb.setCollisionFilterGroupMask(self.id, link, 0, 0, physicsClientId=c)
         pb.setCollisionFilterGroupMask(self.id, -1, 0, 0, physicsClientId=c)
-        self.q = np.array(ARM_START)
+        self.q = np.array(start)
         self.closing = False
 
     # --- kinematics ---------------------------------------------------------------------
@@ -219,16 +263,20 @@ class PR2:
 
     def move(self, position: Sequence[float], orientation: Sequence[float] = DOWN,
              seconds: float = 1.0, guard: int | None = None, joint_space: bool = False,
-             seed: Sequence[float] | None = None) -> bool:
+             seed: Sequence[float] | None = None, profile: str = "smooth") -> bool:
         """Move the tool frame to the pose: a straight line in Cartesian space (or one IK
         solve and a joint-space path); ``guard``: stop early when the gripper touches that
         body with anything but its pads. False if stopped by the guard.
 
-        Waypoints follow a minimum-jerk profile (10 s^3 - 15 s^4 + 6 s^5): the hand speeds
-        up and slows down smoothly, as arm controllers move, so what it holds is not jerked
-        at the start and the end of a motion."""
+        Waypoints follow ``profile``: ``smooth``, minimum jerk (10 s^3 - 15 s^4 + 6 s^5):
+        the hand speeds up and slows down smoothly, as arm controllers move, so what it
+        holds is not jerked at the start and the end of a motion; ``constant``, constant
+        velocity; ``accelerating``, constant acceleration from rest (paper 000's push and
+        poke)."""
+        if profile not in PROFILES:
+            raise ValueError(f"profile must be one of {', '.join(PROFILES)}")
         steps = max(1, int(seconds * 10))
-        timing = [_minimum_jerk(k / steps) for k in range(1, steps + 1)]
+        timing = [PROFILES[profile](k / steps) for k in range(1, steps + 1)]
         if joint_space:
             goal, _ = self.ik(position, orientation, iterations=300, seed=seed)
             start = self._arm_positions()
@@ -255,6 +303,17 @@ class PR2:
             self._step()
         return True
 
+    def move_joints(self, q: Sequence[float], seconds: float = 1.0) -> None:
+        """Bring the arm to the joint vector ``q`` along a straight joint-space path."""
+        goal = np.asarray(q, dtype=float)
+        start = self._arm_positions()
+        steps = max(1, int(seconds * 10))
+        for k in range(1, steps + 1):
+            self._command(start + (goal - start) * _minimum_jerk(k / steps))
+            for _ in range(24):
+                self._step()
+        self.q = goal
+
     def _bumped(self, body: int) -> bool:
         """The gripper touches ``body`` with anything but the pads' inner faces: another
         link, or a fingertip landing on it from above (an object wider than the opening)."""
@@ -264,6 +323,8 @@ class PR2:
     # --- gripper ------------------------------------------------------------------------
 
     def _fingers(self, angle: float, torque: float) -> None:
+        if not self.gripper:
+            return   # fixed open
         c = self.client
         if GEARED:
             pb.setJointMotorControl2(self.id, self.fingers[0], pb.POSITION_CONTROL,
@@ -283,6 +344,8 @@ class PR2:
 
     def opening(self) -> float:
         """Gap between the pads (m), from the finger angle (0.548 rad ↔ 0.09 m)."""
+        if not self.gripper:
+            return limits.GRIPPER_OPENING
         angle = pb.getJointState(self.id, self.fingers[0], physicsClientId=self.client)[0]
         return max(0.0, min(limits.GRIPPER_OPENING, angle * limits.GRIPPER_OPENING / OPEN))
 
@@ -296,6 +359,8 @@ class PR2:
 
     def close(self, body: int, seconds: float = 0.6) -> bool:
         """Close on ``body``; True if both pads press on it across the closing axis."""
+        if not self.gripper:
+            return False
         self._fingers(0.0, SQUEEZE_TORQUE)
         self.closing = True
         closing_axis = self._closing_axis()

@@ -40,7 +40,10 @@ SOLVER_ITERATIONS = 250
 
 
 class Scene:
-    def __init__(self, *, seed: int = 0) -> None:
+    """``side`` and ``gripper``: which arm of the PR2 acts, and whether its gripper works
+    (:class:`sim.robot.PR2`)."""
+
+    def __init__(self, *, seed: int = 0, side: str = "r", gripper: bool = True) -> None:
         self.client = pb.connect(pb.DIRECT)
         c = self.client
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
@@ -53,7 +56,7 @@ class Scene:
         self.table = pb.loadURDF("table/table.urdf", [0.95, 0, 0],
                                  pb.getQuaternionFromEuler([0, 0, math.pi / 2]),
                                  useFixedBase=True, physicsClientId=c)
-        self.robot = PR2(c, self.step)
+        self.robot = PR2(c, self.step, side=side, gripper=gripper)
         self.bodies: dict[str, int] = {}
         self.specs: dict[str, BodySpec] = {}
         self.t = 0.0
