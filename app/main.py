@@ -20,6 +20,7 @@ from app.api.routes import (
     cypher,
     demonstrations,
     environments,
+    equivalences,
     evaluation,
     events,
     experiments,
@@ -129,7 +130,8 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, cypher, interchange, reports, events, metrics, auth, home):
+                   plans, equivalences, cypher, interchange, reports, events, metrics, auth,
+                   home):
         app.include_router(module.router)
     mount_dashboard(app)
     document_request_models(app)

@@ -13,7 +13,7 @@ from graph.models import ACTION_SOURCES, Action, Actor, Affordance, Environment,
 from graph.repositories.common import Page, page
 from graph.repositories.objects import properties_of
 
-__all__ = ["list_actions", "create_action", "update_action", "check_action", "observed_values",
+__all__ = ["list_actions", "actions_matching", "create_action", "update_action", "check_action", "observed_values",
            "EVIDENCE_FIELDS"]
 
 #: The fields of an action that are evidence for the learner: changing one changes what
@@ -116,6 +116,21 @@ def list_actions(
     if object_id is not None:
         stmt = stmt.where(or_(Action.tool_id == object_id, Action.affected_id == object_id))
     return page(session, stmt, limit=limit, offset=offset)
+
+
+def actions_matching(session: Session, *, environment_id: int | None = None,
+                     affordance_ids: list[int] | None = None,
+                     actor_ids: list[int] | None = None, limit: int) -> list[Action]:
+    """Actions (oldest first) in the environment, of those affordances and actors, at most
+    ``limit`` of them."""
+    stmt = select(Action).order_by(Action.id).limit(limit)
+    if environment_id is not None:
+        stmt = stmt.where(Action.environment_id == environment_id)
+    if affordance_ids is not None:
+        stmt = stmt.where(Action.affordance_id.in_(affordance_ids))
+    if actor_ids is not None:
+        stmt = stmt.where(Action.actor_id.in_(actor_ids))
+    return list(session.scalars(stmt))
 
 
 def create_action(

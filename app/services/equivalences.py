@@ -1,0 +1,143 @@
+"""Affordance equivalences (paper 000): a Bayesian network learned from the stored
+actions, and the configurations that reach an effect.
+
+Each stored action is one interaction record: its actor (and the actor's embodiment), its
+affordance as the action, its tool as the object with the property values it was observed
+with as features, and as effects ``success`` and every scalar (number or true/false) in
+its measured ``effects``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.exceptions import LimitExceeded
+from app.schemas.equivalences import (
+    ComparisonRead,
+    ConfigurationRead,
+    EquivalenceIn,
+    EquivalenceRead,
+    PairRead,
+)
+from graph.models import Action, Actor, Affordance, Environment
+from graph.repositories.actions import actions_matching
+from graph.repositories.common import get_node_by_name
+from learning.equivalence import FIXED, Effect, Record, equivalences, learn_network
+from learning.equivalence_tables import Comparison
+from learning.errors import InvalidParameter
+
+__all__ = ["find_equivalences", "record_of", "MAX_RECORDS", "MAX_VARIABLES"]
+
+#: The most actions one network is learned from, and the most variables it has.
+MAX_RECORDS = 20_000
+MAX_VARIABLES = 40
+
+
+def _scalars(effects: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in effects.items()
+            if isinstance(v, (bool, int, float)) and not (isinstance(v, float) and v != v)}
+
+
+def record_of(action: Action) -> Record:
+    """The interaction record of a stored action."""
+    features = dict((action.observed or {}).get("tool") or {})
+    effects = {**_scalars(action.effects or {}), "success": action.success}
+    return Record(action.actor.name, action.affordance.name, action.tool.name, features,
+                  effects, action.actor.embodiment)
+
+
+def _select(records: list[Record], variables: list[str] | None, effect: str) -> list[Record]:
+    """The records with only the chosen variables (default: every feature, and every
+    effect all of them have)."""
+    features = set().union(*(r.features for r in records))
+    common = set.intersection(*(set(r.effects) for r in records))
+    if variables is None:
+        keep_f, keep_e = features, common
+    else:
+        keep_f, keep_e = set(), set()
+        for i, name in enumerate(variables):
+            if name in FIXED:
+                continue
+            if name in features:
+                keep_f.add(name)
+            elif name in common:
+                keep_e.add(name)
+            else:
+                raise InvalidParameter(
+                    f"no variable {name!r} in every selected action; the actions have "
+                    f"{', '.join(sorted(features | common))}", field=f"variables.{i}")
+    if effect in common:
+        keep_e.add(effect)
+    elif effect in features:
+        keep_f.add(effect)
+    else:
+        raise InvalidParameter(f"no variable {effect!r} in every selected action; the "
+                               f"actions have {', '.join(sorted(features | common))}",
+                               field="effect.variable")
+    if len(keep_f) + len(keep_e) + len(FIXED) > MAX_VARIABLES:
+        raise LimitExceeded(f"at most {MAX_VARIABLES} variables; name fewer",
+                            field="variables")
+    return [Record(r.actor, r.action, r.object, {k: v for k, v in r.features.items()
+                                                   if k in keep_f},
+                   {k: v for k, v in r.effects.items() if k in keep_e}, r.embodiment)
+            for r in records]
+
+
+def _comparison(c: Comparison) -> ComparisonRead:
+    return ComparisonRead(table=c.table, row=c.row, differs=list(c.differs),
+                          conclusion=c.conclusion, inconsistent=c.inconsistent,
+                          reason=c.reason)
+
+
+def find_equivalences(*, session: Session, data: EquivalenceIn) -> EquivalenceRead:
+    """Learn the network over the selected actions and list what reaches the effect."""
+    spec = data.effect
+    action_names = data.actions
+    if spec.affordance is not None:
+        action_names = [spec.affordance]
+        effect = Effect("success", equals=True)
+    else:
+        assert spec.variable is not None
+        effect = Effect(spec.variable, spec.lower, spec.upper, spec.equals)
+    effect.check()
+    environment = (get_node_by_name(session, Environment, data.environment,
+                                    field="environment") if data.environment else None)
+    affordances = ([get_node_by_name(session, Affordance, n,
+                                     field="effect.affordance" if spec.affordance else
+                                     f"actions.{i}").id for i, n in enumerate(action_names)]
+                   if action_names else None)
+    actors = ([get_node_by_name(session, Actor, n, field=f"actors.{i}").id
+               for i, n in enumerate(data.actors)] if data.actors else None)
+    actions = actions_matching(session, environment_id=environment.id if environment else None,
+                               affordance_ids=affordances, actor_ids=actors,
+                               limit=MAX_RECORDS + 1)
+    if len(actions) > MAX_RECORDS:
+        raise LimitExceeded(f"more than {MAX_RECORDS} actions match; narrow the selection "
+                            "(environment, actions, actors)", field="actions")
+    if len(actions) < 2:
+        raise InvalidParameter(f"{len(actions)} action(s) match; a network needs at least two",
+                               field="actions")
+    records = _select([record_of(a) for a in actions], data.variables, effect.variable)
+    network = learn_network(records, restarts=data.restarts, seed=data.seed)
+    result = equivalences(network, effect, theta=data.theta,
+                          unavailable=data.unavailable.model_dump())
+    index = {id(r): i for i, r in enumerate(result.configurations)}
+    return EquivalenceRead(
+        effect={k: v for k, v in {"variable": effect.variable, "lower": effect.lower,
+                                  "upper": effect.upper, "equals": effect.equals,
+                                  "affordance": spec.affordance}.items() if v is not None},
+        theta=data.theta, records=len(records),
+        variables={k: list(v) for k, v in network.variables.items()},
+        edges=[tuple(e) for e in network.edges], score=network.score,
+        configurations=[ConfigurationRead(
+            actor=r.configuration.actor.name, embodiment=r.configuration.actor.embodiment,
+            action=r.configuration.action, object=r.configuration.object,
+            features=dict(r.configuration.features), probability=r.probability.value,
+            trials=r.probability.trials, above=r in result.above)
+            for r in result.configurations],
+        pairs=[PairRead(a=index[id(result.above[i])], b=index[id(result.above[j])],
+                        actor_perspective=_comparison(actor),
+                        object_perspective=_comparison(obj))
+               for i, j, actor, obj in result.pairs])
