@@ -81,6 +81,16 @@ def _cell(value: Any) -> str:
     return "" if value is None else str(value)
 
 
+def _scalar(text: str) -> bool | float | str:
+    """A command-line value as true/false, a number, or the text itself."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def _graph_cell(value: Any) -> str:
     """A Cypher value in a table cell: a node as (Label name), a relationship as [TYPE]."""
     if isinstance(value, dict) and "labels" in value and "properties" in value:
@@ -234,6 +244,55 @@ def register(cli: typer.Typer) -> None:
             _table("pools", (d["result"] or {}).get("pools", []), ["pool", "size", "entropy_bits"])))
         if state["status"] != "done":
             raise typer.Exit(1)
+
+    @cli.command()
+    def equivalences(
+        variable: Annotated[Optional[str], typer.Option(help="The effect variable.")] = None,
+        lower: Annotated[Optional[float], typer.Option(help="Effect above this.")] = None,
+        upper: Annotated[Optional[float], typer.Option(help="Effect below this.")] = None,
+        equals: Annotated[Optional[str], typer.Option(help="Effect equal to this.")] = None,
+        affordance: Annotated[Optional[str], typer.Option(
+            help="Instead of a variable: this affordance's success.")] = None,
+        theta: float = 0.85,
+        environment: Annotated[Optional[str], typer.Option()] = None,
+        action: Annotated[Optional[list[str]], typer.Option(help="Repeatable.")] = None,
+        actor: Annotated[Optional[list[str]], typer.Option(help="Repeatable.")] = None,
+        unavailable_actor: Annotated[Optional[list[str]], typer.Option()] = None,
+        unavailable_action: Annotated[Optional[list[str]], typer.Option()] = None,
+        unavailable_object: Annotated[Optional[list[str]], typer.Option()] = None,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Which (actor, action, object) configurations reach an effect (paper 000)."""
+        effect: dict[str, Any] = {"affordance": affordance} if affordance else {
+            "variable": variable, "lower": lower, "upper": upper,
+            "equals": _scalar(equals) if equals is not None else None}
+        body = {"effect": {k: v for k, v in effect.items() if v is not None}, "theta": theta,
+                "environment": environment, "actions": action or None,
+                "actors": actor or None,
+                "unavailable": {"actor": unavailable_actor or [],
+                                "action": unavailable_action or [],
+                                "object": unavailable_object or []}}
+        data = _call(url, "POST", "/equivalences", json=body)
+
+        def show(d):
+            console.print(f"{d['records']} records; network (MDL score {d['score']:.1f}): "
+                          + (", ".join(f"{a} -> {b}" for a, b in d["edges"]) or "no edges"))
+            _table(f"P(effect) per configuration (theta {d['theta']})", d["configurations"],
+                   ["actor", "action", "object", "probability", "trials", "above"])
+            rows = []
+            for p in d["pairs"]:
+                a, b = d["configurations"][p["a"]], d["configurations"][p["b"]]
+                actor_view = p["actor_perspective"]
+                rows.append({
+                    "a": f"{a['actor']} {a['action']} {a['object']}",
+                    "b": f"{b['actor']} {b['action']} {b['object']}",
+                    "actor perspective": f"{actor_view['row']}: {actor_view['conclusion']}"
+                    + (" (inconsistent)" if actor_view["inconsistent"] else ""),
+                    "object perspective": f"{p['object_perspective']['row']}: "
+                                          f"{p['object_perspective']['conclusion']}"})
+            _table("equivalent pairs", rows, ["a", "b", "actor perspective",
+                                              "object perspective"])
+        _emit(as_json, data, show)
 
     @cli.command()
     def cypher(

@@ -97,6 +97,11 @@ def test_http_commands_drive_the_loop(tmp_path):
         final = _json.loads(cli("run", "--environment", "toy", "--max-experiments", "60",
                                 "--json"))
         assert final["status"] == "done" and final["experiments_done"] > 0
+        # the run's carry attempts succeed for some objects and not others
+        printed = cli("equivalences", "--affordance", "carry", "--environment", "toy",
+                      "--theta", "0.5")
+        assert "P(effect) per configuration" in printed and "network" in printed
+        assert "pr2" in printed and "equivalent pairs" in printed
         printed = cli("plan", "--environment", "breakfast", "--trust", "0.2")
         assert "steps" in printed and "left out" in printed and "/pddl" in printed
         assert "Honey Wheat" in printed and "cannot carry" in printed
