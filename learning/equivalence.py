@@ -363,14 +363,20 @@ class Equivalences:
     pairs: tuple[tuple[int, int, Comparison, Comparison], ...]
 
 
-def configurations(records: Iterable[Record]) -> list[Configuration]:
-    """The distinct observed (actor, action, object) configurations, in first-seen order."""
+def configurations(records: Iterable[Record], continuous: Iterable[str] = ()
+                   ) -> list[Configuration]:
+    """The distinct observed (actor, action, object) configurations, in first-seen order.
+
+    An object is its discrete features; a ``continuous`` feature (a start position) varies
+    from trial to trial and is not part of what the object is: queries marginalise it."""
+    skip = set(continuous)
     seen: dict[tuple, Configuration] = {}
     for r in records:
         key = (r.actor, r.action, r.object)
         if key not in seen:
             seen[key] = Configuration(Element(r.actor, r.embodiment), r.action, r.object,
-                                      {k: _state(v) for k, v in r.features.items()})
+                                      {k: _state(v) for k, v in r.features.items()
+                                       if k not in skip})
     return list(seen.values())
 
 
@@ -390,7 +396,7 @@ def equivalences(network: Network, effect: Effect, *, theta: float = THETA,
                                    field=f"unavailable.{key}")
     probability = network.inference(effect)
     rated = []
-    for c in configurations(network.records):
+    for c in configurations(network.records, network.bins):
         if (c.actor.name in unavailable.get("actor", ()) or c.action in
                 unavailable.get("action", ()) or c.object in unavailable.get("object", ())):
             continue
