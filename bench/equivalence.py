@@ -56,8 +56,9 @@ def main() -> None:
         for rated in result.configurations:
             c = rated.configuration
             paper = PAPER[name].get((c.actor.name, c.action, c.object))
+            value = rated.probability.value
             print(f"{c.actor.name:<14}{c.action:<12}{c.object:<12}"
-                  f"{rated.probability.trials:>7}{rated.probability.value:>8.2f}"
+                  f"{rated.probability.trials:>7}{'-' if value is None else f'{value:.2f}':>8}"
                   f"{'' if paper is None else f'{paper:.2f}':>8}")
         print("structure (MDL score {:.1f}): {}".format(
             network.score, ", ".join(f"{a} -> {b}" for a, b in network.edges) or "no edges"))

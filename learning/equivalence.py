@@ -149,10 +149,18 @@ class Effect:
 
 @dataclass(frozen=True)
 class Probability:
-    """P(effect | evidence), and how many records match the evidence exactly."""
+    """P(effect | evidence), and how many records match the evidence exactly.
 
-    value: float
+    ``value`` is None where the evidence has probability 0 under the maximum-likelihood
+    tables (a combination of values no record shows, e.g. an object of another
+    environment): the conditional is then undefined, and it is never above a threshold.
+    """
+
+    value: float | None
     trials: int
+
+    def above(self, theta: float) -> bool:
+        return self.value is not None and self.value > theta
 
 
 def _pgmpy():
@@ -204,18 +212,33 @@ class Network:
                                field=f"evidence.{variable}")
         return s
 
+    def _known(self, variable: str, value: Any) -> bool:
+        try:
+            self.state(variable, value)
+        except UnknownValue:
+            return False
+        return True
+
     def check_variable(self, variable: str, *, field: str) -> None:
         if variable not in self.variables and variable not in self.constant:
             raise UnknownValue(f"unknown variable {variable!r}; the records have "
                                f"{', '.join(sorted([*self.variables, *self.constant]))}",
                                field=field)
 
-    def query(self, effect: Effect, evidence: Mapping[str, Any]) -> Probability:
+    def query(self, effect: Effect, evidence: Mapping[str, Any], *,
+              unseen: str = "error") -> Probability:
         """P(effect | evidence) by exact inference on the learned structure."""
-        return self.inference(effect)(evidence)
+        return self.inference(effect, unseen=unseen)(evidence)
 
-    def inference(self, effect: Effect):
-        """A function of evidence giving P(effect | evidence): the tables are fitted once."""
+    def inference(self, effect: Effect, *, unseen: str = "error"):
+        """A function of evidence giving P(effect | evidence): the tables are fitted once.
+
+        ``unseen``: what a value the records never show does: ``error``
+        (:class:`UnknownValue`), or ``ignore``: that variable is left out of the evidence
+        (marginalised), as for an object of another environment whose colour the
+        records never saw."""
+        if unseen not in ("error", "ignore"):
+            raise InvalidParameter("unseen is error or ignore", field="unseen")
         effect.check()
         self.check_variable(effect.variable, field="effect.variable")
         inside = [self._inside(effect, _value(r, effect.variable)) for r in self.records]
@@ -238,6 +261,9 @@ class Network:
             if effect.variable in evidence:
                 raise InvalidParameter("the effect cannot also be evidence",
                                        field=f"evidence.{effect.variable}")
+            if unseen == "ignore":
+                evidence = {v: value for v, value in evidence.items()
+                            if self._known(v, value)}
             states = {v: self.state(v, value) for v, value in evidence.items()}
             trials = sum(all(self.state(v, _value(r, v)) == s for v, s in states.items())
                          for r in self.records)
@@ -246,8 +272,11 @@ class Network:
             if engine is None:
                 return Probability(1.0 if inside[0] else 0.0, trials)
             known = {v: s for v, s in states.items() if v in self.variables}
-            answer = engine.query([target], evidence=known, show_progress=False)
-            return Probability(float(answer.get_value(**{target: "inside"})), trials)
+            with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                answer = engine.query([target], evidence=known, show_progress=False)
+            value = float(answer.get_value(**{target: "inside"}))
+            return Probability(value if np.isfinite(value) else None, trials)
 
         return probability
 
@@ -403,7 +432,7 @@ def equivalences(network: Network, effect: Effect, *, theta: float = THETA,
         evidence = {"actor": c.actor.name, "action": c.action, **c.features}
         evidence.pop(effect.variable, None)
         rated.append(Rated(c, probability(evidence)))
-    above = tuple(r for r in rated if r.probability.value > theta and r.probability.trials)
+    above = tuple(r for r in rated if r.probability.above(theta) and r.probability.trials)
     pairs = tuple((i, j,
                    compare(above[i].configuration, above[j].configuration, equivalent=True,
                            perspective="actor"),

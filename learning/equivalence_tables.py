@@ -128,12 +128,15 @@ def table_row(*, actor_same: bool | None, object_same: bool, action_same: bool,
 
 
 def compare(a: Configuration, b: Configuration, *, equivalent: bool,
-            perspective: Perspective = "actor") -> Comparison:
+            perspective: Perspective = "actor", resolve: bool = False) -> Comparison:
     """Classify a pair of configurations by the table of ``perspective``.
 
     From the object's perspective an action is its name (an operational-space action any
     actor may perform); from the actor's, it is the actor's own joint-space action, so the
     same name performed by actors of different embodiments is the inconsistent case.
+    ``resolve``: classify that case as what it is in joint space, different actions
+    (row 2 or 6 instead of 4 or 8), with the reason; for a caller that acts on the
+    answer (a planner substituting an actor) rather than reporting the table.
     """
     if perspective not in PERSPECTIVES:
         raise InvalidParameter(f"perspective must be one of {', '.join(PERSPECTIVES)}",
@@ -158,4 +161,10 @@ def compare(a: Configuration, b: Configuration, *, equivalent: bool,
                   if shared else
                   f"{a.actor.name} and {b.actor.name} have different joint spaces, so "
                   f"they cannot perform the same joint-space {a.action}")
+    if inconsistent and resolve:
+        row = table_row(actor_same=False, object_same=object_same, action_same=False,
+                        equivalent=equivalent)
+        differs, _, conclusion = TABLE_1[row]
+        return Comparison(1, row, differs, equivalent, conclusion, False,
+                          reason + "; in joint space these are different actions")
     return Comparison(1, row, differs, equivalent, conclusion, inconsistent, reason)

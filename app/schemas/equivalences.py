@@ -35,6 +35,8 @@ class EffectIn(Schema):
 
 class UnavailableIn(Schema):
     actor: list[Name] = Field(default_factory=list, max_length=1000)
+    embodiment: list[Name] = Field(default_factory=list, max_length=100, description=(
+        "Every actor of these embodiments (a broken arm takes whoever acts through it)."))
     action: list[Name] = Field(default_factory=list, max_length=1000)
     object: list[Name] = Field(default_factory=list, max_length=1000)
 
@@ -62,7 +64,8 @@ class ConfigurationRead(ReadSchema):
     action: str
     object: str
     features: dict[str, str]
-    probability: float
+    probability: float | None = Field(description="null where undefined: the records "
+                                      "never show this combination of values.")
     trials: int = Field(description="Records with exactly this actor, action and features.")
     above: bool
 

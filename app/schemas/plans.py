@@ -8,6 +8,8 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.schemas.common import Name, ReadSchema, Schema
+from app.schemas.equivalences import UnavailableIn
+from learning.equivalence import THETA
 from learning.voting import DEFAULT_THRESHOLD
 from planner.options import DEFAULT_ENGINE, ENGINES, MAX_TIMEOUT
 
@@ -51,6 +53,15 @@ class PlanIn(Schema):
                                   "object resting on the table.")
     timeout_seconds: float = Field(30.0, gt=0, le=MAX_TIMEOUT, allow_inf_nan=False)
     overrides: list[Override] = Field(default_factory=list, max_length=MAX_OVERRIDES)
+    actor: Name = Field("pr2", description="Who carries the plan out.")
+    unavailable: UnavailableIn = Field(
+        default_factory=UnavailableIn,
+        description="Actors (by name or embodiment), actions and objects that cannot be "
+                    "used: an unavailable actor's steps go to an equivalent actor for the "
+                    "same effect (paper 000), and each such step says which equivalence.")
+    theta: float = Field(THETA, gt=0, lt=1, allow_inf_nan=False,
+                         description="A substitute must reach the step's effect above this "
+                                     "probability.")
 
 
 class PlanRead(ReadSchema):

@@ -121,8 +121,14 @@ def find_equivalences(*, session: Session, data: EquivalenceIn) -> EquivalenceRe
                                field="actions")
     records = _select([record_of(a) for a in actions], data.variables, effect.variable)
     network = learn_network(records, restarts=data.restarts, seed=data.seed)
-    result = equivalences(network, effect, theta=data.theta,
-                          unavailable=data.unavailable.model_dump())
+    gone = data.unavailable.model_dump()
+    for i, embodiment in enumerate(gone.pop("embodiment")):
+        named = [r.actor for r in records if r.embodiment == embodiment]
+        if not named:
+            raise InvalidParameter(f"no selected action's actor has the embodiment "
+                                   f"{embodiment!r}", field=f"unavailable.embodiment.{i}")
+        gone["actor"] = [*gone["actor"], *named]
+    result = equivalences(network, effect, theta=data.theta, unavailable=gone)
     index = {id(r): i for i, r in enumerate(result.configurations)}
     return EquivalenceRead(
         effect={k: v for k, v in {"variable": effect.variable, "lower": effect.lower,

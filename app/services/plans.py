@@ -11,10 +11,11 @@ from sqlalchemy.orm import Session
 
 from app.schemas.common import Page
 from app.schemas.plans import PlanIn, PlanRead
+from app.services import substitution
 from graph.beliefs import beliefs_by_name, current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
-from graph.models import Environment, Object, Plan
+from graph.models import Actor, Environment, Object, Plan
 from graph.names import name_key
 from graph.repositories.common import get_node_by_name, page
 from graph.repositories.events import emit
@@ -106,17 +107,22 @@ def _override(predictions: dict, data: PlanIn, names: set[str]) -> None:
 
 def task_of(session: Session, environment: Environment, data: PlanIn, *,
             layout: Layout | None = None, blocked: frozenset = frozenset()
-            ) -> tuple[TrayTask, dict, list[Object], Object | None]:
+            ) -> tuple[TrayTask, dict, list[Object], Object | None, dict]:
     objects = list(session.scalars(objects_of(environment)).all())
     tray, size = tray_of(objects, data.tray)
     objects = [o for o in objects if tray is None or o.id != tray.id]
+    actor = get_node_by_name(session, Actor, data.actor, field="actor")
+    unavailable = substitution.resolve(session, data.unavailable, objects)
     predictions, beliefs, _ = _predictions(session, objects, data.trust)
     _override(predictions, data, {o.name for o in objects})
+    subs = ({} if unavailable.empty else substitution.restrict(
+        session, predictions, actor=actor, unavailable=unavailable, objects=objects,
+        theta=data.theta))
     items = [item_of(spec_of(o.name, properties_of(o), o.attributes or {})) for o in objects]
     task = TrayTask(tuple(items), predictions, trust=data.trust, tray=size, slots=data.slots,
                     layout=layout or Layout(), blocked=blocked, partial=data.partial,
                     max_tower=data.max_tower, room=data.room)
-    return task, beliefs, objects, tray
+    return task, beliefs, objects, tray, subs
 
 
 def _plan_tray(task: TrayTask, engine: str, timeout: float):
@@ -156,12 +162,14 @@ def _result(plan, tray: Object | None, size: tuple[float, float]) -> dict:
 
 
 def _store(session: Session, environment: Environment, data: PlanIn, task: TrayTask,
-           plan, tray: Object | None, *, parent: Plan | None = None,
+           plan, tray: Object | None, subs: dict, *, parent: Plan | None = None,
            extra: dict | None = None) -> Plan:
+    result = _result(plan, tray, task.tray)
+    substitution.annotate(result["steps"], subs, data.actor)
     row = Plan(environment=environment, parent_id=parent.id if parent else None,
                goal=data.goal, engine=data.planner, trust=data.trust, status=plan.status,
                request={**data.model_dump(mode="json"), **(extra or {})},
-               result=_result(plan, tray, task.tray), domain_pddl=plan.domain_pddl,
+               result=result, domain_pddl=plan.domain_pddl,
                problem_pddl=plan.problem_pddl)
     session.add(row)
     session.flush()
@@ -173,10 +181,10 @@ def _store(session: Session, environment: Environment, data: PlanIn, task: TrayT
 def create_plan(*, session: Session, data: PlanIn) -> Plan:
     """Plan the goal for the environment's objects from the current beliefs; commits."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
-    task, beliefs, objects, tray = task_of(session, environment, data)
+    task, beliefs, objects, tray, subs = task_of(session, environment, data)
     plan = _plan_tray(task, data.planner, data.timeout_seconds)
     _explain_pairs(plan, beliefs, objects, session, data.trust)
-    row = _store(session, environment, data, task, plan, tray)
+    row = _store(session, environment, data, task, plan, tray, subs)
     session.commit()
     return row
 
@@ -186,15 +194,15 @@ def replan(*, session: Session, parent: Plan, layout: Layout, blocked: frozenset
     beliefs and the actions the affordance table filters out; flushed, not committed."""
     data = PlanIn.model_validate({k: v for k, v in parent.request.items()
                                   if k in PlanIn.model_fields})
-    task, beliefs, objects, tray = task_of(session, parent.environment, data, layout=layout,
-                                           blocked=blocked)
+    task, beliefs, objects, tray, subs = task_of(session, parent.environment, data,
+                                                 layout=layout, blocked=blocked)
     plan = _plan_tray(task, data.planner, data.timeout_seconds)
     _explain_pairs(plan, beliefs, objects, session, data.trust)
     extra = {"layout": {"on_tray": list(layout.on_tray), "stacked": dict(layout.stacked),
                         "inside": dict(layout.inside), "away": list(layout.away),
                         "positions": {n: list(p) for n, p in layout.positions.items()}},
              "blocked": [list(b) for b in sorted(blocked, key=str)]}
-    return _store(session, parent.environment, data, task, plan, tray, parent=parent,
+    return _store(session, parent.environment, data, task, plan, tray, subs, parent=parent,
                   extra=extra)
 
 

@@ -210,3 +210,20 @@ def test_bad_input_is_named(call, field):
     with pytest.raises((InvalidParameter, UnknownValue)) as raised:
         call(network)
     assert raised.value.field == field
+
+
+def test_a_resolved_comparison_reads_another_embodiments_action_as_another_action():
+    a = Configuration(BAXTER_ARM, "carry", "toy", TOY)
+    b = Configuration(BAXTER_BARE, "carry", "toy", TOY)
+    c = compare(a, b, equivalent=True, resolve=True)
+    assert (c.row, c.conclusion, c.inconsistent) == (6, "(actor, action) equivalence", False)
+    assert "different actions" in c.reason
+
+
+def test_unseen_values_can_be_left_out_of_the_evidence():
+    network = learn_network(sample_known_network(400, np.random.default_rng(2)), restarts=2)
+    effect = Effect("moved", equals=True)
+    with pytest.raises(UnknownValue):
+        network.query(effect, {"action": "push", "shape": "sphere"})
+    assert (network.query(effect, {"action": "push", "shape": "sphere"}, unseen="ignore")
+            == network.query(effect, {"action": "push"}))
