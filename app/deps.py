@@ -15,6 +15,7 @@ from graph.models import (
     Affordance,
     Environment,
     Experiment,
+    Network,
     Object,
     Plan,
     PropertyCategory,
@@ -41,6 +42,7 @@ __all__ = [
     "CurrentExperiment",
     "CurrentRun",
     "CurrentPlan",
+    "CurrentNetwork",
 ]
 
 
@@ -125,6 +127,10 @@ def valid_plan_id(plan_id: PathId, session: SessionDep) -> Plan:
     return get_node(session, Plan, plan_id, field="plan_id")
 
 
+def valid_network_id(network_id: PathId, session: SessionDep) -> Network:
+    return get_node(session, Network, network_id, field="network_id")
+
+
 CurrentCategory = Annotated[PropertyCategory, Depends(valid_category_id)]
 CurrentEnvironment = Annotated[Environment, Depends(valid_environment_id)]
 CurrentObject = Annotated[Object, Depends(valid_object_id)]
@@ -134,3 +140,4 @@ CurrentAction = Annotated[Action, Depends(valid_action_id)]
 CurrentExperiment = Annotated[Experiment, Depends(valid_experiment_id)]
 CurrentRun = Annotated[Run, Depends(valid_run_id)]
 CurrentPlan = Annotated[Plan, Depends(valid_plan_id)]
+CurrentNetwork = Annotated[Network, Depends(valid_network_id)]

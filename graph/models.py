@@ -609,3 +609,55 @@ class Plan(Base):
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
 
     environment: Mapped[Environment] = relationship(lazy="joined")
+
+
+class Network(Named, Timestamped, Base):
+    """A Bayesian network learned over interaction records (paper 000): its variables,
+    the edges between them, what it was learned for, and its MDL (BIC) score."""
+
+    __tablename__ = "network"
+    __table_args__ = (UniqueConstraint("name_key"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    #: The request it was learned from (effect, selection, theta, restarts, seed).
+    request: Mapped[dict[str, Any]] = mapped_column(JSONDocument)
+    records: Mapped[int]
+    score: Mapped[float]
+
+    variables: Mapped[list[NetworkVariable]] = relationship(
+        back_populates="network", cascade="all, delete-orphan", lazy="selectin",
+        order_by="NetworkVariable.id")
+    edges: Mapped[list[NetworkEdge]] = relationship(
+        cascade="all, delete-orphan", lazy="selectin", order_by="NetworkEdge.parent_id")
+
+
+class NetworkVariable(Base):
+    """A variable of a network: ``actor``, ``action``, an object feature or an effect,
+    with the states it was discretised into."""
+
+    __tablename__ = "network_variable"
+    __table_args__ = (
+        UniqueConstraint("network_id", "name"),
+        CheckConstraint("kind IN ('actor', 'action', 'feature', 'effect')", name="kind"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    network_id: Mapped[int] = mapped_column(ForeignKey("network.id", ondelete="CASCADE"))
+    name: Mapped[str] = mapped_column(NAME)
+    kind: Mapped[str] = mapped_column(String(16))
+    states: Mapped[list[str]] = mapped_column(JSONDocument)
+
+    network: Mapped[Network] = relationship(back_populates="variables")
+
+
+class NetworkEdge(Base):
+    """An edge of a network, parent to child."""
+
+    __tablename__ = "network_edge"
+
+    network_id: Mapped[int] = mapped_column(ForeignKey("network.id", ondelete="CASCADE"),
+                                            index=True)
+    parent_id: Mapped[int] = mapped_column(
+        ForeignKey("network_variable.id", ondelete="CASCADE"), primary_key=True)
+    child_id: Mapped[int] = mapped_column(
+        ForeignKey("network_variable.id", ondelete="CASCADE"), primary_key=True, index=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from datetime import datetime
 from typing import Any
 
 from pydantic import Field, model_validator
@@ -10,7 +11,7 @@ from app.schemas.common import Name, ReadSchema, Schema
 from learning.equivalence import THETA
 
 __all__ = ["EffectIn", "UnavailableIn", "EquivalenceIn", "ConfigurationRead", "ComparisonRead",
-           "PairRead", "EquivalenceRead"]
+           "PairRead", "EquivalenceRead", "NetworkIn", "NetworkVariableRead", "NetworkRead"]
 
 Scalar = bool | float | str
 
@@ -95,3 +96,27 @@ class EquivalenceRead(ReadSchema):
     score: float = Field(description="MDL (BIC) score of the learned structure.")
     configurations: list[ConfigurationRead]
     pairs: list[PairRead]
+
+
+class NetworkIn(EquivalenceIn):
+    name: Name = Field(description="The stored network's name (unique).")
+
+
+class NetworkVariableRead(ReadSchema):
+    id: int
+    name: str
+    kind: str = Field(description="actor, action, feature or effect.")
+    states: list[str]
+
+
+class NetworkRead(ReadSchema):
+    id: int
+    name: str
+    records: int
+    score: float
+    request: dict[str, Any]
+    variables: list[NetworkVariableRead]
+    edges: list[tuple[str, str]] = Field(description="(parent, child) variable names.")
+    created_at: datetime
+    equivalences: EquivalenceRead | None = Field(
+        None, description="In the answer to its creation: what the network gives.")

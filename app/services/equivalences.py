@@ -11,24 +11,34 @@ from __future__ import annotations
 
 from typing import Any
 
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.exceptions import LimitExceeded
+from app.schemas.common import Page
 from app.schemas.equivalences import (
     ComparisonRead,
     ConfigurationRead,
     EquivalenceIn,
     EquivalenceRead,
+    NetworkIn,
+    NetworkRead,
+    NetworkVariableRead,
     PairRead,
 )
 from graph.models import Action, Actor, Affordance, Environment
+from graph.models import Network as NetworkRow
+from graph.models import NetworkEdge, NetworkVariable
+from graph.repositories.common import ensure_unique, page
+from graph.repositories.events import emit
 from graph.repositories.actions import actions_matching
 from graph.repositories.common import get_node_by_name
-from learning.equivalence import FIXED, Effect, Record, equivalences, learn_network
+from learning.equivalence import FIXED, Effect, Network, Record, equivalences, learn_network
 from learning.equivalence_tables import Comparison
 from learning.errors import InvalidParameter
 
-__all__ = ["find_equivalences", "record_of", "MAX_RECORDS", "MAX_VARIABLES"]
+__all__ = ["find_equivalences", "record_of", "create_network", "network_read",
+           "list_networks", "delete_network", "MAX_RECORDS", "MAX_VARIABLES"]
 
 #: The most actions one network is learned from, and the most variables it has.
 MAX_RECORDS = 20_000
@@ -93,6 +103,10 @@ def _comparison(c: Comparison) -> ComparisonRead:
 
 def find_equivalences(*, session: Session, data: EquivalenceIn) -> EquivalenceRead:
     """Learn the network over the selected actions and list what reaches the effect."""
+    return _learn(session, data)[0]
+
+
+def _learn(session: Session, data: EquivalenceIn) -> tuple[EquivalenceRead, Network]:
     spec = data.effect
     action_names = data.actions
     if spec.affordance is not None:
@@ -130,6 +144,10 @@ def find_equivalences(*, session: Session, data: EquivalenceIn) -> EquivalenceRe
         gone["actor"] = [*gone["actor"], *named]
     result = equivalences(network, effect, theta=data.theta, unavailable=gone)
     index = {id(r): i for i, r in enumerate(result.configurations)}
+    return _read(data, spec, effect, records, network, result, index), network
+
+
+def _read(data, spec, effect, records, network, result, index) -> EquivalenceRead:
     return EquivalenceRead(
         effect={k: v for k, v in {"variable": effect.variable, "lower": effect.lower,
                                   "upper": effect.upper, "equals": effect.equals,
@@ -147,3 +165,55 @@ def find_equivalences(*, session: Session, data: EquivalenceIn) -> EquivalenceRe
                         actor_perspective=_comparison(actor),
                         object_perspective=_comparison(obj))
                for i, j, actor, obj in result.pairs])
+
+
+def _kind(name: str, network: Network) -> str:
+    if name in FIXED:
+        return name
+    return "feature" if any(name in r.features for r in network.records) else "effect"
+
+
+def create_network(*, session: Session, data: NetworkIn) -> NetworkRead:
+    """Learn the network, store it (variables and edges: a graph the Cypher endpoint and
+    the dashboard show) and answer with it and the equivalences it gives; commits."""
+    ensure_unique(session, NetworkRow, data.name)
+    answer, network = _learn(session, data)
+    row = NetworkRow(name=data.name, request=data.model_dump(mode="json"),
+                     records=answer.records, score=answer.score)
+    names = [*network.variables, *network.constant]
+    variables = {n: NetworkVariable(name=n, kind=_kind(n, network),
+                                    states=list(network.variables.get(n)
+                                                or [network.constant[n]]))
+                 for n in names}
+    row.variables = list(variables.values())
+    session.add(row)
+    session.flush()
+    row.edges = [NetworkEdge(network_id=row.id, parent_id=variables[a].id,
+                             child_id=variables[b].id) for a, b in network.edges]
+    session.flush()
+    emit(session, "network.created", network=row.id, name=row.name)
+    session.commit()
+    return network_read(row, answer)
+
+
+def network_read(row: NetworkRow, answer: EquivalenceRead | None = None) -> NetworkRead:
+    by_id = {v.id: v.name for v in row.variables}
+    return NetworkRead(
+        id=row.id, name=row.name, records=row.records, score=row.score, request=row.request,
+        variables=[NetworkVariableRead(id=v.id, name=v.name, kind=v.kind, states=v.states)
+                   for v in row.variables],
+        edges=[(by_id[e.parent_id], by_id[e.child_id]) for e in row.edges],
+        created_at=row.created_at, equivalences=answer)
+
+
+def list_networks(*, session: Session, limit: int, offset: int) -> Page[NetworkRead]:
+    rows, total = page(session, select(NetworkRow).order_by(NetworkRow.id), limit=limit,
+                       offset=offset)
+    return Page[NetworkRead](items=[network_read(r) for r in rows], total=total,
+                             limit=limit, offset=offset)
+
+
+def delete_network(*, session: Session, network: NetworkRow) -> None:
+    emit(session, "network.deleted", network=network.id, name=network.name)
+    session.delete(network)
+    session.commit()

@@ -34,6 +34,7 @@ from graph.models import (
     Environment,
     Experiment,
     Model,
+    Network,
     Object,
     Pool,
     PropertyCategory,
@@ -102,6 +103,8 @@ _STATE = select(
     *_count_max(Actor, Actor.id, Actor.updated_at),
     select(func.count()).select_from(Pool).scalar_subquery(),
     select(func.max(Model.id)).scalar_subquery(),
+    # networks are stored whole with their variables and edges, and never edited
+    *_count_max(Network, Network.id, Network.updated_at),
     *_count_max(Action, Action.id, Action.updated_at),
     *_count_max(Experiment, Experiment.id, Experiment.updated_at),
 )
@@ -211,7 +214,21 @@ def read_nodes(session: Session, rows: Rows) -> np.ndarray:
             rows.rel("PRESUPPOSES", ("Affordance", a.id), ("Affordance", a.presupposes_id))
     for a in session.execute(select(Actor).order_by(Actor.id)).scalars():
         rows.node("Actor", id=a.id, name=a.name, kind=a.kind, embodiment=a.embodiment)
+    read_networks(session, rows)
     return has_value
+
+
+def read_networks(session: Session, rows: Rows) -> None:
+    """The stored Bayesian networks (paper 000): their variables and edges."""
+    for n in session.execute(select(Network).order_by(Network.id)).scalars():
+        rows.node("Network", id=n.id, name=n.name, effect=_json(n.request.get("effect")),
+                  records=n.records, score=n.score, created_at=n.created_at)
+        for v in n.variables:
+            rows.node("Variable", id=v.id, name=v.name, network=n.name, kind=v.kind,
+                      states=_json(list(v.states)))
+            rows.rel("HAS_VARIABLE", ("Network", n.id), ("Variable", v.id))
+        for e in n.edges:
+            rows.rel("PARENT_OF", ("Variable", e.parent_id), ("Variable", e.child_id))
 
 
 def read_actions(session: Session, rows: Rows, *, ids: Iterable[int] | None = None) -> None:

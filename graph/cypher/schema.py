@@ -33,6 +33,10 @@ NODE_TABLES: dict[str, list[tuple[str, str]]] = {
                    ("informs", "STRING[]"), ("belief_version", "INT64"), ("ideal", "STRING"),
                    ("claimed_by", "STRING"), ("lease_expires_at", _TS), ("run_id", "INT64"),
                    ("created_at", _TS), ("updated_at", _TS)],
+    "Network": [("id", "INT64"), ("name", "STRING"), ("effect", "STRING"),
+                ("records", "INT64"), ("score", "DOUBLE"), ("created_at", _TS)],
+    "Variable": [("id", "INT64"), ("name", "STRING"), ("network", "STRING"),
+                 ("kind", "STRING"), ("states", "STRING")],
 }
 
 #: Relationship tables: type -> ((from label, to label), ...), [(property, type), ...].
@@ -51,6 +55,8 @@ REL_TABLES: dict[str, tuple[tuple[tuple[str, str], ...], list[tuple[str, str]]]]
     "PRESUPPOSES": ((("Affordance", "Affordance"),), []),
     "USES": ((("Experiment", "Object"),), [("role", "STRING")]),
     "RESULTED_IN": ((("Experiment", "Action"),), []),
+    "HAS_VARIABLE": ((("Network", "Variable"),), []),
+    "PARENT_OF": ((("Variable", "Variable"),), []),
 }
 
 

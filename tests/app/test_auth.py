@@ -25,6 +25,7 @@ EXPECTED = {
     ("GET", "/health"): "public", ("GET", "/ready"): "public",
     ("POST", "/predictions"): "read", ("POST", "/cypher"): "read",
     ("POST", "/evaluations"): "read", ("GET", "/auth/me"): "read",
+    ("POST", "/equivalences"): "read",
     ("POST", "/experiments/next"): "robot",
     ("POST", "/experiments/{experiment_id}/claim"): "robot",
     ("POST", "/experiments/{experiment_id}/outcome"): "robot",
@@ -33,7 +34,7 @@ EXPECTED = {
     **{("DELETE", path): "admin" for path in (
         "/property-categories/{category_id}", "/environments/{environment_id}",
         "/objects/{object_id}", "/affordances/{affordance_id}", "/actors/{actor_id}",
-        "/actions/{action_id}")},
+        "/actions/{action_id}", "/networks/{network_id}")},
     **{("GET", path): "read" for path in (
         "/experiments", "/experiments/{experiment_id}", "/experiments/{experiment_id}/snapshots",
         "/experiments/{experiment_id}/snapshots/{kind}", "/property-categories",
@@ -43,7 +44,7 @@ EXPECTED = {
         "/pools/{affordance}/{role}/models", "/pools/{affordance}/{role}/history",
         "/ground-truth", "/runs", "/runs/{run_id}", "/plans", "/plans/{plan_id}",
         "/plans/{plan_id}/pddl", "/cypher", "/export", "/reports", "/reports/{name}/{file}",
-        "/events", "/metrics")},
+        "/events", "/metrics", "/networks", "/networks/{network_id}")},
     **{(method, path): "write" for method, path in (
         ("POST", "/property-categories"), ("PATCH", "/property-categories/{category_id}"),
         ("POST", "/environments"), ("PATCH", "/environments/{environment_id}"),
@@ -54,7 +55,7 @@ EXPECTED = {
         ("POST", "/demonstrations/stream"), ("POST", "/hypotheses/generate"),
         ("PUT", "/ground-truth"), ("POST", "/runs"), ("POST", "/runs/{run_id}/cancel"),
         ("POST", "/runs/{run_id}/resume"), ("POST", "/plans"), ("POST", "/plans/{plan_id}/execute"),
-        ("POST", "/plans/{plan_id}/cancel"))},
+        ("POST", "/plans/{plan_id}/cancel"), ("POST", "/networks"))},
 }
 #: What each kind of caller may do, by scope.
 MAY = {

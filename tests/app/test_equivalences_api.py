@@ -133,3 +133,33 @@ def test_too_few_actions_is_named(client):
     assert_problem(client.post("/equivalences", json={
         "effect": {"variable": "success", "equals": True}, "environment": env["name"]}),
         422, "actions")
+
+
+def test_a_stored_network_is_a_graph_the_cypher_endpoint_shows(client, interactions):
+    env = interactions[0]
+    body = {"name": "uncover", "effect": {"variable": "mark_visible", "equals": True},
+            "environment": env["name"]}
+    made = client.post("/networks", json=body)
+    assert made.status_code == 201, made.text
+    network = made.json()
+    assert network["equivalences"]["records"] == 160
+    edges = {tuple(e) for e in network["edges"]}
+    assert edges == {tuple(e) for e in network["equivalences"]["edges"]} and edges
+    kinds = {v["name"]: v["kind"] for v in network["variables"]}
+    assert kinds["actor"] == "actor" and kinds["action"] == "action"
+    assert kinds["color"] == "feature" and kinds["mark_visible"] == "effect"
+    assert_problem(client.post("/networks", json=body), 409, "name")
+
+    read = client.get(f"/networks/{network['id']}").json()
+    assert read["equivalences"] is None and {tuple(e) for e in read["edges"]} == edges
+    assert client.get("/networks").json()["total"] == 1
+    answer = client.post("/cypher", json={"query": (
+        "MATCH (n:Network {name: 'uncover'})-[:HAS_VARIABLE]->(a:Variable)"
+        "-[:PARENT_OF]->(b:Variable) RETURN a.name AS parent, b.name AS child")})
+    assert answer.status_code == 200, answer.text
+    rows = {tuple(r) for r in answer.json()["rows"]}
+    assert answer.json()["columns"] == ["parent", "child"]
+    assert rows == edges
+    assert client.delete(f"/networks/{network['id']}").status_code == 204
+    answer = client.post("/cypher", json={"query": "MATCH (n:Network) RETURN count(n) AS n"})
+    assert answer.json()["rows"] == [[0]]

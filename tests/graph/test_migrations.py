@@ -20,7 +20,7 @@ from tests.backends import BACKENDS, fresh_database
 TABLES = {"property_category", "property_value", "environment", "object", "has_value",
           "affordance", "actor", "action", "belief", "pool", "model", "pool_history",
           "experiment", "idempotency_key", "ground_truth", "run", "event", "snapshot", "plan",
-          "schema_revision", "api_key"}
+          "schema_revision", "api_key", "network", "network_variable", "network_edge"}
 
 
 def _tables(engine) -> set[str]:
