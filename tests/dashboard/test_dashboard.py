@@ -25,8 +25,8 @@ from tests.conftest import DATA_DIR
 
 CHROMIUM = os.environ.get("AKG_CHROMIUM") or shutil.which("chromium")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "dashboard"
-VIEWS = ["overview", "explorer", "learning", "experiments", "predictions", "plans", "cypher",
-         "reports"]
+VIEWS = ["overview", "explorer", "learning", "experiments", "predictions", "plans",
+         "networks", "cypher", "reports"]
 
 if CHROMIUM is None:
     if os.environ.get("AKG_TEST_BROWSER_REQUIRED"):
@@ -64,6 +64,18 @@ def base(tmp_path_factory):
             assert http.post(f"/experiments/{done['id']}/outcome",
                              json={"actor": "pr2", "success": True}).status_code == 200
             assert http.post("/plans", json={"environment": "breakfast"}).status_code == 201
+            # a stored network: the PR2 carries one toy object and drops another
+            toy = http.get("/objects", params={"environment": "toy", "limit": 2}).json()
+            pr2 = http.get("/actors", params={"name": "pr2"}).json()["items"][0]["id"]
+            carry = http.get("/affordances", params={"name": "carry"}).json()["items"][0]
+            for k in range(12):
+                obj = toy["items"][k % 2]
+                assert http.post("/actions", json={
+                    "affordance_id": carry["id"], "actor_id": pr2, "tool_id": obj["id"],
+                    "source": "experiment", "success": k % 2 == 0,
+                    "effects": {"lifted_m": 0.15 if k % 2 == 0 else 0.0}}).status_code == 201
+            assert http.post("/networks", json={
+                "name": "carry", "effect": {"affordance": "carry"}}).status_code == 201
         yield url
 
 
@@ -238,6 +250,19 @@ def test_the_plan_view_shows_the_tray_tasks_steps(page, base):
     expect(steps.first).to_be_attached()
     assert steps.count() >= 2
     expect(page.locator("#plan-view pre").first).to_contain_text("define")
+    assert page.errors == []
+
+
+def test_the_network_view_draws_the_stored_structure(page, base):
+    network = httpx.get(f"{base}/networks", headers=headers_for(base)).json()["items"][0]
+    assert network["edges"]
+    _open(page, base, "networks")
+    graph = page.locator("#network-graph")
+    expect(graph).to_be_visible()
+    assert graph.locator("g.node").count() == len(network["variables"])
+    drawn = {(e.get_attribute("data-parent"), e.get_attribute("data-child"))
+             for e in graph.locator("line.edge").all()}
+    assert drawn == {tuple(e) for e in network["edges"]}
     assert page.errors == []
 
 

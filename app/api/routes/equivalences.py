@@ -43,7 +43,8 @@ def read_network(network: CurrentNetwork) -> NetworkRead:
     return service.network_read(network)
 
 
-@router.delete("/networks/{network_id}", status_code=status.HTTP_204_NO_CONTENT)
+@router.delete("/networks/{network_id}", status_code=status.HTTP_204_NO_CONTENT,
+                openapi_extra=needs("admin"))
 def delete_network(network: CurrentNetwork, session: SessionDep) -> Response:
     service.delete_network(session=session, network=network)
     return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -541,12 +541,67 @@ views.plans = async () => {
   return [h("h2", {}, "Plans: the tray task"), form, out];
 };
 
+// --- Bayesian networks (paper 000) ----------------------------------------------------
+const KIND_COLOURS = { actor: "#0a7ea4", action: "#e16f24", feature: "#2da44e", effect: "#bf3989" };
+function networkLayout(network) { // layers by the longest path from a root, left to right
+  const names = network.variables.map((v) => v.name);
+  const parents = new Map(names.map((n) => [n, []]));
+  network.edges.forEach(([a, b]) => parents.get(b).push(a));
+  const level = new Map();
+  const depth = (n, seen = new Set()) => {
+    if (level.has(n)) return level.get(n);
+    if (seen.has(n)) return 0;
+    seen.add(n);
+    const d = parents.get(n).length ? 1 + Math.max(...parents.get(n).map((p) => depth(p, seen))) : 0;
+    level.set(n, d); return d;
+  };
+  names.forEach((n) => depth(n));
+  const columns = new Map();
+  names.forEach((n) => { const d = level.get(n); columns.set(d, [...(columns.get(d) || []), n]); });
+  const at = new Map();
+  for (const [d, col] of columns) col.forEach((n, i) => at.set(n, { x: 90 + 190 * d, y: 50 + 70 * i }));
+  return at;
+}
+function drawNetwork(network) {
+  const at = networkLayout(network);
+  const width = Math.max(...[...at.values()].map((p) => p.x)) + 170;
+  const height = Math.max(...[...at.values()].map((p) => p.y)) + 50;
+  const svg = s("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img", id: "network-graph",
+    "aria-label": `The structure of network ${network.name}` },
+    s("defs", {}, s("marker", { id: "arrow", viewBox: "0 0 10 10", refX: 22, refY: 5, markerWidth: 8,
+      markerHeight: 8, orient: "auto-start-reverse" }, s("path", { d: "M 0 0 L 10 5 L 0 10 z", fill: "#6e7781" }))));
+  network.edges.forEach(([a, b]) => { const p = at.get(a); const q = at.get(b);
+    svg.append(s("line", { x1: p.x, y1: p.y, x2: q.x, y2: q.y, stroke: "#6e7781", "marker-end": "url(#arrow)",
+      class: "edge", "data-parent": a, "data-child": b })); });
+  network.variables.forEach((v) => { const p = at.get(v.name);
+    svg.append(s("g", { class: "node", "data-name": v.name, "aria-label": `${v.kind} ${v.name}` },
+      s("circle", { cx: p.x, cy: p.y, r: 12, fill: KIND_COLOURS[v.kind] || "#999" }),
+      s("text", { x: p.x - 30, y: p.y + 28 }, v.name))); });
+  return svg;
+}
+views.networks = async () => {
+  const networks = await api("/networks?limit=100");
+  const shown = h("div", { id: "network" });
+  function show(n) {
+    fill(shown, h("h3", {}, `${n.name}: ${n.records} records, MDL score ${n.score.toFixed(1)}`),
+      h("p", { class: "muted" }, "Arrows run from parent to child. Colours: actor, action, object feature, effect."),
+      h("div", { class: "scroll" }, drawNetwork(n)),
+      table(["name", "kind", "states"], n.variables, (v, c) => (c === "states" ? v.states.join(", ") : v[c])));
+  }
+  if (networks.items.length) show(networks.items[0]);
+  return [h("h2", {}, "Bayesian networks over interaction records"),
+    networks.items.length ? table(["name", "records", "score", "created_at", "open"], networks.items, (n, c) => (c === "open"
+      ? h("button", { type: "button", class: "secondary", onclick: () => show(n) }, "show") : n[c]))
+      : h("p", { class: "muted" }, "No networks: POST /networks learns and stores one."), shown];
+};
+
 // --- Cypher console ------------------------------------------------------------------
 const EXAMPLES = {
   "Objects that carry": "MATCH (a:Action)-[:INSTANCE_OF]->(:Affordance {name: 'carry'}), (a)-[:TOOL]->(o:Object) WHERE a.success RETURN o.name, count(a) AS times ORDER BY times DESC",
   "Values of an object": "MATCH (o:Object {name: $name})-[:HAS_VALUE]->(v:PropertyValue) RETURN v.category, v.name",
   "Heaviest models": "MATCH (m:Model)-[r:MODEL_OF]->(a:Affordance) RETURN a.name, r.role, m.logic, r.weight ORDER BY r.weight DESC LIMIT 10",
   "Experiments by gain": "MATCH (e:Experiment)-[:TESTS]->(a:Affordance) RETURN e.id, a.name, e.status, e.gain ORDER BY e.gain DESC LIMIT 20",
+  "Network structure": "MATCH (n:Network)-[:HAS_VARIABLE]->(a:Variable)-[:PARENT_OF]->(b:Variable) RETURN n.name, a.name AS parent, b.name AS child",
 };
 views.cypher = async () => {
   const info = await api("/cypher");
