@@ -96,6 +96,7 @@ def list_actions(
     object_id: int | None = None,
     source: str | None = None,
     success: bool | None = None,
+    external_id: str | None = None,
     limit: int,
     offset: int,
 ) -> Page:
@@ -110,6 +111,7 @@ def list_actions(
         (Action.environment_id, environment_id),
         (Action.source, source),
         (Action.success, success),
+        (Action.external_id, external_id),
     ):
         if value is not None:
             stmt = stmt.where(column == value)

@@ -122,3 +122,36 @@ def test_http_commands_drive_the_loop(tmp_path):
         assert followed["execution_status"] in ("done", "failed")
         assert executed.returncode == (0 if followed["execution_status"] == "done" else 1)
         assert len(followed["trace"]["steps"]) >= 1
+
+
+@pytest.mark.slow
+def test_equivalence_trials_are_stored_once_and_answer_the_operator(tmp_path):
+    """The simulator's trials become actions through the API; a rerun stores nothing."""
+    import json as _json
+
+    from tests.app.servers import headers_for
+
+    url = f"sqlite:///{tmp_path / 'akg.db'}"
+    assert akg("migrate", url=url).returncode == 0
+    assert akg("load-data", url=url).returncode == 0
+    with servers(url, count=1) as [base]:
+        key = headers_for(base)["Authorization"].removeprefix("Bearer ")
+
+        def cli(*args):
+            result = akg(*args, "--url", base, url=url, key=key, timeout=300)
+            assert result.returncode == 0, result.stdout + result.stderr
+            return result.stdout
+
+        first = _json.loads(cli("equivalence-trials", "push_pull", "--trials", "2", "--json"))
+        assert first == {"experiment": "push_pull", "environment": "equivalence",
+                         "trials": 4, "stored": 4}
+        again = _json.loads(cli("equivalence-trials", "push_pull", "--trials", "2", "--json"))
+        assert again["stored"] == 0
+        actions = httpx.get(f"{base}/actions", params={"limit": 100}).json()["items"]
+        stored = [a for a in actions if a["environment"] == "equivalence"]
+        assert {a["affordance"] for a in stored} == {"push", "pull"}
+        assert all("final_x" in a["effects"] and "object_x_start" in a["effects"]
+                   for a in stored)
+        printed = cli("equivalences", "--environment", "equivalence", "--variable",
+                      "final_x", "--lower", "0.68", "--upper", "0.76", "--theta", "0.5")
+        assert "P(effect) per configuration" in printed and "push" in printed

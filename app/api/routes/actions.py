@@ -9,7 +9,7 @@ from fastapi import APIRouter, Query, status
 from app.auth import needs
 from app.deps import CurrentAction, Limit, Offset, SessionDep
 from app.schemas.actions import ActionCreate, ActionRead, ActionSource, ActionUpdate
-from app.schemas.common import Id, Page
+from app.schemas.common import Id, Name, Page
 from app.services import actions as service
 
 router = APIRouter(prefix="/actions", tags=["actions"])
@@ -24,13 +24,14 @@ def list_actions(
     object_id: Annotated[Id | None, Query(description="Tool or affected object.")] = None,
     source: Annotated[ActionSource | None, Query()] = None,
     success: Annotated[bool | None, Query()] = None,
+    external_id: Annotated[Name | None, Query(description="Your own id for an action.")] = None,
     limit: Limit = 50,
     offset: Offset = 0,
 ) -> Page[ActionRead]:
     return service.list_actions(
         session=session, affordance_id=affordance_id, actor_id=actor_id,
         environment_id=environment_id, object_id=object_id, source=source, success=success,
-        limit=limit, offset=offset,
+        external_id=external_id, limit=limit, offset=offset,
     )
 
 

@@ -1,0 +1,103 @@
+"""``akg equivalence-trials``: run one of paper 000's experiments on the simulated PR2 and
+store every trial as an Action (with its measured effects) through the public API, so
+that ``POST /equivalences`` and ``POST /networks`` learn from them like from any robot's
+record.
+
+What the trials need is made when missing, by name: the environment (``equivalence``
+by default), its objects (the toy boxes with their property values and dimensions),
+the actions as affordances (push, pull, move_aside, poke, side_push) and the actors.
+Each trial's action has the external id ``<experiment>-s<seed>-<n>``: a rerun with the
+same seed stores nothing twice.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+
+from app.cli_http import AS_JSON, DEFAULT_URL, URL, _call, _emit, _table, console
+
+__all__ = ["register"]
+
+#: Progress goes to standard error: standard output is the table, or the JSON.
+progress = Console(stderr=True)
+
+#: The toy boxes' property values (the bundled schema's categories).
+BOX = {"size": "small", "weight": "light", "material": "plastic", "rigidity": "hard",
+       "concavity": "none", "surface": "medium", "shape": "cube", "height": "raised"}
+COLOURS = {"toy": "blue", "orange-toy": "orange"}
+ACTORS = {"pr2": ("robot", "pr2-right-arm"), "pr2-left": ("robot", "pr2-left-arm-no-gripper"),
+          "human-teleop": ("human", "pr2-right-arm")}
+DESCRIPTIONS = {
+    "push": "Push forward at constant velocity, gripper open (paper 000).",
+    "pull": "Grasp and draw towards the robot at constant velocity (paper 000).",
+    "move_aside": "Grasp, lift a little, move sideways, set down (paper 000).",
+    "poke": "Forward with constant acceleration, no grasp (paper 000).",
+    "side_push": "Sideways at constant velocity, no grasp (paper 000).",
+}
+
+
+def _one(url: str, path: str, name: str) -> dict | None:
+    items = _call(url, "GET", path, params={"name": name, "limit": 1})["items"]
+    return items[0] if items else None
+
+
+def _ensure(url: str, path: str, name: str, body: dict) -> dict:
+    return _one(url, path, name) or _call(url, "POST", path, json={"name": name, **body})
+
+
+def register(cli: typer.Typer) -> None:
+    @cli.command("equivalence-trials")
+    def equivalence_trials(
+        experiment: Annotated[str, typer.Argument(help="uncover, colours or push_pull.")],
+        trials: Annotated[Optional[int], typer.Option(
+            help="Trials per actor-action-object (default: the paper's).")] = None,
+        seed: int = 0,
+        environment: Annotated[str, typer.Option()] = "equivalence",
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Run a paper-000 experiment on the simulated PR2 and store its trials."""
+        from sim.equivalence_trials import EXPERIMENTS, TOY, run
+
+        if experiment not in EXPERIMENTS:
+            console.print(f"[red]error:[/red] experiment is one of {', '.join(EXPERIMENTS)}")
+            raise typer.Exit(2)
+        env = _ensure(url, "/environments", environment,
+                      {"description": "Paper 000's equivalence experiments"})
+        objects = {}
+        for name, colour in COLOURS.items():
+            objects[name] = _one(url, f"/objects?environment={environment}", name) or _call(
+                url, "POST", "/objects", json={
+                    "name": name, "environment_id": env["id"],
+                    "properties": {**BOX, "color": colour},
+                    "attributes": {"dimensions_m": list(TOY.dimensions),
+                                   "mass_kg": TOY.mass}})
+        affordances = {a: _ensure(url, "/affordances", a,
+                                  {"roles": ["tool"], "description": DESCRIPTIONS[a]})
+                       for a in DESCRIPTIONS}
+        actors = {a: _ensure(url, "/actors", a, {"kind": k, "embodiment": e})
+                  for a, (k, e) in ACTORS.items()}
+        records = run(experiment, trials=trials, seed=seed,
+                      progress=lambda i, n: progress.print(f"trial {i}/{n}", end="\r"))
+        stored = 0
+        for n, r in enumerate(records):
+            external = f"{experiment}-s{seed}-{n}"
+            seen = _call(url, "GET", "/actions", params={"external_id": external, "limit": 1})
+            if seen["total"]:
+                continue
+            effects = {**r.effects, **{k: v for k, v in r.features.items()
+                                       if k == "object_x_start"}}
+            _call(url, "POST", "/actions", json={
+                "affordance_id": affordances[r.action]["id"], "actor_id": actors[r.actor]["id"],
+                "tool_id": objects[r.object]["id"], "source": "experiment",
+                "success": not r.effects.get("failed", False), "effects": effects,
+                "external_id": external})
+            stored += 1
+        summary = {"experiment": experiment, "environment": environment,
+                   "trials": len(records), "stored": stored}
+        _emit(as_json, summary, lambda d: (
+            _table("trials", [d], ["experiment", "environment", "trials", "stored"]),
+            console.print(f"next: akg equivalences --environment {environment} "
+                          f"--variable {EXPERIMENTS[experiment].effect.variable} ...")))
