@@ -17,7 +17,8 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from app.cli_http import AS_JSON, DEFAULT_URL, URL, _call, _emit, _table, console
+from app import cli_http
+from app.cli_http import AS_JSON, DEFAULT_URL, URL, _emit, _table, console
 
 __all__ = ["register"]
 
@@ -40,12 +41,13 @@ DESCRIPTIONS = {
 
 
 def _one(url: str, path: str, name: str) -> dict | None:
-    items = _call(url, "GET", path, params={"name": name, "limit": 1})["items"]
+    items = cli_http._call(url, "GET", path, params={"name": name, "limit": 1})["items"]
     return items[0] if items else None
 
 
 def _ensure(url: str, path: str, name: str, body: dict) -> dict:
-    return _one(url, path, name) or _call(url, "POST", path, json={"name": name, **body})
+    return _one(url, path, name) or cli_http._call(url, "POST", path,
+                                                   json={"name": name, **body})
 
 
 def register(cli: typer.Typer) -> None:
@@ -68,12 +70,12 @@ def register(cli: typer.Typer) -> None:
                       {"description": "Paper 000's equivalence experiments"})
         objects = {}
         for name, colour in COLOURS.items():
-            objects[name] = _one(url, f"/objects?environment={environment}", name) or _call(
-                url, "POST", "/objects", json={
+            objects[name] = _one(url, f"/objects?environment={environment}", name) or (
+                cli_http._call(url, "POST", "/objects", json={
                     "name": name, "environment_id": env["id"],
                     "properties": {**BOX, "color": colour},
                     "attributes": {"dimensions_m": list(TOY.dimensions),
-                                   "mass_kg": TOY.mass}})
+                                   "mass_kg": TOY.mass}}))
         affordances = {a: _ensure(url, "/affordances", a,
                                   {"roles": ["tool"], "description": DESCRIPTIONS[a]})
                        for a in DESCRIPTIONS}
@@ -84,12 +86,13 @@ def register(cli: typer.Typer) -> None:
         stored = 0
         for n, r in enumerate(records):
             external = f"{experiment}-s{seed}-{n}"
-            seen = _call(url, "GET", "/actions", params={"external_id": external, "limit": 1})
+            seen = cli_http._call(url, "GET", "/actions",
+                                  params={"external_id": external, "limit": 1})
             if seen["total"]:
                 continue
             effects = {**r.effects, **{k: v for k, v in r.features.items()
                                        if k == "object_x_start"}}
-            _call(url, "POST", "/actions", json={
+            cli_http._call(url, "POST", "/actions", json={
                 "affordance_id": affordances[r.action]["id"], "actor_id": actors[r.actor]["id"],
                 "tool_id": objects[r.object]["id"], "source": "experiment",
                 "success": not r.effects.get("failed", False), "effects": effects,

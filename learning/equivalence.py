@@ -48,8 +48,9 @@ import numpy as np
 from learning.equivalence_tables import Comparison, Configuration, Element, compare
 from learning.errors import InvalidParameter, UnknownValue
 
-__all__ = ["MAX_COMPONENTS", "MIN_PER_STATE", "THETA", "Record", "Bins", "Effect", "Network", "Probability",
-           "Equivalences", "discretise", "learn_network", "equivalences"]
+__all__ = ["MAX_COMPONENTS", "MIN_PER_STATE", "THETA", "Record", "Bins", "Effect", "Network",
+           "Probability", "Rated", "Equivalences", "discretise", "learn_network", "equivalences",
+           "configurations"]
 
 #: The most mixture components (states) a continuous variable is given.
 MAX_COMPONENTS = 6

@@ -73,6 +73,15 @@ class _Service:
             return {"columns": ["o.name"], "rows": [["Red Cube"]], "truncated": False,
                     "as_of": {"version": 1, "store": "x", "built_at": "now"},
                     "elapsed_ms": 1.0}
+        if path == "/equivalences":
+            return {"records": 4, "score": -10.0, "edges": [["action", "final_x"]],
+                    "theta": 0.85, "configurations": [], "pairs": []}
+        if method == "GET" and path.split("?")[0] in ("/environments", "/objects",
+                                                      "/affordances", "/actors", "/actions"):
+            return {"items": [], "total": 0}
+        if method == "POST" and path in ("/environments", "/objects", "/affordances",
+                                         "/actors", "/actions"):
+            return {"id": 1}
         if path == "/plans":
             return {"id": 1, "status": "solved", "planner": kwargs["json"]["planner"],
                     "seconds": 0.4, "steps": [], "slots": [[0.0, 0.0]], "validated": True,
@@ -100,6 +109,9 @@ def offline(monkeypatch, tmp_path):
     monkeypatch.setattr("sim.demonstrator.demonstrate",
                         lambda bodies, demos, folder, seed: ran.setdefault("demonstrate", {
                             "demonstrations": len(demos)}) and [])
+    monkeypatch.setattr("sim.equivalence_trials.run",
+                        lambda name, **kw: ran.setdefault("trials", {"experiment": name,
+                                                                     **kw}) and [])
     monkeypatch.setattr("sim.calibration.calibrate",
                         lambda bodies, **kw: ran.setdefault("calibrate", kw) and [])
     # The evaluation study (a minute or more; tests/app/test_study.py runs it on a tiny
@@ -131,6 +143,9 @@ def test_every_readme_command_line_runs(offline):
     assert bodies["/runs"]["environment"] == "toy"
     assert bodies["/plans"]["environment"] == "breakfast" and bodies["/plans"]["partial"]
     assert bodies["/cypher"]["parameters"] == {"env": "toy"}
+    assert bodies["/equivalences"]["effect"] == {"variable": "final_x", "lower": 0.7,
+                                                 "upper": 0.74}
+    assert ran["trials"]["experiment"] == "push_pull"
     assert json.loads((data.parent / "akg.json").read_text())["format"] == "akg"
 
 
