@@ -64,7 +64,7 @@ def main() -> None:
             network.score, ", ".join(f"{a} -> {b}" for a, b in network.edges) or "no edges"))
         dropped = sorted(network.constant)
         if dropped:
-            print(f"constant in these trials (not in the network): {', '.join(dropped)}")
+            print(f"one state in these trials (not in the network): {', '.join(dropped)}")
         for i, j, actor_view, object_view in result.pairs:
             a, b = result.above[i].configuration, result.above[j].configuration
             note = " (inconsistent)" if actor_view.inconsistent else ""
