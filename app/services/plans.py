@@ -107,7 +107,8 @@ def _override(predictions: dict, data: PlanIn, names: set[str]) -> None:
 
 def task_of(session: Session, environment: Environment, data: PlanIn, *,
             layout: Layout | None = None, blocked: frozenset = frozenset()
-            ) -> tuple[TrayTask, dict, list[Object], Object | None, dict]:
+            ) -> tuple[TrayTask, dict, list[Object], Object | None,
+                       substitution.Substitutions | None]:
     objects = list(session.scalars(objects_of(environment)).all())
     tray, size = tray_of(objects, data.tray)
     objects = [o for o in objects if tray is None or o.id != tray.id]
@@ -115,9 +116,9 @@ def task_of(session: Session, environment: Environment, data: PlanIn, *,
     unavailable = substitution.resolve(session, data.unavailable, objects)
     predictions, beliefs, _ = _predictions(session, objects, data.trust)
     _override(predictions, data, {o.name for o in objects})
-    subs = ({} if unavailable.empty else substitution.restrict(
+    subs = (None if unavailable.empty else substitution.restrict(
         session, predictions, actor=actor, unavailable=unavailable, objects=objects,
-        theta=data.theta))
+        theta=data.theta, trust=data.trust))
     items = [item_of(spec_of(o.name, properties_of(o), o.attributes or {})) for o in objects]
     task = TrayTask(tuple(items), predictions, trust=data.trust, tray=size, slots=data.slots,
                     layout=layout or Layout(), blocked=blocked, partial=data.partial,
@@ -162,7 +163,8 @@ def _result(plan, tray: Object | None, size: tuple[float, float]) -> dict:
 
 
 def _store(session: Session, environment: Environment, data: PlanIn, task: TrayTask,
-           plan, tray: Object | None, subs: dict, *, parent: Plan | None = None,
+           plan, tray: Object | None, subs: substitution.Substitutions | None, *,
+           parent: Plan | None = None,
            extra: dict | None = None) -> Plan:
     result = _result(plan, tray, task.tray)
     substitution.annotate(result["steps"], subs, data.actor)

@@ -3,7 +3,10 @@ a plan's steps go to an equivalent configuration for the same effect.
 
 - An unavailable object is left out (its carry prediction forced to 0, saying why).
 - An unavailable action (carry, place, stack, insert) is not used: its predictions are
-  forced to 0, so the planner reaches the tray another way or leaves the object out.
+  forced to 0, so the planner reaches the tray another way or leaves the object out. A
+  step that brings an object onto the tray by another action than an unavailable one its
+  prediction allowed says so (``action_substitute``: action equivalence, Table 1 row 14,
+  Table 2 row 6: the same actor and object, another action, the same effect).
 - When the plan's actor is unavailable (by name, or by embodiment: a broken right arm
   takes the PR2 and the person teleoperating it through that arm), each step's effect
   (the success of its affordance with its tool) goes to the available actor with the
@@ -35,7 +38,8 @@ from learning.equivalence import Effect, Record, learn_network
 from learning.equivalence_tables import Comparison, Configuration, Element, compare
 from planner.task import Prediction
 
-__all__ = ["Substitute", "Unavailable", "resolve", "restrict", "annotate", "STEP_EFFECT"]
+__all__ = ["Substitute", "Substitutions", "Unavailable", "resolve", "restrict", "annotate",
+           "STEP_EFFECT", "ONTO_TRAY"]
 
 #: The affordance whose success a step of the tray plan is.
 STEP_EFFECT = {"pick": "carry", "carry": "carry", "place": "place", "stack": "stack",
@@ -140,12 +144,22 @@ def _substitutes(session: Session, actor: Actor, gone: frozenset[str],
     return out
 
 
+@dataclass
+class Substitutions:
+    """What a plan's steps use instead: actors by (affordance, tool), and by tool the
+    unavailable actions the tool's prediction reached the trust level for."""
+
+    actors: dict[tuple[str, str], Substitute]
+    lost_actions: dict[str, set[str]]
+
+
 def restrict(session: Session, predictions: dict, *, actor: Actor, unavailable: Unavailable,
-             objects: list[Object], theta: float) -> dict[tuple[str, str], Substitute]:
+             objects: list[Object], theta: float, trust: float) -> Substitutions:
     """Force to 0 what the unavailable parts rule out, in place; the substitutes found."""
     subs: dict[tuple[str, str], Substitute] = {}
     if actor.name in unavailable.actors:
         subs = _substitutes(session, actor, unavailable.actors, objects, theta)
+    lost: dict[str, set[str]] = {}
     for key, p in list(predictions.items()):
         affordance, tool, affected = key
         why = None
@@ -154,18 +168,38 @@ def restrict(session: Session, predictions: dict, *, actor: Actor, unavailable: 
                   "unavailable"
         elif affordance in unavailable.actions:
             why = f"forced to 0: the action {affordance} is unavailable"
+            if p.certainty >= trust:
+                lost.setdefault(tool, set()).add(affordance)
         elif actor.name in unavailable.actors and (affordance, tool) not in subs:
             why = (f"forced to 0: {actor.name} is unavailable and no available actor "
                    f"reaches {affordance} with {tool} above θ = {theta:g}")
         if why is not None:
             predictions[key] = Prediction(affordance, tool, affected, 0.0, why, forced=True)
-    return subs
+    return Substitutions(subs, lost)
 
 
-def annotate(steps: list[dict], subs: dict[tuple[str, str], Substitute], actor: str) -> None:
-    """Say who does each step, and for a substituted one which equivalence it uses."""
+#: The steps that bring their tool onto the tray: the effect another of them can reach.
+ONTO_TRAY = ("place", "stack", "insert")
+
+
+def annotate(steps: list[dict], subs: Substitutions | None, actor: str) -> None:
+    """Say who does each step; for one that another actor takes, or that reaches the tray
+    by another action than an unavailable one, which equivalence it uses."""
     for step in steps:
-        sub = subs.get((STEP_EFFECT[step["action"]], step["tool"]))
+        sub = subs.actors.get((STEP_EFFECT[step["action"]], step["tool"])) if subs else None
         step["actor"] = sub.actor if sub else actor
         if sub is not None:
             step["substitute"] = sub.as_dict(actor)
+        lost = sorted(subs.lost_actions.get(step["tool"], ())) if subs else []
+        if step["action"] in ONTO_TRAY and lost and step["action"] not in lost:
+            who = Element(step["actor"])
+            instead = Configuration(who, lost[0], step["tool"])
+            used = Configuration(who, step["action"], step["tool"])
+            actor_view = compare(instead, used, equivalent=True)
+            object_view = compare(instead, used, equivalent=True, perspective="object")
+            step["action_substitute"] = {
+                "instead_of": lost, "equivalence": actor_view.conclusion,
+                "table_1_row": actor_view.row, "object_perspective": object_view.conclusion,
+                "table_2_row": object_view.row,
+                "reason": f"{step['tool']} reaches the tray by {step['action']}: "
+                          f"{', '.join(lost)} is unavailable"}

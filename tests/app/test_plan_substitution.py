@@ -90,7 +90,30 @@ def test_an_unavailable_object_or_action_is_not_used(client, person):
     assert "unavailable" in butter["reason"]
     plan = client.post("/plans", json={**request, "unavailable": {"action": ["place"]}}
                        ).json()
-    assert not any(s["action"] == "place" for s in plan["steps"])
+    # nothing can stand on the tray without a place: everything is left out
+    assert not plan["steps"] and not plan["handled"]
+
+
+def test_an_unavailable_stack_is_replaced_by_an_equivalent_action(client, person):
+    _, objects = person
+    # the butter may go onto the bowl (a prediction the plan could use)
+    overrides = [o for o in _overrides(objects)
+                 if (o["affordance"], o["tool"], o.get("affected")) !=
+                 ("stack", "Butter", "Cereal Bowl")]
+    overrides.append({"affordance": "stack", "tool": "Butter", "affected": "Cereal Bowl",
+                      "certainty": 1.0})
+    request = {"environment": "breakfast", "overrides": overrides, "slots": 3}
+    plan = client.post("/plans", json={**request, "unavailable": {"action": ["stack"]}}
+                       ).json()
+    assert plan["status"] == "solved" and not any(s["action"] == "stack"
+                                                  for s in plan["steps"])
+    [butter] = [s for s in plan["steps"] if s["action"] == "place" and s["tool"] == "Butter"]
+    sub = butter["action_substitute"]
+    assert sub["instead_of"] == ["stack"]
+    assert (sub["table_1_row"], sub["equivalence"]) == (14, "action equivalence")
+    assert (sub["table_2_row"], sub["object_perspective"]) == (6, "action equivalence")
+    # the bowl's own place needed nothing instead
+    assert all("action_substitute" not in s for s in plan["steps"] if s["tool"] != "Butter")
 
 
 @pytest.mark.parametrize(("unavailable", "field"), [
