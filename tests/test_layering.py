@@ -23,7 +23,7 @@ def test_import_contracts_hold():
     result = subprocess.run([LINT_IMPORTS], cwd=PROJECT_ROOT, capture_output=True, text=True,
                             check=False)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "Contracts: 6 kept, 0 broken" in result.stdout
+    assert "Contracts: 7 kept, 0 broken" in result.stdout
 
 
 def _imports(path: Path) -> set[str]:
