@@ -195,9 +195,14 @@ class Network:
     bins: dict[str, Bins]
     #: Variables with a single state (constant in the data): not in the structure.
     constant: dict[str, str]
+    #: Every record's state of each variable (the discretised data it was learned from).
+    columns: dict[str, list[str]] = field(default_factory=dict, repr=False, compare=False)
 
     def _column(self, variable: str) -> list[str]:
-        return [self.state(variable, _value(r, variable)) for r in self.records]
+        if variable not in self.columns:
+            self.columns[variable] = [self.state(variable, _value(r, variable))
+                                      for r in self.records]
+        return self.columns[variable]
 
     def state(self, variable: str, value: Any) -> str:
         """The state ``value`` falls in; :class:`UnknownValue` for one never seen."""
@@ -266,8 +271,9 @@ class Network:
                 evidence = {v: value for v, value in evidence.items()
                             if self._known(v, value)}
             states = {v: self.state(v, value) for v, value in evidence.items()}
-            trials = sum(all(self.state(v, _value(r, v)) == s for v, s in states.items())
-                         for r in self.records)
+            trials = sum(all(row) for row in zip(
+                *([c == s for c in self._column(v)] for v, s in states.items()),
+                [True] * len(self.records)))
             if any(s != self.constant[v] for v, s in states.items() if v in self.constant):
                 return Probability(0.0, 0)
             if engine is None:
@@ -332,7 +338,7 @@ def learn_network(records: Iterable[Record], *, restarts: int = 20, seed: int = 
     variables = {n: tuple(sorted(set(columns[n]))) for n in names if len(set(columns[n])) > 1}
     constant = {n: columns[n][0] for n in names if n not in variables}
     if len(variables) < 2:
-        return Network(records, variables, (), 0.0, bins, constant)
+        return Network(records, variables, (), 0.0, bins, constant, columns)
     DAG, HillClimbSearch, _, _, BIC = _pgmpy()
     import pandas as pd
 
@@ -356,7 +362,7 @@ def learn_network(records: Iterable[Record], *, restarts: int = 20, seed: int = 
         if s > best_score + 1e-9:
             best, best_score = dag, s
     edges = tuple(sorted((str(a), str(b)) for a, b in best.edges()))
-    return Network(records, variables, edges, float(best_score), bins, constant)
+    return Network(records, variables, edges, float(best_score), bins, constant, columns)
 
 
 def _random_dag(nodes, rng, DAG, max_indegree):

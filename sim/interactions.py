@@ -44,7 +44,7 @@ import pybullet as pb
 
 from learning.errors import InvalidParameter
 from sim.bodies import BodySpec
-from sim.primitives import take
+from sim.primitives import DOWN_SEED, REACH, take
 from sim.robot import ARM_START, DOWN, mirrored
 from sim.scene import TABLE_TOP, Scene
 
@@ -73,8 +73,6 @@ LENS = 0.1
 #: How far off (m, standard deviation per axis) the robot sees an object's position: the
 #: error of a tabletop segmentation from the head's stereo camera at about a metre.
 PERCEPTION_SD = 0.01
-#: Position error (m) of an IK solution beyond which a pose is out of reach.
-REACH = 0.01
 #: The farthest the fingers reach ahead of the tool frame (m), where the hand first goes.
 MAX_LEAD = 0.12
 #: Seconds per metre of a constant-velocity action (0.1 m/s).
@@ -118,9 +116,7 @@ def _above(scene: Scene, point: Sequence[float], orientation) -> bool:
     """The hand ``ABOVE`` over ``point``, arrived in joint space; False if out of reach."""
     robot = scene.robot
     above = [point[0], point[1], point[2] + ABOVE]
-    seed = (-0.473, 0.184, -1.125, -1.269, 4.386, -1.929, -2.446)   # hand down, mid-table
-    if robot.side == "l":
-        seed = mirrored(seed)
+    seed = DOWN_SEED if robot.side == "r" else mirrored(DOWN_SEED)
     q, error = robot.solve(above, orientation, (seed,))
     if error > REACH:
         return False

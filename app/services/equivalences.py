@@ -148,6 +148,7 @@ def _learn(session: Session, data: EquivalenceIn) -> tuple[EquivalenceRead, Netw
 
 
 def _read(data, spec, effect, records, network, result, index) -> EquivalenceRead:
+    above = {id(r) for r in result.above}
     return EquivalenceRead(
         effect={k: v for k, v in {"variable": effect.variable, "lower": effect.lower,
                                   "upper": effect.upper, "equals": effect.equals,
@@ -159,7 +160,7 @@ def _read(data, spec, effect, records, network, result, index) -> EquivalenceRea
             actor=r.configuration.actor.name, embodiment=r.configuration.actor.embodiment,
             action=r.configuration.action, object=r.configuration.object,
             features=dict(r.configuration.features), probability=r.probability.value,
-            trials=r.probability.trials, above=r in result.above)
+            trials=r.probability.trials, above=id(r) in above)
             for r in result.configurations],
         pairs=[PairRead(a=index[id(result.above[i])], b=index[id(result.above[j])],
                         actor_perspective=_comparison(actor),
