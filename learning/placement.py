@@ -202,9 +202,13 @@ def fits(grid: SurfaceMap, reach: Reach) -> np.ndarray:
     return count == 0
 
 
-def heuristic(grid: SurfaceMap, reach: Reach, hand: Sequence[float]) -> tuple[float, float] | None:
-    """The point (surface frame) nearest ``hand`` where the object fits, or None."""
+def heuristic(grid: SurfaceMap, reach: Reach, hand: Sequence[float],
+              allowed: np.ndarray | None = None) -> tuple[float, float] | None:
+    """The point (surface frame) nearest ``hand`` where the object fits (and, with
+    ``allowed``, that mask allows), or None."""
     mask = fits(grid, reach)
+    if allowed is not None:
+        mask &= allowed
     if not mask.any():
         return None
     x, y = grid.centres()
@@ -289,13 +293,17 @@ class Placement:
 
 
 def choose(grid: SurfaceMap, reach: Reach, hand: Sequence[float],
-           placements: Sequence[Sequence[float]] = (), *, seed: int = 0) -> Placement:
-    """The most likely point of the learned density where the object fits; the
-    heuristic's point with too few past ``placements``."""
+           placements: Sequence[Sequence[float]] = (), *, allowed: np.ndarray | None = None,
+           seed: int = 0) -> Placement:
+    """The most likely point of the learned density where the object fits (and
+    ``allowed`` allows: the executor's reach); the heuristic's point with too few past
+    ``placements``."""
     mask = fits(grid, reach)
+    if allowed is not None:
+        mask &= allowed
     model = PlaceDensity.fit(placements, seed=seed) if len(placements) else None
     if model is None or not mask.any():
-        return Placement(heuristic(grid, reach, hand), "heuristic", mask, None, model)
+        return Placement(heuristic(grid, reach, hand, mask), "heuristic", mask, None, model)
     density = model.grid(grid, mask)
     cell = np.unravel_index(int(np.argmax(density)), density.shape)
     return Placement(grid.point((int(cell[0]), int(cell[1]))), "learned", mask, density, model)

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pybullet as pb
 
-__all__ = ["BodySpec", "spec_of", "bodies_of", "build", "axis_of", "round_section", "FRICTION", "DEPTH", "COLOURS"]
+__all__ = ["ROUND_SHAPES", "BodySpec", "spec_of", "bodies_of", "build", "axis_of", "round_section", "FRICTION", "DEPTH", "COLOURS"]
 
 FRICTION = {"smooth": 0.4, "medium": 0.7, "rough": 1.0}
 #: Depth of the opening as a share of the height, by concavity.
@@ -43,6 +43,8 @@ COLOURS = {"red": (0.85, 0.1, 0.1), "orange": (1.0, 0.55, 0.0), "yellow": (0.95,
 _DEFAULT_EXTENT = {"small": 0.06, "medium": 0.15, "large": 0.3}
 _DEFAULT_MASS = {"light": 0.08, "medium": 0.4, "heavy": 2.5}
 _ROUND = {"cylinder", "sphere", "cone", "disc", "ellipsoid", "torus", "pole"}
+#: Shapes with a round footprint when they stand upright.
+ROUND_SHAPES = frozenset(_ROUND)
 #: Wall thickness of hollow bodies by material: ceramic and stone vessels are thick-walled
 #: (a mug's rim is about 5 mm), everything else thin (plastic, glass, metal, cardboard).
 WALLS = {"ceramic": 0.005, "stone": 0.008}

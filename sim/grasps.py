@@ -23,12 +23,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import pybullet as pb
+from scipy.spatial.transform import Rotation
 
 from sim import limits
 from sim.bodies import BodySpec
 
-__all__ = ["Grasp", "candidates", "hand_footprint", "no_grasp", "rim_holds", "FITS", "MIN_PINCH",
+__all__ = ["Grasp", "aimed", "candidates", "hand_footprint", "no_grasp", "rim_holds", "FITS", "MIN_PINCH",
            "WALL_GRASP_DEPTH"]
 
 FITS = limits.GRIPPER_OPENING - 0.005
@@ -148,6 +150,28 @@ def candidates(spec: BodySpec, position, table_top: float) -> list[Grasp]:
         if height < top - 0.005:                # else the pads would barely hold the rim
             out.append(Grasp("rim", (wall, cy, height), _DOWN_X, (0.0, 0.0, -1.0), spec.wall))
     return out
+
+
+def aimed(spec: BodySpec, position, table_top: float, approach) -> Grasp | None:
+    """The first candidate grasp of ``spec`` turned so that the hand comes along
+    ``approach`` (a direction, normalised here) to the same point between the pads, its
+    pads closing across the same side (the closing axis made square to the approach), or
+    None when no candidate exists or the approach runs along the closing axis. This is how
+    a learned approach density (:mod:`learning.grasp_density`) steers a grasp."""
+    found = candidates(spec, position, table_top)
+    a = np.asarray(approach, dtype=float)
+    if not found or not np.isfinite(a).all() or np.linalg.norm(a) < 1e-9:
+        return None
+    a = a / np.linalg.norm(a)
+    base = found[0]
+    matrix = np.array(pb.getMatrixFromQuaternion(base.orientation)).reshape(3, 3)
+    closing = matrix[:, 1] - np.dot(matrix[:, 1], a) * a
+    if np.linalg.norm(closing) < 0.2:
+        return None
+    closing /= np.linalg.norm(closing)
+    turn = Rotation.from_matrix(np.column_stack([a, closing, np.cross(a, closing)]))
+    return Grasp(base.kind, base.position, tuple(float(v) for v in turn.as_quat()),
+                 tuple(float(v) for v in a), base.width)
 
 
 #: How far a fingertip reaches beyond the pad it closes with (m): the PR2's fingertip

@@ -41,7 +41,7 @@ from learning.perception import (
 )
 from sim import limits
 from sim.bodies import BodySpec
-from sim.grasps import Grasp, candidates, no_grasp
+from sim.grasps import Grasp, aimed, candidates, no_grasp
 from sim.judge import PLACE_TOLERANCE, judge
 from sim.robot import DOWN, mirrored
 from sim.scene import TABLE_TOP, Scene
@@ -122,14 +122,20 @@ def _reach(robot, grasp: Grasp):
     return None
 
 
-def take(scene: Scene, name: str) -> Hold:
+def take(scene: Scene, name: str, approaches=None) -> Hold:
     """Choose a grasp (:mod:`sim.grasps`), approach and close on the object where it
-    stands; ``failure`` says why there is no grasp to try."""
+    stands; ``failure`` says why there is no grasp to try. ``approaches`` (directions, in
+    order: draws from a learned approach density) are tried first, each as
+    :func:`sim.grasps.aimed` turns the first candidate; the first the arm reaches is used,
+    and the geometric candidates only when it reaches none."""
     robot, spec, body = scene.robot, scene.specs[name], scene.bodies[name]
     position, _ = scene.pose(name)
     options = candidates(spec, position, TABLE_TOP)
     if not options:
         return Hold(None, False, failure=no_grasp(spec))
+    if approaches is not None:
+        steered = [aimed(spec, position, TABLE_TOP, a) for a in approaches]
+        options = [g for g in steered if g is not None] + options
     grasp, seed, lift = None, None, ABOVE
     for option in options:
         found = _reach(robot, option)
@@ -148,12 +154,12 @@ def take(scene: Scene, name: str) -> Hold:
     return Hold(grasp, grasped, held_z - scene.bottom(name))
 
 
-def grasp_and_lift(scene: Scene, name: str, clearance: float) -> Hold:
+def grasp_and_lift(scene: Scene, name: str, clearance: float, approaches=None) -> Hold:
     """:func:`take` the object, lift a little and read the load (an object over the
     payload is put down again), then lift by ``LIFT`` and at least until the held object's
     bottom is at ``clearance``."""
     robot, body = scene.robot, scene.bodies[name]
-    hold = take(scene, name)
+    hold = take(scene, name, approaches)
     if hold.failure is not None:
         return hold
     grasp, offset = hold.grasp, hold.offset
@@ -222,10 +228,12 @@ def lower_and_release(scene: Scene, name: str, xy, surface: float, hold: Hold,
 
 
 def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *,
-            seed: int = 0, noise: float = 0.0, snapshots: bool = False) -> Attempt:
+            seed: int = 0, noise: float = 0.0, snapshots: bool = False,
+            approaches=None) -> Attempt:
     """Try ``affordance`` with ``tool`` (and ``affected``) on a fresh scene.
 
     ``noise``: uniform pose noise (m) of the objects' start positions, from ``seed``.
+    ``approaches``: directions to grasp from, tried first (:func:`take`).
     """
     if affordance not in AFFORDANCES:
         raise UnknownAffordance(f"unknown affordance {affordance!r}", field="affordance")
@@ -243,7 +251,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
         start_positions = {n: scene.pose(n)[0] for n in scene.bodies}
         scene.start_recording()
         tallest = max(scene.top(n) for n in scene.bodies)
-        hold = grasp_and_lift(scene, tool.name, tallest + CLEARANCE)
+        hold = grasp_and_lift(scene, tool.name, tallest + CLEARANCE, approaches)
         released = None
         if hold.failure is not None:
             scene.settle(0.5)
@@ -274,6 +282,7 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
     effects = {
         "grasped": hold.grasped,
         "grasp": hold.grasp.kind if hold.grasp else None,
+        "approach": [round(v, 5) for v in hold.grasp.approach] if hold.grasp else None,
         "load_kg": round(hold.load_kg, 3),
         "failure": failure,
         "displacement_m": {n: round(float(np.linalg.norm(final[n][0] - start_positions[n])), 4)

@@ -33,13 +33,15 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pybullet as pb
 
+from learning.grasp_density import ApproachDensity
 from learning.perception import segment
+from learning.placement import choose
 from sim.bodies import BodySpec, build
 from sim.judge import judge
 from sim.primitives import (
@@ -52,6 +54,7 @@ from sim.primitives import (
     lower_and_release,
 )
 from sim.scene import TABLE_TOP, Scene
+from sim.surfaces import map_of, reach_of
 
 __all__ = ["Tabletop", "StepOutcome", "TRAY_XY", "ROW_X", "default_tray", "tray_frame"]
 
@@ -75,6 +78,10 @@ RAISE = 0.15
 HAND_HALF_WIDTH = 0.05
 #: How far (m) a resting object's bottom may be from its support's top (or inside it).
 REST = 0.015
+#: The world x (m) where the arm puts things down on the table: the two rows.
+REACH_BAND = (ROW_X - 0.03, ROW2_X + 0.03)
+#: Approach directions drawn from a shape's density for one grasp (tried in order).
+APPROACH_DRAWS = 8
 
 
 def tray_frame(reach: Sequence[float]) -> tuple[float, float, float, float]:
@@ -122,8 +129,15 @@ class StepOutcome:
 class Tabletop:
     def __init__(self, objects: Sequence[BodySpec], tray: BodySpec | None = None, *,
                  reachable: Sequence[str] = (), spare: Sequence[str] = (), seed: int = 0,
-                 noise: float = 0.0, snapshots: bool = True, with_tray: bool = True) -> None:
+                 noise: float = 0.0, snapshots: bool = True, with_tray: bool = True,
+                 placements: Mapping[tuple[str, str], Sequence[Sequence[float]]] | None = None,
+                 approaches: Mapping[str, ApproachDensity] | None = None) -> None:
+        """``placements``: past successful placements (surface frame) by (surface, shape),
+        from which :meth:`place_point` learns where to put an object down;
+        ``approaches``: approach densities by shape, from which the grasps are drawn."""
         self.scene = Scene(seed=seed)
+        self.placements = {k: [tuple(p) for p in v] for k, v in (placements or {}).items()}
+        self.approaches = dict(approaches or {})
         self.snapshots = snapshots
         self.tray = (tray or default_tray()) if with_tray else None
         self.specs = {s.name: s for s in objects}
@@ -314,8 +328,8 @@ class Tabletop:
         self._drive_to(scene.pose(tool)[0][:2], TOOL_XY)
         scene.start_recording()
         # The lift of the calibrated attempts; the hand rises further before the drive.
-        hold = grasp_and_lift(scene, tool, TABLE_TOP)
-        released, target_xy = None, None
+        hold = grasp_and_lift(scene, tool, TABLE_TOP, self._approaches(tool))
+        released, target_xy, placement = None, None, None
         if hold.failure is None and action == "carry":
             now, orientation = scene.robot.tool_pose()
             scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)
@@ -324,7 +338,7 @@ class Tabletop:
             if action == "place" and table_xy is not None:
                 target_xy, surface = (float(table_xy[0]), float(table_xy[1])), TABLE_TOP
             elif action == "place":
-                target_xy = self.slot_world(slot_xy or (0.0, 0.0))
+                target_xy, placement = self._tray_target(tool, slot_xy, start_poses[tool][0])
                 surface = scene.top(self.tray.name) - self.tray.dimensions[2] * 0.2
             else:
                 target_xy = tuple(scene.pose(affected)[0][:2])
@@ -383,10 +397,77 @@ class Tabletop:
         if target_xy is not None:
             effects["slot_miss_m" if action == "place" else "target_miss_m"] = round(
                 float(np.linalg.norm(final[tool][0][:2] - np.asarray(target_xy))), 4)
+        if hold.grasp is not None:
+            effects["approach"] = [round(float(v), 5) for v in hold.grasp.approach]
+        if action == "place" and target_xy is not None:
+            name = "table" if table_xy is not None else "tray"
+            surf, _ = map_of(self, name, exclude=(tool,))
+            effects["surface"] = name
+            effects["placed_at"] = [round(v, 4) for v in surf.to_frame(final[tool][0][:2])]
+            if placement is not None:
+                effects["placement"] = placement
         if action == "carry" and hold.failure is None:
             self._put_back(tool, hold)
         return StepOutcome(action, tool, affected, success, reason, failure, effects, before,
                            after, time.perf_counter() - started)
+
+    def _approaches(self, tool: str):
+        """Approach directions for ``tool``'s grasp, drawn from its shape's density."""
+        density = self.approaches.get(self.specs[tool].shape if tool in self.specs else
+                                      self.scene.specs[tool].shape)
+        return None if density is None else density.sample(APPROACH_DRAWS, self.scene.rng)
+
+    def place_point(self, name: str, surface: str = "table", *, hand=None, away: float = 0.0,
+                    band: tuple[float, float] | None = None) -> dict | None:
+        """Where to put ``name`` down on ``surface`` now (:mod:`learning.placement`): the
+        most likely point of the density learned from the past placements of its shape
+        there, where it fits, else the point where it fits nearest ``hand`` (world xy;
+        default: where it stands, which is where the hand takes it). ``away``: at least
+        this far from where it stands; ``band``: the world x the arm reaches. A dict with
+        ``world`` and ``point`` (surface frame), ``method``, ``surface``; None: no room."""
+        scene = self.scene
+        surf, grid = map_of(self, surface, exclude=(name,))
+        spec = self.specs.get(name) or scene.specs[name]
+        here = scene.pose(name)[0][:2]
+        x, y = grid.centres()
+        wx, wy = (surf.centre[0] + y, surf.centre[1] + x) if surf.swap else \
+            (surf.centre[0] + x, surf.centre[1] + y)
+        allowed = np.hypot(wx - here[0], wy - here[1]) >= away
+        if band is not None:
+            allowed &= (wx >= band[0]) & (wx <= band[1])
+        hand_xy = surf.to_frame(here if hand is None else hand)
+        past = self.placements.get((surface, spec.shape), ())
+        chosen = choose(grid, reach_of(spec, surf), hand_xy, past, allowed=allowed)
+        if chosen.point is None:
+            return None
+        return {"surface": surface, "method": chosen.method,
+                "point": [round(v, 4) for v in chosen.point],
+                "world": [round(v, 4) for v in surf.to_world(chosen.point)],
+                "placements": len(past)}
+
+    def _tray_target(self, tool: str, slot_xy, start) -> tuple[tuple[float, float], dict]:
+        """Where on the tray to release ``tool``: the planned slot while the object still
+        fits there (its reach clear of what stands on the tray now), else the point the
+        placement density chooses nearest the slot (or, without a slot, nearest where
+        the object was taken)."""
+        surf, grid = map_of(self, "tray", exclude=(tool,))
+        spec = self.specs.get(tool) or self.scene.specs[tool]
+        if slot_xy is not None:
+            from learning.placement import fits
+
+            cell = grid.cell(slot_xy)
+            if cell is not None and fits(grid, reach_of(spec, surf))[cell]:
+                return self.slot_world(slot_xy), {"surface": "tray", "method": "planned",
+                                                  "point": [round(float(v), 4) for v in slot_xy]}
+        hand = self.slot_world(slot_xy) if slot_xy is not None else start[:2]
+        chosen = self.place_point(tool, "tray", hand=hand)
+        if chosen is None:   # no room left: the planned slot (or the centre), as before
+            point = tuple(slot_xy) if slot_xy is not None else (0.0, 0.0)
+            return self.slot_world(point), {"surface": "tray", "method": "no_room",
+                                            "point": [round(float(v), 4) for v in point]}
+        if slot_xy is not None:
+            chosen["instead_of"] = [round(float(v), 4) for v in slot_xy]
+        return tuple(chosen["world"]), chosen
 
     def _along(self, start, goal, held: str) -> list[str]:
         """The objects a held ``held`` would sweep through on a straight line from
@@ -444,26 +525,11 @@ class Tabletop:
         lower_and_release(scene, name, spot, TABLE_TOP, hold, 0.01, 0.5)
 
     def free_spot(self, name: str, *, away: float = 0.15) -> tuple[float, float] | None:
-        """A point of the front row where ``name`` stands clear of everything (``GAP``
-        between footprints), at least ``away`` from where it is now, nearest first."""
-        scene = self.scene
-        spec = self.specs[name]
-        here = scene.pose(name)[0][:2]
-        half = spec.dimensions[1] / 2
-        boxes = [pb.getAABB(b, physicsClientId=scene.client)
-                 for n, b in scene.bodies.items() if n != name]
-        candidates = np.arange(TABLE_Y[0] + half, TABLE_Y[1] - half, 0.01)
-        candidates = candidates[np.argsort(np.abs(candidates - here[1]))]
-        x_half = spec.dimensions[0] / 2
-        for y in candidates:
-            if math.hypot(ROW_X - here[0], y - here[1]) < away:
-                continue
-            clear = all(high[1] + GAP / 2 < y - half or low[1] - GAP / 2 > y + half
-                        or high[0] < ROW_X - x_half or low[0] > ROW_X + x_half
-                        for low, high in boxes)
-            if clear:
-                return (ROW_X, float(y))
-        return None
+        """A point of the table within the arm's rows where ``name`` and the open hand
+        releasing it stand clear of everything, at least ``away`` from where it is now:
+        :meth:`place_point` on the table (learned or nearest the hand)."""
+        chosen = self.place_point(name, "table", away=away, band=REACH_BAND)
+        return None if chosen is None else tuple(chosen["world"])
 
     def put_down(self, name: str) -> StepOutcome:
         """Take ``name`` from wherever it rests and put it down on a free spot of the
