@@ -35,6 +35,7 @@ from app.api.routes import (
     property_schema,
     reports,
     runs,
+    surfaces,
 )
 from app.auth import KeyCache, RateLimitGate, RateLimiter, authorize
 from app.config import Settings, get_settings
@@ -130,7 +131,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     # the hot paths (robots polling predictions, claiming and posting outcomes) go first.
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
-                   plans, equivalences, cypher, interchange, reports, events, metrics, auth,
+                   plans, equivalences, surfaces, cypher, interchange, reports, events, metrics, auth,
                    home):
         app.include_router(module.router)
     mount_dashboard(app)

@@ -97,6 +97,8 @@ def footprints(table, surface: Surface, exclude: Sequence[str] = ()) -> list[Foo
         a, b = surface.to_frame(centre)
         if surface.swap:
             half = (half[1], half[0])
+        if abs(a) >= surface.size[0] / 2 + half[0] or abs(b) >= surface.size[1] / 2 + half[1]:
+            continue   # beside the surface, not on it
         out.append(Footprint((a, b), half, round_, name))
     return out
 

@@ -44,7 +44,9 @@ EXPECTED = {
         "/pools/{affordance}/{role}/models", "/pools/{affordance}/{role}/history",
         "/ground-truth", "/runs", "/runs/{run_id}", "/plans", "/plans/{plan_id}",
         "/plans/{plan_id}/pddl", "/cypher", "/export", "/reports", "/reports/{name}/{file}",
-        "/events", "/metrics", "/networks", "/networks/{network_id}")},
+        "/events", "/metrics", "/networks", "/networks/{network_id}",
+        "/environments/{environment_id}/surfaces", "/surfaces/{surface_id}/place-density",
+        "/objects/{object_id}/grasp-density")},
     **{(method, path): "write" for method, path in (
         ("POST", "/property-categories"), ("PATCH", "/property-categories/{category_id}"),
         ("POST", "/environments"), ("PATCH", "/environments/{environment_id}"),
@@ -68,7 +70,7 @@ MAY = {
 }
 #: Path parameters that name something that exists in the bundled store.
 PARAMS = {"affordance": "carry", "role": "tool", "kind": "before", "name": "none",
-          "file": "report.md"}
+          "file": "report.md", "surface_id": "breakfast.tray"}
 
 
 @pytest.fixture

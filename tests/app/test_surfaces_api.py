@@ -1,0 +1,141 @@
+"""Placement maps and approach densities over HTTP (paper 004): the surfaces of an
+environment's simulated scene, their occupancy and signed distance field, the place
+density learned from stored placements, the approach density learned from stored grasps,
+and refusals that name the field."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from graph.models import Environment, Plan
+from tests.factories import assert_problem, created
+
+
+def _id(client, path: str, name: str) -> int:
+    items = client.get(path, params={"name": name}).json()["items"]
+    assert items, (path, name)
+    return items[0]["id"]
+
+
+def _object(client, environment: str, name: str) -> dict:
+    return client.get("/objects", params={"environment": environment, "name": name}
+                      ).json()["items"][0]
+
+
+def _act(client, affordance: str, tool: dict, effects: dict, success: bool = True) -> None:
+    created(client.post("/actions", json={
+        "affordance_id": _id(client, "/affordances", affordance),
+        "actor_id": _id(client, "/actors", "pr2"), "tool_id": tool["id"],
+        "source": "experiment", "success": success, "effects": effects}))
+
+
+def test_the_environment_lists_its_table_and_tray(client):
+    env = client.get("/environments", params={"name": "breakfast"}).json()["items"][0]
+    surfaces = client.get(f"/environments/{env['id']}/surfaces").json()
+    assert [s["id"] for s in surfaces] == ["breakfast.table", "breakfast.tray"]
+    assert surfaces[1]["object"] == "Tray" and surfaces[1]["size_m"] == [0.45, 0.32]
+
+
+def test_the_empty_tray_is_valid_inside_and_the_full_table_is_not(client):
+    tray = client.get("/surfaces/breakfast.tray/place-density").json()
+    assert tray["source"] == "laid out" and tray["objects"] == []
+    occupancy = np.array(tray["occupancy"])
+    sdf = np.array(tray["sdf"], dtype=float)
+    assert occupancy.shape == (tray["rows"], tray["columns"]) == (32, 45)
+    assert occupancy.all() and (sdf < 0).all()
+    assert sdf.min() == pytest.approx(-0.155, abs=0.006)      # the middle: ~16 cm from a wall
+    table = client.get("/surfaces/breakfast.table/place-density",
+                       params={"resolution": 0.02}).json()
+    names = {o["name"] for o in table["objects"]}
+    assert {"Tray", "Apple", "Cereal Box"} <= names
+    occupancy = np.array(table["occupancy"])
+    sdf = np.array(table["sdf"], dtype=float)
+    assert 0 < occupancy.sum() < occupancy.size
+    assert ((sdf < 0) == (occupancy == 1)).all()
+
+
+def test_with_no_past_placements_the_heuristic_chooses_and_with_some_the_density(client):
+    apple = _object(client, "breakfast", "Apple")
+    first = client.get("/surfaces/breakfast.tray/place-density",
+                       params={"object": "Apple"}).json()
+    assert first["method"] == "heuristic" and first["placements"] == 0
+    assert first["density"] is None and first["valid_rate"] == 1.0
+    fits = np.array(first["fits"])
+    cell = (int((first["point"][1] + 0.16) / 0.01), int((first["point"][0] + 0.225) / 0.01))
+    assert fits[cell] == 1
+    # Balls that stayed put in the tray's far corner (tray frame: +x, +y).
+    rng = np.random.default_rng(0)
+    for x, y in rng.normal((0.17, 0.11), 0.01, size=(8, 2)):
+        _act(client, "place", apple, {"surface": "tray", "placed_at": [float(x), float(y)]})
+    _act(client, "place", apple, {"surface": "tray", "placed_at": [-0.2, -0.1]}, success=False)
+    learned = client.get("/surfaces/breakfast.tray/place-density",
+                         params={"object": str(apple["id"])}).json()
+    assert learned["method"] == "learned" and learned["placements"] == 8
+    density = np.array(learned["density"], dtype=float)
+    fits = np.array(learned["fits"])
+    assert density.sum() == pytest.approx(1.0, abs=1e-3) and density[fits == 0].sum() == 0.0
+    assert np.hypot(learned["point"][0] - 0.17, learned["point"][1] - 0.11) < 0.03
+    assert learned["model"]["components"] >= 1
+
+
+def test_the_layout_of_the_last_execution_is_the_current_scene(client, session):
+    env = session.query(Environment).filter_by(name="breakfast").one()
+    apple = _object(client, "breakfast", "Apple")
+    # A finished execution whose final poses put the apple in the middle of the tray
+    # (the tray stands at world (0.64, 0); the apple's centre 4 cm above it).
+    session.add(Plan(environment_id=env.id, goal="tray", engine="fast-downward", trust=0.5,
+                     status="solved", request={}, result={"handled": ["Apple"], "left_out": []},
+                     domain_pddl="", problem_pddl="", execution_status="done",
+                     trace={"settings": {"seed": 0}, "poses": {
+                         "Apple": [0.64, 0.0, 0.69, 0.0, 0.0, 0.0, 1.0]}}))
+    session.commit()
+    tray = client.get("/surfaces/breakfast.tray/place-density").json()
+    assert tray["source"] == "execution" and tray["plan"] is not None
+    assert [o["name"] for o in tray["objects"]] == ["Apple"]
+    occupancy = np.array(tray["occupancy"])
+    assert occupancy[16, 22] == 0 and occupancy[0, 0] == 1
+    # Where the apple itself goes, it is not in its own way.
+    own = client.get("/surfaces/breakfast.tray/place-density", params={"object": apple["id"]})
+    assert own.json()["objects"] == []
+
+
+def test_the_grasp_density_is_fitted_to_successful_approaches_of_the_shape(client):
+    apple = _object(client, "breakfast", "Apple")
+    empty = client.get(f"/objects/{apple['id']}/grasp-density").json()
+    assert empty["shape"] == "sphere"
+    before = empty["grasps"]
+    rng = np.random.default_rng(1)
+    mean = np.array([0.3, 0.0, -0.95])
+    mean /= np.linalg.norm(mean)
+    from scipy.stats import vonmises_fisher
+    directions = vonmises_fisher(mean, 40.0).rvs(40, random_state=rng)
+    for d in directions:
+        _act(client, "carry", apple, {"approach": [float(v) for v in d], "grasped": True})
+    _act(client, "carry", apple, {"approach": [-1.0, 0.0, 0.0]}, success=False)
+    body = client.get(f"/objects/{apple['id']}/grasp-density",
+                      params={"samples": 25, "seed": 3}).json()
+    assert body["grasps"] == before + 40
+    if before == 0:
+        assert np.dot(body["mean_direction"], mean) > 0.99
+        assert 20 < body["concentration"] < 80
+    assert len(body["samples"]) == 25
+    assert np.allclose(np.linalg.norm(body["samples"], axis=1), 1.0, atol=1e-4)
+    again = client.get(f"/objects/{apple['id']}/grasp-density",
+                       params={"samples": 25, "seed": 3}).json()
+    assert again["samples"] == body["samples"]
+
+
+def test_bad_requests_name_their_field(client):
+    assert_problem(client.get("/surfaces/breakfast.shelf/place-density"), 404, "surface_id")
+    assert_problem(client.get("/surfaces/nowhere.tray/place-density"), 404, "surface_id")
+    assert_problem(client.get("/surfaces/tray/place-density"), 404, "surface_id")
+    assert_problem(client.get("/surfaces/breakfast.tray/place-density",
+                              params={"object": "Unicorn"}), 422, "object")
+    assert_problem(client.get("/surfaces/breakfast.tray/place-density",
+                              params={"object": "Tray"}), 422, "object")
+    assert_problem(client.get("/surfaces/breakfast.tray/place-density",
+                              params={"resolution": 0.001}), 422, "resolution")
+    assert_problem(client.get("/objects/999999/grasp-density"), 404, "object_id")
+    assert_problem(client.get("/objects/1/grasp-density", params={"samples": 5000}), 422,
+                   "samples")
