@@ -76,11 +76,13 @@ def _sim_executor(session: Session, run: Run):
 
 def _scene_executor(session: Session, run: Run):
     from app.services.scene_executor import SceneExecutor
+    from app.services.surfaces import past_placements
     from sim.bodies import spec_of
 
     objects = session.scalars(objects_of(run.environment)).all()
     return SceneExecutor({o.id: spec_of(o.name, properties_of(o), o.attributes or {})
-                          for o in objects}, run.noise, run.seed)
+                          for o in objects}, run.noise, run.seed,
+                         placements=past_placements(session, run.environment))
 
 
 #: How each executor of ``learning.executors.EXECUTORS`` is built for a run.

@@ -54,7 +54,8 @@ from sim.primitives import (
     lower_and_release,
 )
 from sim.scene import TABLE_TOP, Scene
-from sim.surfaces import map_of, reach_of
+from sim.grasps import hand_footprint
+from sim.surfaces import footprints, frames, map_of, reach_of
 
 __all__ = ["Tabletop", "StepOutcome", "TRAY_XY", "ROW_X", "default_tray", "tray_frame"]
 
@@ -323,13 +324,24 @@ class Tabletop:
                                f"{gone[0]} is no longer on the table", "unreachable",
                                {"executor": "sim", "failure": "unreachable", "grasped": False},
                                wall_seconds=time.perf_counter() - started)
+        placement = None
+        if action == "place" and table_xy is None:
+            # Where on the tray, decided before the grasp (only the tool moves until the
+            # release, and it is left out of the map): with no slot and no room, nothing
+            # is picked up.
+            tray_xy, placement = self._tray_target(tool, slot_xy, scene.pose(tool)[0])
+            if placement["method"] == "no_room" and slot_xy is None:
+                return StepOutcome(action, tool, affected, False, "no room on the tray",
+                                   "not_done", {"executor": "sim", "failure": "not_done",
+                                                "grasped": False, "placement": placement},
+                                   wall_seconds=time.perf_counter() - started)
         before = scene.snapshot() if self.snapshots else None
         start_poses = {n: scene.pose(n) for n in scene.bodies}
         self._drive_to(scene.pose(tool)[0][:2], TOOL_XY)
         scene.start_recording()
         # The lift of the calibrated attempts; the hand rises further before the drive.
         hold = grasp_and_lift(scene, tool, TABLE_TOP, self._approaches(tool))
-        released, target_xy, placement = None, None, None
+        released, target_xy = None, None
         if hold.failure is None and action == "carry":
             now, orientation = scene.robot.tool_pose()
             scene.robot.move([now[0], now[1] + 0.30, now[2]], orientation, 0.8)
@@ -338,7 +350,7 @@ class Tabletop:
             if action == "place" and table_xy is not None:
                 target_xy, surface = (float(table_xy[0]), float(table_xy[1])), TABLE_TOP
             elif action == "place":
-                target_xy, placement = self._tray_target(tool, slot_xy, start_poses[tool][0])
+                target_xy = tray_xy
                 surface = scene.top(self.tray.name) - self.tray.dimensions[2] * 0.2
             else:
                 target_xy = tuple(scene.pose(affected)[0][:2])
@@ -450,15 +462,21 @@ class Tabletop:
         fits there (its reach clear of what stands on the tray now), else the point the
         placement density chooses nearest the slot (or, without a slot, nearest where
         the object was taken)."""
-        surf, grid = map_of(self, "tray", exclude=(tool,))
         spec = self.specs.get(tool) or self.scene.specs[tool]
         if slot_xy is not None:
-            from learning.placement import fits
-
-            cell = grid.cell(slot_xy)
-            if cell is not None and fits(grid, reach_of(spec, surf))[cell]:
+            # The plan's packing kept the slot on the tray with its margins; what can have
+            # changed since is what stands there: the open hand's rectangle must clear the
+            # footprints (their boxes) of everything on the tray now.
+            surf = frames(self)["tray"]
+            r = surf.reach(hand_footprint(spec))
+            x, y = (float(v) for v in slot_xy)
+            clear = all(x + r[1] <= f.centre[0] - f.half[0] or x - r[0] >= f.centre[0] + f.half[0]
+                        or y + r[3] <= f.centre[1] - f.half[1]
+                        or y - r[2] >= f.centre[1] + f.half[1]
+                        for f in footprints(self, surf, (tool,)))
+            if clear:
                 return self.slot_world(slot_xy), {"surface": "tray", "method": "planned",
-                                                  "point": [round(float(v), 4) for v in slot_xy]}
+                                                  "point": [round(x, 4), round(y, 4)]}
         hand = self.slot_world(slot_xy) if slot_xy is not None else start[:2]
         chosen = self.place_point(tool, "tray", hand=hand)
         if chosen is None:   # no room left: the planned slot (or the centre), as before

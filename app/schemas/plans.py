@@ -96,3 +96,8 @@ class ExecuteIn(Schema):
     max_replans: int = Field(3, ge=0, le=20)
     seed: int = Field(0, ge=0, le=2**31 - 1)
     actor: Name = "pr2"
+    grasps: Literal["geometric", "learned"] = Field("geometric", description=(
+        "geometric: each grasp from the object's geometry (sim.grasps); learned: the "
+        "approach drawn from the von Mises-Fisher density of the shape's successful "
+        "grasps (GET /objects/{id}/grasp-density), the geometric grasp where the arm "
+        "reaches none of the draws."))

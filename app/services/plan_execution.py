@@ -137,7 +137,11 @@ def _record(session: Session, plan: Plan, environment, actor: str, affordance: s
 SPARE_CAUSES = ("room", "place")
 
 
-def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int):
+def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int,
+              grasps: str = "geometric"):
+    """The plan's table, its placements learned from the environment's stored ones and,
+    with ``grasps="learned"``, its grasps drawn from the stored approach densities."""
+    from app.services.surfaces import approach_densities, past_placements
     from sim.bodies import spec_of   # the simulator is loaded only where plans execute
     from sim.tabletop import Tabletop
 
@@ -147,7 +151,9 @@ def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int):
              if tray is None or o.id != tray.id]
     tray_spec = spec_of(tray.name, properties_of(tray), tray.attributes or {}) if tray else None
     spare = [o["object"] for o in plan.result["left_out"] if o.get("cause") in SPARE_CAUSES]
-    return Tabletop(specs, tray_spec, reachable=reachable, spare=spare, seed=seed)
+    return Tabletop(specs, tray_spec, reachable=reachable, spare=spare, seed=seed,
+                    placements=past_placements(session, plan.environment),
+                    approaches=approach_densities(session) if grasps == "learned" else None)
 
 
 def _layout(observed: dict) -> Layout:
@@ -167,7 +173,8 @@ def execute_plan(sessions, plan_id: int) -> str:
         settings = {**plan.trace["settings"], "execution": plan.trace["execution"]}
         session.commit()
         reachable = list(plan.result["handled"])
-        table = _tabletop(session, plan, reachable, settings["seed"])
+        table = _tabletop(session, plan, reachable, settings["seed"],
+                          settings.get("grasps", "geometric"))
     try:
         return _run(sessions, plan_id, table, settings)
     finally:

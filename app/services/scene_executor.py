@@ -31,6 +31,8 @@ class SceneExecutor:
     noise: float = 0.0
     seed: int = 0
     snapshots: bool = True
+    #: Past successful placements by (surface, shape): where a place puts the object down.
+    placements: Mapping[tuple[str, str], Any] = field(default_factory=dict)
     name: str = "sim-scene"
     count: int = field(default=0, init=False)
 
@@ -43,7 +45,8 @@ class SceneExecutor:
         self.names = {key: spec.name for key, spec in self.bodies.items()}
         self.table = Tabletop(list(self.bodies.values()), with_tray=False,
                               reachable=list(self.names.values()), seed=self.seed,
-                              noise=self.noise, snapshots=self.snapshots)
+                              noise=self.noise, snapshots=self.snapshots,
+                              placements=self.placements)
 
     def close(self) -> None:
         self.table.close()
