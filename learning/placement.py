@@ -21,9 +21,9 @@ of :class:`Footprint` (axis-aligned rectangles, or discs for round objects).
   object fits, the one nearest the robot's hand. The thesis's test "−SDF at least the
   object's half-footprint" is the test for a disc; akg's objects, and the open hand that
   releases them, are axis-aligned rectangles (off centre for a rim grasp: the robot never
-  turns what it carries), so the same condition is tested on the rectangle itself: every
-  cell the footprint overlaps is valid (:func:`fits`). For a disc of radius r the two
-  agree up to a cell.
+  turns what it carries), so the same condition is tested on the rectangle itself: it
+  lies on the surface and meets no footprint (:func:`fits`, exact geometry at each cell's
+  centre). For a disc of radius r the two agree up to a cell.
 - **Learned density** (:class:`PlaceDensity`): a Gaussian mixture over past successful
   placements of one object kind on that surface (scikit-learn ``GaussianMixture``,
   1 to :data:`MAX_COMPONENTS` components chosen by BIC, at most one per
@@ -35,7 +35,8 @@ of :class:`Footprint` (axis-aligned rectangles, or discs for round objects).
 - **Valid-placement rate** (:func:`valid_rate`, the thesis's Algorithm 1): the share of
   predicted points that fall on the surface and outside every footprint, read on a grid
   :data:`FINE` times finer (the thesis: 240 × 240 beside its 24 × 24);
-  ``reach`` given, the object's whole footprint must be valid there.
+  ``reach`` given, the object's whole footprint must be clear there (tested at the point
+  itself, not at its pixel's centre).
 """
 
 from __future__ import annotations
@@ -94,6 +95,8 @@ class SurfaceMap:
     resolution: float
     valid: np.ndarray
     sdf: np.ndarray
+    #: What stands on the surface (None: a grid given cell by cell, without geometry).
+    footprints: tuple[Footprint, ...] | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -171,7 +174,8 @@ def surface_map(size: Sequence[float], footprints: Sequence[Footprint] = (),
     valid = (np.abs(x) <= width / 2 + 1e-12) & (np.abs(y) <= depth / 2 + 1e-12)
     for footprint in footprints:
         valid &= ~footprint.covers(x, y)
-    return SurfaceMap((width, depth), float(resolution), valid, signed_distance(valid, resolution))
+    return SurfaceMap((width, depth), float(resolution), valid, signed_distance(valid, resolution),
+                      tuple(footprints))
 
 
 def _offsets(low: float, high: float, resolution: float) -> tuple[int, int]:
@@ -182,10 +186,18 @@ def _offsets(low: float, high: float, resolution: float) -> tuple[int, int]:
 
 
 def fits(grid: SurfaceMap, reach: Reach) -> np.ndarray:
-    """Where an object whose footprint reaches ``reach`` (−x, +x, −y, +y from its centre)
-    can stand: every cell its rectangle overlaps is valid (off the grid is not)."""
+    """Where (at which cells' centres) an object whose footprint reaches ``reach`` (−x, +x,
+    −y, +y from its centre) can stand.
+
+    For a map built by :func:`surface_map` the test is exact geometry: the rectangle lies
+    on the surface and meets no footprint (rectangles, or ellipses: scaling the axes
+    makes an ellipse a unit circle and keeps the rectangle a rectangle). A validity grid
+    given without its footprints is tested cell by cell: every cell the rectangle
+    overlaps is valid (off the grid is not)."""
     if any(r < 0 for r in reach):
         raise InvalidParameter(f"a reach is a distance, not {tuple(reach)}", field="reach")
+    if grid.footprints is not None:
+        return _fits_exact(grid, reach)
     res = grid.resolution
     x0, x1 = _offsets(reach[0], reach[1], res)
     y0, y1 = _offsets(reach[2], reach[3], res)
@@ -200,6 +212,29 @@ def fits(grid: SurfaceMap, reach: Reach) -> np.ndarray:
     r0, r1, c0, c1 = rows + y0, rows + y1 + 1, cols + x0, cols + x1 + 1
     count = table[r1, c1] - table[r0, c1] - table[r1, c0] + table[r0, c0]
     return count == 0
+
+
+def _fits_exact(grid: SurfaceMap, reach: Reach, at: tuple[np.ndarray, np.ndarray] | None = None
+                ) -> np.ndarray:
+    x, y = grid.centres() if at is None else at
+    width, depth = grid.size
+    tol = 1e-9
+    ok = (x - reach[0] >= -width / 2 - tol) & (x + reach[1] <= width / 2 + tol) & \
+        (y - reach[2] >= -depth / 2 - tol) & (y + reach[3] <= depth / 2 + tol)
+    for f in grid.footprints:
+        (fx, fy), (hx, hy) = f.centre, f.half
+        x0, x1, y0, y1 = x - reach[0], x + reach[1], y - reach[2], y + reach[3]
+        if f.round:
+            # The rectangle's nearest point to the ellipse's centre, in axes scaled so the
+            # ellipse is the unit circle.
+            nx = (np.clip(fx, x0, x1) - fx) / max(hx, 1e-12)
+            ny = (np.clip(fy, y0, y1) - fy) / max(hy, 1e-12)
+            meets = nx * nx + ny * ny < 1.0 - tol
+        else:
+            meets = (x0 < fx + hx - tol) & (x1 > fx - hx + tol) & \
+                (y0 < fy + hy - tol) & (y1 > fy - hy + tol)
+        ok &= ~meets
+    return ok
 
 
 def heuristic(grid: SurfaceMap, reach: Reach, hand: Sequence[float],
@@ -318,9 +353,13 @@ def valid_rate(points: Sequence[Sequence[float]], size: Sequence[float],
     if not points:
         return math.nan
     fine = surface_map(size, footprints, resolution)
-    mask = fits(fine, reach) if reach is not None else fine.valid
+    if reach is not None:
+        # The footprint at the point itself (a pixel's centre is up to half a pixel off,
+        # which decides for a point chosen at the edge of where the object fits).
+        at = np.asarray(points, dtype=float).reshape(-1, 2)
+        return float(np.mean(_fits_exact(fine, reach, (at[:, 0], at[:, 1]))))
     good = 0
     for p in points:
         cell = fine.cell(p)
-        good += bool(cell is not None and mask[cell])
+        good += bool(cell is not None and fine.valid[cell])
     return good / len(points)

@@ -10,7 +10,7 @@ Each surface has its own frame, origin at its centre:
 
 What stands on a surface is every body on the table (not fallen, the surface itself
 excepted) whose box overlaps it: its axis-aligned bounding box seen from above, or the
-ellipse inside it for a round shape standing upright (a cylinder, a ball, a bowl). A
+ellipse inside it for a ball, and for a round shape standing upright (a cylinder, a bowl). A
 body in a tower covers the cells its base already covers, so stacked objects add
 nothing wrong. The reach a placement needs is what the object and the open hand releasing
 it extend (:func:`sim.grasps.hand_footprint`), plus :data:`MARGIN`.
@@ -93,7 +93,8 @@ def footprints(table, surface: Surface, exclude: Sequence[str] = ()) -> list[Foo
         centre = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
         half = ((high[0] - low[0]) / 2, (high[1] - low[1]) / 2)
         up = pb.getMatrixFromQuaternion(scene.pose(name)[1], physicsClientId=scene.client)[8]
-        round_ = scene.specs[name].shape in ROUND_SHAPES and up > UPRIGHT
+        shape = scene.specs[name].shape
+        round_ = shape == "sphere" or (shape in ROUND_SHAPES and up > UPRIGHT)
         a, b = surface.to_frame(centre)
         if surface.swap:
             half = (half[1], half[0])

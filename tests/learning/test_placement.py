@@ -148,3 +148,18 @@ def test_bad_resolutions_and_sizes_name_their_field():
     with pytest.raises(InvalidParameter) as err:
         surface_map((0.0, 0.2))
     assert err.value.field == "size"
+
+
+def test_fits_is_exact_beside_a_disc_and_cell_by_cell_for_a_bare_grid():
+    from learning.placement import SurfaceMap
+
+    disc = surface_map((0.2, 0.2), [Footprint((0.0, 0.0), (0.05, 0.05), round=True)], 0.01)
+    mask = fits(disc, (0.02,) * 4)
+    # A 4 cm square centred at (5.5, 5.5) cm reaches (3.5, 3.5) cm: 4.95 cm from the disc's
+    # centre, inside its 5 cm radius; at (6.5, 6.5) cm its corner is 6.4 cm away.
+    assert not mask[disc.cell((0.055, 0.055))] and mask[disc.cell((0.065, 0.065))]
+    # Beside the disc along an axis it fits where the square's side clears the radius.
+    assert mask[disc.cell((0.075, 0.005))] and not mask[disc.cell((0.065, 0.005))]
+    bare = SurfaceMap(disc.size, disc.resolution, disc.valid, disc.sdf)
+    cells = fits(bare, (0.02,) * 4)
+    assert not cells[disc.cell((0.055, 0.055))] and cells[disc.cell((0.065, 0.065))]
