@@ -26,7 +26,7 @@ from tests.conftest import DATA_DIR
 CHROMIUM = os.environ.get("AKG_CHROMIUM") or shutil.which("chromium")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "dashboard"
 VIEWS = ["overview", "explorer", "learning", "experiments", "predictions", "plans",
-         "networks", "cypher", "reports"]
+         "networks", "placement", "cypher", "reports"]
 
 if CHROMIUM is None:
     if os.environ.get("AKG_TEST_BROWSER_REQUIRED"):
@@ -76,6 +76,16 @@ def base(tmp_path_factory):
                     "effects": {"lifted_m": 0.15 if k % 2 == 0 else 0.0}}).status_code == 201
             assert http.post("/networks", json={
                 "name": "carry", "effect": {"affordance": "carry"}}).status_code == 201
+            # grasps of breakfast's apple that say which way the hand came
+            apple = http.get("/objects", params={"environment": "breakfast",
+                                                 "name": "Apple"}).json()["items"][0]
+            for k in range(6):
+                tilt = 0.1 * k
+                assert http.post("/actions", json={
+                    "affordance_id": carry["id"], "actor_id": pr2, "tool_id": apple["id"],
+                    "source": "experiment", "success": True,
+                    "effects": {"approach": [tilt, 0.0, -(1 - tilt * tilt) ** 0.5]}}
+                ).status_code == 201
         yield url
 
 
@@ -250,6 +260,29 @@ def test_the_plan_view_shows_the_tray_tasks_steps(page, base):
     expect(steps.first).to_be_attached()
     assert steps.count() >= 2
     expect(page.locator("#plan-view pre").first).to_contain_text("define")
+    assert page.errors == []
+
+
+def test_the_placement_view_draws_the_tray_from_above_and_the_sphere_of_approaches(page, base):
+    _open(page, base, "placement")
+    expected = httpx.get(f"{base}/surfaces/breakfast.tray/place-density",
+                         params={"object": "Apple", "resolution": 0.01},
+                         headers=headers_for(base), timeout=120).json()
+    surface = page.locator("#place-map")
+    expect(surface).to_be_visible(timeout=30_000)
+    assert surface.locator("rect.cell").count() == expected["rows"] * expected["columns"]
+    assert surface.locator("rect.cell.invalid").count() == \
+        sum(row.count(0) for row in expected["occupancy"])
+    expect(surface.locator("#place-point")).to_be_attached()
+    sphere = page.locator("#grasp-sphere")
+    expect(sphere).to_be_visible()
+    assert sphere.locator("circle.sample").count() == 2 * 200    # two views of 200 draws
+    assert sphere.locator("line.mean").count() == 2
+    # Another surface: the table, coarser, with the objects standing on it.
+    page.select_option("#placement-surface", "breakfast.table")
+    expect(page.locator("#placement h3").first).to_contain_text("breakfast.table",
+                                                                timeout=30_000)
+    assert page.locator("#place-map rect.cell.invalid").count() > 0
     assert page.errors == []
 
 

@@ -595,6 +595,122 @@ views.networks = async () => {
       : h("p", { class: "muted" }, "No networks: POST /networks learns and stores one."), shown];
 };
 
+// --- placement maps and grasp densities (paper 004) -------------------------------------
+function ramp(t) { // 0..1 -> pale yellow to deep purple (perceptually ordered)
+  const x = Math.max(0, Math.min(1, t));
+  const stops = [[255, 247, 188], [254, 178, 76], [240, 59, 32], [122, 1, 119]];
+  const k = Math.min(stops.length - 2, Math.floor(x * (stops.length - 1)));
+  const f = x * (stops.length - 1) - k;
+  const c = stops[k].map((v, i) => Math.round(v + (stops[k + 1][i] - v) * f));
+  return `rgb(${c[0]}, ${c[1]}, ${c[2]})`;
+}
+function drawSurface(d) { // the surface seen from the top, its x to the right
+  const cell = Math.max(3, Math.min(14, Math.floor(640 / d.columns)));
+  const width = d.columns * cell; const height = d.rows * cell;
+  const svg = s("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img", id: "place-map",
+    "aria-label": `${d.id}: ${d.density ? "place density" : "clearance"} over ${d.rows} × ${d.columns} cells` });
+  const peak = d.density ? Math.max(...d.density.flat().filter((v) => v !== null)) || 1 : 0;
+  const deepest = Math.max(...d.sdf.flat().filter((v) => v !== null).map((v) => -v), 1e-9);
+  for (let j = 0; j < d.rows; j++) {
+    const y = (d.rows - 1 - j) * cell;   // the frame's y grows upwards
+    for (let i = 0; i < d.columns; i++) {
+      let fill;
+      if (!d.occupancy[j][i]) fill = "#8c959f";
+      else if (d.density) fill = d.fits[j][i] ? ramp((d.density[j][i] || 0) / peak) : "#e6e9ec";
+      else if (d.fits && !d.fits[j][i]) fill = "#e6e9ec";
+      else fill = heat(-(d.sdf[j][i] || 0) / deepest);
+      svg.append(s("rect", { x: i * cell, y, width: cell, height: cell, fill,
+        class: d.occupancy[j][i] ? "cell valid" : "cell invalid" }));
+    }
+  }
+  if (d.point) {
+    const cx = (d.point[0] / d.resolution_m + d.columns / 2) * cell;
+    const cy = (d.rows / 2 - d.point[1] / d.resolution_m) * cell;
+    svg.append(s("circle", { cx, cy, r: Math.max(5, cell), fill: "none", stroke: "#1f6feb",
+      "stroke-width": 3, id: "place-point", "aria-label": `chosen point ${d.point.join(", ")}` }));
+  }
+  return svg;
+}
+function drawDirections(g) { // the sphere of approach directions: from the side and from above
+  const r = 90; const gap = 40; const width = 4 * r + gap + 20; const height = 2 * r + 40;
+  const svg = s("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img", id: "grasp-sphere",
+    "aria-label": `approach directions of ${g.shape} grasps: ${g.samples.length} samples` });
+  // each view: screen (right, down) and the depth towards the viewer (who stands at −y,
+  // and above)
+  const panels = [["from the side (x right, z up)", 10 + r, (v) => [v[0], -v[2], -v[1]]],
+    ["from above (x right, y up)", 10 + 3 * r + gap, (v) => [v[0], -v[1], v[2]]]];
+  for (const [title, cx, project] of panels) {
+    const cy = r + 20;
+    svg.append(s("circle", { cx, cy, r, fill: "#f6f8fa", stroke: "#6e7781" }),
+      s("text", { x: cx - r, y: 14 }, title));
+    // the hand comes along the direction, towards the object at the centre: draw where it
+    // comes from (minus the direction)
+    for (const v of g.samples) {
+      const [a, b, depth] = project(v.map((x) => -x));
+      svg.append(s("circle", { cx: cx + r * a, cy: cy + r * b, r: 2.5, class: "sample",
+        fill: depth > 0 ? "#bf3989" : "#d8b4cf" }));
+    }
+    if (g.mean_direction) {
+      const [a, b] = project(g.mean_direction.map((x) => -x));
+      svg.append(s("line", { x1: cx, y1: cy, x2: cx + r * a, y2: cy + r * b, stroke: "#1f6feb",
+        "stroke-width": 3, class: "mean" }));
+    }
+    svg.append(s("rect", { x: cx - 6, y: cy - 6, width: 12, height: 12, fill: "#2da44e" }));
+  }
+  return svg;
+}
+views.placement = async () => {
+  const envs = await environments();
+  const pick = envSelect(envs, "placement-environment");
+  const surfaceSelect = h("select", { id: "placement-surface", name: "surface" });
+  const objectSelect = h("select", { id: "placement-object", name: "object" });
+  const out = h("div", { id: "placement" });
+  async function loadLists() {
+    const env = envs.find((e) => e.name === pick.querySelector("select").value);
+    const [surfaces, objects] = await Promise.all([api(`/environments/${env.id}/surfaces`),
+      api(`/objects?environment=${encodeURIComponent(env.name)}&limit=1000`)]);
+    fill(surfaceSelect, surfaces.map((x) => h("option", { value: x.id, selected: x.surface === "tray" }, x.id)));
+    fill(objectSelect, h("option", { value: "" }, "(none: the map only)"),
+      objects.items.map((o) => h("option", { value: o.id, selected: o.name === "Apple" }, o.name)));
+  }
+  async function show() {
+    fill(out, h("p", { class: "muted" }, "simulating the scene…"));
+    const id = surfaceSelect.value; const object = objectSelect.value;
+    const resolution = id.endsWith(".table") ? 0.02 : 0.01;
+    try {
+      const d = await api(`/surfaces/${encodeURIComponent(id)}/place-density?resolution=${resolution}` +
+        (object ? `&object=${object}` : ""));
+      const g = object ? await api(`/objects/${object}/grasp-density?samples=200`) : null;
+      fill(out,
+        h("h3", {}, `${d.id} from above: ${d.rows} × ${d.columns} cells of ${d.resolution_m * 100} cm`),
+        h("p", { class: "muted" }, `Layout: ${d.source === "execution" ? `the final poses of plan ${d.plan}` : "as the scene is laid out"}. ` +
+          "Grey: occupied or off the surface. " + (d.density ? "Colour: the learned place density where the object fits (pale: where it does not)."
+            : d.fits ? "Blue: clearance (−SDF) where the object fits; pale: where it does not." : "Blue: clearance (−SDF).") +
+          (d.point ? " Circle: the point the executor takes." : "")),
+        h("div", { class: "scroll" }, drawSurface(d)),
+        table(["quantity", "value"], [
+          { quantity: "object", value: d.object || "none" }, { quantity: "shape", value: d.shape || "" },
+          { quantity: "method", value: d.method || "" },
+          { quantity: "past placements", value: d.placements },
+          { quantity: "mixture components", value: d.model ? d.model.components : "" },
+          { quantity: "point (surface frame, m)", value: d.point ? d.point.join(", ") : "" },
+          { quantity: "objects on the surface", value: d.objects.map((o) => o.name).join(", ") || "none" }]),
+        g ? [h("h3", {}, `Grasp approaches of ${g.shape}s: ${g.grasps} successful grasps`),
+          g.grasps ? [h("p", { class: "muted" }, `von Mises–Fisher: mean direction (${g.mean_direction.map((v) => v.toFixed(2)).join(", ")}), ` +
+            `κ = ${g.concentration.toFixed(1)}, 95 % within ${g.spread_deg_95.toFixed(0)}°. Dots: where the hand comes from (dark: the near side).`),
+            h("div", { class: "scroll" }, drawDirections(g))]
+            : h("p", { class: "muted" }, "No stored grasp of this shape says its approach yet.")] : null);
+    } catch (e) { fill(out, errorBox(e)); }
+  }
+  pick.querySelector("select").addEventListener("change", async () => { await loadLists(); await show(); });
+  surfaceSelect.addEventListener("change", show);
+  objectSelect.addEventListener("change", show);
+  await loadLists();
+  await show();
+  return [h("h2", {}, "Placement maps and grasp densities"),
+    h("div", { class: "row" }, pick, h("label", {}, "Surface", surfaceSelect), h("label", {}, "Object", objectSelect)), out];
+};
+
 // --- Cypher console ------------------------------------------------------------------
 const EXAMPLES = {
   "Objects that carry": "MATCH (a:Action)-[:INSTANCE_OF]->(:Affordance {name: 'carry'}), (a)-[:TOOL]->(o:Object) WHERE a.success RETURN o.name, count(a) AS times ORDER BY times DESC",
