@@ -139,3 +139,36 @@ def test_bad_requests_name_their_field(client):
     assert_problem(client.get("/objects/999999/grasp-density"), 404, "object_id")
     assert_problem(client.get("/objects/1/grasp-density", params={"samples": 5000}), 422,
                    "samples")
+
+
+def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approaches(
+        client, session):
+    """What POST /plans/{id}/execute hands the simulated PR2: the environment's stored
+    placements by (surface, shape), and the approach densities only when asked."""
+    from app.services.plan_execution import _tabletop
+
+    apple = _object(client, "breakfast", "Apple")
+    for x in (0.1, 0.11, 0.12):
+        _act(client, "place", apple, {"surface": "tray", "placed_at": [x, 0.05]})
+    for tilt in (0.0, 0.1, 0.2):
+        _act(client, "carry", apple, {"approach": [tilt, 0.0, -1.0]})
+    assert client.post("/hypotheses/generate", json={}).status_code == 200
+    answer = client.post("/plans", json={"environment": "breakfast"})
+    assert answer.status_code == 201, answer.text
+    plan = answer.json()
+    row = session.get(Plan, plan["id"])
+    geometric = _tabletop(session, row, list(plan["handled"]), 0)
+    try:
+        assert geometric.placements[("tray", "sphere")][-3:] == [(0.1, 0.05), (0.11, 0.05),
+                                                                 (0.12, 0.05)]
+        assert geometric.approaches == {}
+    finally:
+        geometric.close()
+    learned = _tabletop(session, row, list(plan["handled"]), 0, "learned")
+    try:
+        assert learned.approaches["sphere"].count >= 3
+        assert learned.approaches["sphere"].mean[2] < -0.9
+    finally:
+        learned.close()
+    assert_problem(client.post(f"/plans/{plan['id']}/execute", json={"grasps": "sideways"}),
+                   422, "grasps")
