@@ -430,13 +430,15 @@ class Tabletop:
         return None if density is None else density.sample(APPROACH_DRAWS, self.scene.rng)
 
     def place_point(self, name: str, surface: str = "table", *, hand=None, away: float = 0.0,
-                    band: tuple[float, float] | None = None) -> dict | None:
+                    band: tuple[float, float] | None = None, learned: bool = True
+                    ) -> dict | None:
         """Where to put ``name`` down on ``surface`` now (:mod:`learning.placement`): the
         most likely point of the density learned from the past placements of its shape
         there, where it fits, else the point where it fits nearest ``hand`` (world xy;
         default: where it stands, which is where the hand takes it). ``away``: at least
-        this far from where it stands; ``band``: the world x the arm reaches. A dict with
-        ``world`` and ``point`` (surface frame), ``method``, ``surface``; None: no room."""
+        this far from where it stands; ``band``: the world x the arm reaches; ``learned``
+        False: the heuristic alone. A dict with ``world`` and ``point`` (surface frame),
+        ``method``, ``surface``; None: no room."""
         scene = self.scene
         surf, grid = map_of(self, surface, exclude=(name,))
         spec = self.specs.get(name) or scene.specs[name]
@@ -448,7 +450,7 @@ class Tabletop:
         if band is not None:
             allowed &= (wx >= band[0]) & (wx <= band[1])
         hand_xy = surf.to_frame(here if hand is None else hand)
-        past = self.placements.get((surface, spec.shape), ())
+        past = self.placements.get((surface, spec.shape), ()) if learned else ()
         chosen = choose(grid, reach_of(spec, surf), hand_xy, past, allowed=allowed)
         if chosen.point is None:
             return None
@@ -459,9 +461,11 @@ class Tabletop:
 
     def _tray_target(self, tool: str, slot_xy, start) -> tuple[tuple[float, float], dict]:
         """Where on the tray to release ``tool``: the planned slot while the object still
-        fits there (its reach clear of what stands on the tray now), else the point the
-        placement density chooses nearest the slot (or, without a slot, nearest where
-        the object was taken)."""
+        fits there (its reach clear of what stands on the tray now), else the fitting point
+        nearest the slot (the heuristic: the rest of the plan's packing stays where it
+        was; a density's mode could be anywhere on the tray); without a slot, the point
+        the placement density chooses (or the heuristic's, nearest where the object was
+        taken)."""
         spec = self.specs.get(tool) or self.scene.specs[tool]
         if slot_xy is not None:
             # The plan's packing kept the slot on the tray with its margins; what can have
@@ -478,7 +482,7 @@ class Tabletop:
                 return self.slot_world(slot_xy), {"surface": "tray", "method": "planned",
                                                   "point": [round(x, 4), round(y, 4)]}
         hand = self.slot_world(slot_xy) if slot_xy is not None else start[:2]
-        chosen = self.place_point(tool, "tray", hand=hand)
+        chosen = self.place_point(tool, "tray", hand=hand, learned=slot_xy is None)
         if chosen is None:   # no room left: the planned slot (or the centre), as before
             point = tuple(slot_xy) if slot_xy is not None else (0.0, 0.0)
             return self.slot_world(point), {"surface": "tray", "method": "no_room",
