@@ -179,9 +179,12 @@ def test_a_run_without_ground_truth_fails_with_the_reason(database):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("database", ["sqlite"], indirect=True)
 def test_a_sim_run_reaches_the_stopping_rule_with_pictures(database):
     """The sim executor: every experiment is a physical attempt on the simulated PR2 whose
-    outcome the perception pipeline decides; no ground truth is stored or read."""
+    outcome the perception pipeline decides; no ground truth is stored or read. One
+    backend is enough for the simulator (the embedded default; plans execute on
+    PostgreSQL in tests/app/test_plan_execution.py), the run loop is tested on both."""
     with servers(child_url(database), count=1) as [base]:
         with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
