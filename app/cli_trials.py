@@ -1,7 +1,10 @@
 """``akg equivalence-trials``: run one of paper 000's experiments on the simulated PR2 and
 store every trial as an Action (with its measured effects) through the public API, so
 that ``POST /equivalences`` and ``POST /networks`` learn from them like from any robot's
-record.
+record. ``akg grasp-trials``: grasp an environment's objects from sampled approach
+directions (paper 004) and store each trial as a ``grasp`` action with its approach, so
+that ``GET /objects/{id}/grasp-density`` and executions with ``grasps: learned`` learn
+from them.
 
 What the trials need is made when missing, by name: the environment (``equivalence``
 by default), its objects (the toy boxes with their property values and dimensions),
@@ -104,3 +107,58 @@ def register(cli: typer.Typer) -> None:
             _table("trials", [d], ["experiment", "environment", "trials", "stored"]),
             console.print(f"next: akg equivalences --environment {environment} "
                           f"--variable {EXPERIMENTS[experiment].effect.variable} ...")))
+
+    @cli.command("grasp-trials")
+    def grasp_trials(
+        environment: Annotated[str, typer.Argument(help="Whose objects to grasp.")],
+        trials: Annotated[int, typer.Option(min=1, max=200,
+                                            help="Grasps per object, each from one approach.")] = 16,
+        seed: int = 0,
+        objects: Annotated[Optional[list[str]], typer.Option(
+            "--object", help="Only these objects (repeatable).")] = None,
+        url: URL = DEFAULT_URL, as_json: AS_JSON = False,
+    ) -> None:
+        """Grasp objects on the simulated PR2 from approaches drawn within 60 degrees of
+        straight down and store each trial (its approach, whether it carried)."""
+        from sim.bodies import spec_of
+        from sim.grasp_trials import MAX_TILT, explore
+
+        listed = cli_http._call(url, "GET", "/objects",
+                                params={"environment": environment, "limit": 1000})["items"]
+        chosen = [o for o in listed if o["name"] != "Tray" and (
+            not objects or o["name"] in objects)]
+        missing = sorted(set(objects or ()) - {o["name"] for o in chosen})
+        if missing or not chosen:
+            console.print(f"[red]error:[/red] {environment} has no object "
+                          f"{', '.join(missing) or 'to grasp'}")
+            raise typer.Exit(2)
+        grasp = _ensure(url, "/affordances", "grasp", {"roles": ["tool"], "description": (
+            "Close the gripper on the object from one approach direction and lift it "
+            "(paper 004's graspability): the trials behind the approach densities.")})
+        actor = _ensure(url, "/actors", "pr2", {"kind": "robot", "embodiment": "pr2-right-arm"})
+        by_name = {o["name"]: o for o in chosen}
+        specs = [spec_of(o["name"], o["properties"], o.get("attributes") or {}) for o in chosen]
+        progress.print(f"grasping {len(specs)} objects {trials} times each")
+        done = explore(specs, trials, seed=seed)   # in order: trials of each object in turn
+        stored = 0
+        for n, t in enumerate(done):
+            external = f"grasp-{environment}-s{seed}-{by_name[t.tool]['id']}-{n % trials}"
+            seen = cli_http._call(url, "GET", "/actions",
+                                  params={"external_id": external, "limit": 1})
+            if seen["total"]:
+                continue
+            cli_http._call(url, "POST", "/actions", json={
+                "affordance_id": grasp["id"], "actor_id": actor["id"],
+                "tool_id": by_name[t.tool]["id"], "source": "experiment", "success": t.success,
+                "external_id": external, "effects": {
+                    "executor": "sim", "approach": list(t.used) if t.used else None,
+                    "requested": list(t.requested) if t.requested else None,
+                    "steered": t.steered, "failure": t.failure, "max_tilt_deg": MAX_TILT}})
+            stored += 1
+        summary = {"environment": environment, "objects": len(specs), "trials": len(done),
+                   "steered": sum(t.steered for t in done),
+                   "carried": sum(t.success for t in done), "stored": stored}
+        _emit(as_json, summary, lambda d: (
+            _table("grasp trials", [d], list(d)),
+            console.print("next: GET /objects/{id}/grasp-density, or execute a plan with "
+                          "grasps: learned")))

@@ -155,3 +155,42 @@ def test_equivalence_trials_are_stored_once_and_answer_the_operator(tmp_path):
         printed = cli("equivalences", "--environment", "equivalence", "--variable",
                       "final_x", "--lower", "0.68", "--upper", "0.76", "--theta", "0.5")
         assert "P(effect) per configuration" in printed and "push" in printed
+
+
+@pytest.mark.slow
+def test_grasp_trials_are_stored_once_and_feed_the_grasp_density(tmp_path):
+    """Grasps from sampled approaches become ``grasp`` actions through the API (not carry
+    evidence); a rerun stores nothing; the object's grasp density counts the carried."""
+    import json as _json
+
+    from tests.app.servers import headers_for
+
+    url = f"sqlite:///{tmp_path / 'akg.db'}"
+    assert akg("migrate", url=url).returncode == 0
+    assert akg("load-data", url=url).returncode == 0
+    with servers(url, count=1) as [base]:
+        key = headers_for(base)["Authorization"].removeprefix("Bearer ")
+
+        def cli(*args):
+            result = akg(*args, "--url", base, url=url, key=key, timeout=300)
+            assert result.returncode == 0, result.stdout + result.stderr
+            return result.stdout
+
+        first = _json.loads(cli("grasp-trials", "breakfast", "--trials", "3", "--object",
+                                "Butter", "--json"))
+        assert first["objects"] == 1 and first["trials"] == 3 and first["stored"] == 3
+        again = _json.loads(cli("grasp-trials", "breakfast", "--trials", "3", "--object",
+                                "Butter", "--json"))
+        assert again["stored"] == 0
+        actions = httpx.get(f"{base}/actions", params={"limit": 100, "source": "experiment"}
+                            ).json()["items"]
+        grasps = [a for a in actions if a["affordance"] == "grasp"]
+        assert len(grasps) == 3 and all(len(a["effects"]["approach"]) == 3 for a in grasps)
+        assert not [a for a in actions if a["affordance"] == "carry"]
+        butter = httpx.get(f"{base}/objects", params={"environment": "breakfast",
+                                                      "name": "Butter"}).json()["items"][0]
+        density = httpx.get(f"{base}/objects/{butter['id']}/grasp-density").json()
+        assert density["grasps"] == sum(a["success"] for a in grasps)
+        missing = akg("grasp-trials", "breakfast", "--object", "Unicorn", "--url", base,
+                      url=url, key=key)
+        assert missing.returncode == 2 and "Unicorn" in missing.stdout + missing.stderr

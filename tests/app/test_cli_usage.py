@@ -76,6 +76,14 @@ class _Service:
         if path == "/equivalences":
             return {"records": 4, "score": -10.0, "edges": [["action", "final_x"]],
                     "theta": 0.85, "configurations": [], "pairs": []}
+        if method == "GET" and path == "/objects" and \
+                (kwargs.get("params") or {}).get("environment") == "breakfast":
+            return {"items": [{"id": 7, "name": "Butter", "properties": {
+                "size": "small", "weight": "light", "color": "yellow", "material": "organic",
+                "rigidity": "soft", "concavity": "none", "surface": "smooth",
+                "shape": "cuboid", "height": "raised"},
+                "attributes": {"dimensions_m": [0.08, 0.06, 0.04], "mass_kg": 0.25}}],
+                "total": 1}
         if method == "GET" and path.split("?")[0] in ("/environments", "/objects",
                                                       "/affordances", "/actors", "/actions"):
             return {"items": [], "total": 0}
@@ -112,6 +120,9 @@ def offline(monkeypatch, tmp_path):
     monkeypatch.setattr("sim.equivalence_trials.run",
                         lambda name, **kw: ran.setdefault("trials", {"experiment": name,
                                                                      **kw}) and [])
+    monkeypatch.setattr("sim.grasp_trials.explore",
+                        lambda specs, trials, seed=0, **kw: ran.setdefault("grasps", {
+                            "objects": [s.name for s in specs], "trials": trials}) and [])
     monkeypatch.setattr("sim.calibration.calibrate",
                         lambda bodies, **kw: ran.setdefault("calibrate", kw) and [])
     # The evaluation study (a minute or more; tests/app/test_study.py runs it on a tiny
@@ -133,6 +144,7 @@ def test_every_readme_command_line_runs(offline):
     assert ran["serve"]["host"] and ran["serve"]["port"]
     assert ran["demonstrate"]["demonstrations"] > 0
     assert ran["calibrate"]["trials"] == 3 and ran["calibrate"]["workers"] == 2
+    assert ran["grasps"] == {"objects": ["Butter"], "trials": 16}
     assert (data / "ground_truth" / "toy.json").exists()
     assert ran["evaluate"]["config"].training == "toy"
     assert ran["evaluate"]["config"].targets[-1] == "toy"
