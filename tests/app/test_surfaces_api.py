@@ -172,3 +172,13 @@ def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approach
         learned.close()
     assert_problem(client.post(f"/plans/{plan['id']}/execute", json={"grasps": "sideways"}),
                    422, "grasps")
+
+
+def test_an_environment_without_a_tray_object_has_the_default_tray(client):
+    env = client.get("/environments", params={"name": "toy"}).json()["items"][0]
+    surfaces = client.get(f"/environments/{env['id']}/surfaces").json()
+    assert surfaces[1]["object"] is None and surfaces[1]["size_m"] == [0.45, 0.32]
+    tray = client.get(f"/surfaces/{env['id']}.tray/place-density",
+                      params={"resolution": 0.05}).json()
+    assert tray["id"] == "toy.tray" and (tray["rows"], tray["columns"]) == (7, 9)
+    assert all(all(row) for row in tray["occupancy"])
