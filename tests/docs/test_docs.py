@@ -53,7 +53,7 @@ def test_the_stream_examples_are_read_and_segmented():
     segment(stream)   # too short to be an action, but a stream the pipeline reads
 
 
-@pytest.mark.parametrize("name", ["streams.md", "graph-schema.md"])
+@pytest.mark.parametrize("name", ["streams.md", "graph-schema.md", "model-semantics.md"])
 def test_the_files_and_routes_the_docs_name_exist(name, client):
     text = (DOCS / name).read_text()
     for path in re.findall(r"`((?:learning|graph|app|sim|planner|data|tests)/[\w/.-]+)`", text):
