@@ -38,8 +38,8 @@ from graph.repositories.objects import objects_of, properties_of
 from graph.types import utcnow
 from planner.task import Layout
 
-__all__ = ["start_execution", "execute_plan", "cancel_execution", "launch_plan_worker",
-           "mark_if_interrupted",
+__all__ = ["start_execution", "tabletop_for_plan", "execute_plan", "cancel_execution",
+           "launch_plan_worker", "mark_if_interrupted",
            "UNDESIRED_OK",
            "AffordanceTable"]
 
@@ -137,7 +137,7 @@ def _record(session: Session, plan: Plan, environment, actor: str, affordance: s
 SPARE_CAUSES = ("room", "place")
 
 
-def _tabletop(session: Session, plan: Plan, reachable: list[str], seed: int,
+def tabletop_for_plan(session: Session, plan: Plan, reachable: list[str], seed: int,
               grasps: str = "geometric"):
     """The plan's table, its placements learned from the environment's stored ones and,
     with ``grasps="learned"``, its grasps drawn from the stored approach densities."""
@@ -173,7 +173,7 @@ def execute_plan(sessions, plan_id: int) -> str:
         settings = {**plan.trace["settings"], "execution": plan.trace["execution"]}
         session.commit()
         reachable = list(plan.result["handled"])
-        table = _tabletop(session, plan, reachable, settings["seed"],
+        table = tabletop_for_plan(session, plan, reachable, settings["seed"],
                           settings.get("grasps", "geometric"))
     try:
         return _run(sessions, plan_id, table, settings)

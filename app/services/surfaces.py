@@ -111,14 +111,14 @@ def _scene(session: Session, environment: Environment):
     """The environment's simulated scene now: a Tabletop and where its layout comes from."""
     import pybullet as pb
 
-    from app.services.plan_execution import _tabletop
+    from app.services.plan_execution import tabletop_for_plan
     from app.services.plans import tray_of
     from sim.bodies import spec_of
     from sim.tabletop import Tabletop
 
     plan = _latest_execution(session, environment)
     if plan is not None and (plan.trace or {}).get("poses"):
-        table = _tabletop(session, plan, list(plan.result["handled"]),
+        table = tabletop_for_plan(session, plan, list(plan.result["handled"]),
                           int(plan.trace["settings"].get("seed", 0)))
         scene = table.scene
         for name, pose in plan.trace["poses"].items():

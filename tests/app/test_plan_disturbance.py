@@ -41,7 +41,7 @@ class _Robot:
 def test_an_object_knocked_off_the_tray_by_a_later_step_is_replanned(client, sessions,
                                                                       monkeypatch):
     robot = _Robot()
-    monkeypatch.setattr(plan_execution, "_tabletop", lambda *args: robot)
+    monkeypatch.setattr(plan_execution, "tabletop_for_plan", lambda *args: robot)
     assert client.post("/hypotheses/generate", json={}).status_code == 200
     names = [o["name"] for o in client.get("/objects", params={
         "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]

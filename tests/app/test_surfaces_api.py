@@ -145,7 +145,7 @@ def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approach
         client, session):
     """What POST /plans/{id}/execute hands the simulated PR2: the environment's stored
     placements by (surface, shape), and the approach densities only when asked."""
-    from app.services.plan_execution import _tabletop
+    from app.services.plan_execution import tabletop_for_plan
 
     apple = _object(client, "breakfast", "Apple")
     for x in (0.1, 0.11, 0.12):
@@ -157,14 +157,14 @@ def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approach
     assert answer.status_code == 201, answer.text
     plan = answer.json()
     row = session.get(Plan, plan["id"])
-    geometric = _tabletop(session, row, list(plan["handled"]), 0)
+    geometric = tabletop_for_plan(session, row, list(plan["handled"]), 0)
     try:
         assert geometric.placements[("tray", "sphere")][-3:] == [(0.1, 0.05), (0.11, 0.05),
                                                                  (0.12, 0.05)]
         assert geometric.approaches == {}
     finally:
         geometric.close()
-    learned = _tabletop(session, row, list(plan["handled"]), 0, "learned")
+    learned = tabletop_for_plan(session, row, list(plan["handled"]), 0, "learned")
     try:
         assert learned.approaches["sphere"].count >= 3
         assert learned.approaches["sphere"].mean[2] < -0.9
