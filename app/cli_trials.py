@@ -21,6 +21,7 @@ import typer
 from rich.console import Console
 
 from app import cli_http
+from graph.names import name_key
 from app.cli_http import AS_JSON, DEFAULT_URL, URL, _emit, _table, console
 
 __all__ = ["register"]
@@ -125,9 +126,11 @@ def register(cli: typer.Typer) -> None:
 
         listed = cli_http._call(url, "GET", "/objects",
                                 params={"environment": environment, "limit": 1000})["items"]
-        chosen = [o for o in listed if o["name"] != "Tray" and (
-            not objects or o["name"] in objects)]
-        missing = sorted(set(objects or ()) - {o["name"] for o in chosen})
+        wanted = {name_key(n): n for n in objects or ()}
+        chosen = [o for o in listed if name_key(o["name"]) != "tray" and (
+            not wanted or name_key(o["name"]) in wanted)]
+        missing = sorted(n for k, n in wanted.items()
+                         if k not in {name_key(o["name"]) for o in chosen})
         if missing or not chosen:
             console.print(f"[red]error:[/red] {environment} has no object "
                           f"{', '.join(missing) or 'to grasp'}")
@@ -150,8 +153,11 @@ def register(cli: typer.Typer) -> None:
             cli_http._call(url, "POST", "/actions", json={
                 "affordance_id": grasp["id"], "actor_id": actor["id"],
                 "tool_id": by_name[t.tool]["id"], "source": "experiment", "success": t.success,
+                # A trial whose drawn approach the arm could not reach fell back to the
+                # geometric grasp: it is not a trial of an approach, so it says none
+                # (as bench/grasp_density.py fits only steered trials).
                 "external_id": external, "effects": {
-                    "executor": "sim", "approach": list(t.used) if t.used else None,
+                    "executor": "sim", "approach": list(t.used) if t.steered else None,
                     "requested": list(t.requested) if t.requested else None,
                     "steered": t.steered, "failure": t.failure, "max_tilt_deg": MAX_TILT}})
             stored += 1

@@ -22,7 +22,7 @@ from learning.errors import InvalidParameter
 
 __all__ = ["ApproachDensity", "fit", "uniform_hemisphere", "KAPPA_MAX"]
 
-#: The concentration of a point mass (about 0.6° spread).
+#: The concentration of a point mass (95 % of the directions within 1.4°).
 KAPPA_MAX = 1e4
 
 

@@ -12,11 +12,12 @@ of :class:`Footprint` (axis-aligned rectangles, or discs for round objects).
   a place lands 0.3-4.3 cm from its target in the simulator and the tray's packing keeps
   1 cm margins, so 4 cm cells would waste most of a 45 × 32 cm tray (a table is
   150 × 100 cells, a tray 45 × 32).
-- **Signed distance field**: negative in valid cells, positive in invalid ones, its
-  magnitude the distance from the cell's centre to the nearest boundary between valid and
-  invalid cells (the Euclidean distance to the nearest cell of the other kind, less half
-  a cell: the boundary lies midway). Off the grid counts as invalid. A map without any
-  valid cell (or without any invalid one) has no boundary: its field is +inf (−inf).
+- **Signed distance field**: negative in valid cells, positive in invalid ones; its
+  magnitude is the Euclidean distance from the cell's centre to the centre of the nearest
+  cell of the other kind, less half a cell (exact where that cell is along an axis, the
+  boundary then lying midway; along a diagonal it overstates the distance by up to
+  0.3 cells). Off the grid counts as invalid. A map without any valid cell has no
+  boundary: its field is +inf.
 - **Heuristic** (:func:`heuristic`, the thesis's baseline): of the points where the
   object fits, the one nearest the robot's hand. The thesis's test "−SDF at least the
   object's half-footprint" is the test for a disc; akg's objects, and the open hand that
@@ -352,12 +353,16 @@ def valid_rate(points: Sequence[Sequence[float]], size: Sequence[float],
     points = [p for p in points]
     if not points:
         return math.nan
-    fine = surface_map(size, footprints, resolution)
     if reach is not None:
         # The footprint at the point itself (a pixel's centre is up to half a pixel off,
-        # which decides for a point chosen at the edge of where the object fits).
+        # which decides for a point chosen at the edge of where the object fits): exact
+        # geometry needs the surface and the footprints, not the grid.
+        _check_resolution(resolution)
+        bare = SurfaceMap((float(size[0]), float(size[1])), float(resolution),
+                          np.zeros((0, 0), bool), np.zeros((0, 0)), tuple(footprints))
         at = np.asarray(points, dtype=float).reshape(-1, 2)
-        return float(np.mean(_fits_exact(fine, reach, (at[:, 0], at[:, 1]))))
+        return float(np.mean(_fits_exact(bare, reach, (at[:, 0], at[:, 1]))))
+    fine = surface_map(size, footprints, resolution)
     good = 0
     for p in points:
         cell = fine.cell(p)

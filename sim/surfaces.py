@@ -10,7 +10,7 @@ Each surface has its own frame, origin at its centre:
 
 What stands on a surface is every body on the table (not fallen, the surface itself
 excepted) whose box overlaps it: its axis-aligned bounding box seen from above, or the
-ellipse inside it for a ball, and for a round shape standing upright (a cylinder, a bowl). A
+ellipse inside it for a ball, and for a round shape standing on its round end (an upright cylinder, a bowl; a tube or pole lying down covers its box). A
 body in a tower covers the cells its base already covers, so stacked objects add
 nothing wrong. The reach a placement needs is what the object and the open hand releasing
 it extend (:func:`sim.grasps.hand_footprint`), plus :data:`MARGIN`.
@@ -25,7 +25,7 @@ import numpy as np
 import pybullet as pb
 
 from learning.placement import RESOLUTION, Footprint, SurfaceMap, surface_map
-from sim.bodies import ROUND_SHAPES
+from sim.bodies import ROUND_SHAPES, axis_of
 from sim.grasps import hand_footprint
 
 __all__ = ["Surface", "TABLE_SURFACE", "MARGIN", "frames", "footprints", "map_of", "reach_of",
@@ -93,8 +93,14 @@ def footprints(table, surface: Surface, exclude: Sequence[str] = ()) -> list[Foo
         centre = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
         half = ((high[0] - low[0]) / 2, (high[1] - low[1]) / 2)
         up = pb.getMatrixFromQuaternion(scene.pose(name)[1], physicsClientId=scene.client)[8]
-        shape = scene.specs[name].shape
-        round_ = shape == "sphere" or (shape in ROUND_SHAPES and up > UPRIGHT)
+        spec = scene.specs[name]
+        # Round from above: a ball, or a round body standing on its round end (a tube or
+        # a pole lying down is built with its base frame upright and its shape turned, so
+        # the axis it runs along decides).
+        round_ = spec.shape == "sphere" or (
+            spec.shape in ROUND_SHAPES and up > UPRIGHT and
+            (spec.shape not in ("cylinder", "pole", "cone") or
+             axis_of(spec.dimensions, spec.shape) == 2))
         a, b = surface.to_frame(centre)
         if surface.swap:
             half = (half[1], half[0])

@@ -443,12 +443,7 @@ class Tabletop:
         surf, grid = map_of(self, surface, exclude=(name,))
         spec = self.specs.get(name) or scene.specs[name]
         here = scene.pose(name)[0][:2]
-        x, y = grid.centres()
-        wx, wy = (surf.centre[0] + y, surf.centre[1] + x) if surf.swap else \
-            (surf.centre[0] + x, surf.centre[1] + y)
-        allowed = np.hypot(wx - here[0], wy - here[1]) >= away
-        if band is not None:
-            allowed &= (wx >= band[0]) & (wx <= band[1])
+        allowed = self.allowed(name, surf, grid, away=away, band=band)
         hand_xy = surf.to_frame(here if hand is None else hand)
         past = self.placements.get((surface, spec.shape), ()) if learned else ()
         chosen = choose(grid, reach_of(spec, surf), hand_xy, past, allowed=allowed)
@@ -458,6 +453,19 @@ class Tabletop:
                 "point": [round(v, 4) for v in chosen.point],
                 "world": [round(v, 4) for v in surf.to_world(chosen.point)],
                 "placements": len(past)}
+
+    def allowed(self, name: str, surf, grid, *, away: float = 0.0,
+                band: tuple[float, float] | None = None) -> np.ndarray:
+        """The cells of ``grid`` (surface ``surf``) at least ``away`` from where ``name``
+        stands and, with ``band``, within that world x: where the arm may put it down."""
+        here = self.scene.pose(name)[0][:2]
+        x, y = grid.centres()
+        wx, wy = (surf.centre[0] + y, surf.centre[1] + x) if surf.swap else \
+            (surf.centre[0] + x, surf.centre[1] + y)
+        mask = np.hypot(wx - here[0], wy - here[1]) >= away
+        if band is not None:
+            mask &= (wx >= band[0]) & (wx <= band[1])
+        return mask
 
     def _tray_target(self, tool: str, slot_xy, start) -> tuple[tuple[float, float], dict]:
         """Where on the tray to release ``tool``: the planned slot while the object still
@@ -546,12 +554,16 @@ class Tabletop:
         self._drive_to(spot, TARGET_XY, held=scene.bodies[name])
         lower_and_release(scene, name, spot, TABLE_TOP, hold, 0.01, 0.5)
 
-    def free_spot(self, name: str, *, away: float = 0.15) -> tuple[float, float] | None:
+    def free_spot(self, name: str, *, away: float | None = None) -> tuple[float, float] | None:
         """A point of the table within the arm's rows where ``name`` and the open hand
         releasing it stand clear of everything, at least ``away`` from where it is now:
         :meth:`place_point` on the table (learned or nearest the hand)."""
+        away = self.PUT_DOWN_AWAY if away is None else away
         chosen = self.place_point(name, "table", away=away, band=REACH_BAND)
         return None if chosen is None else tuple(chosen["world"])
+
+    #: How far from where it stands a put-down on the table goes (:meth:`free_spot`).
+    PUT_DOWN_AWAY = 0.15
 
     def put_down(self, name: str) -> StepOutcome:
         """Take ``name`` from wherever it rests and put it down on a free spot of the

@@ -14,6 +14,7 @@ approaches are the stored successful actions whose effects say which way the han
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -68,6 +69,13 @@ def _successes(session: Session, environment_id: int | None, affordance: str | N
     return session.scalars(query.order_by(Action.id)).all()
 
 
+def _numbers(value: Any, count: int) -> bool:
+    """``value`` is a list of ``count`` finite numbers."""
+    return isinstance(value, list) and len(value) == count and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        for v in value)
+
+
 def past_placements(session: Session, environment: Environment
                     ) -> dict[tuple[str, str], list[tuple[float, float]]]:
     """Where on each surface objects of each shape came to rest in successful places."""
@@ -76,8 +84,8 @@ def past_placements(session: Session, environment: Environment
     for action in _successes(session, environment.id, "place"):
         effects = action.effects or {}
         point, surface = effects.get("placed_at"), effects.get("surface")
-        if surface not in SURFACES or not isinstance(point, list) or len(point) != 2:
-            continue
+        if surface not in SURFACES or not _numbers(point, 2):
+            continue   # effects are free-form: what does not say a point is not one
         if action.tool_id not in shapes:
             shapes[action.tool_id] = shape_of(action.tool)
         out.setdefault((surface, shapes[action.tool_id]), []).append(
@@ -92,7 +100,7 @@ def approach_densities(session: Session) -> dict[str, ApproachDensity]:
     shapes: dict[int, str] = {}
     for action in _successes(session, None):
         approach = (action.effects or {}).get("approach")
-        if not (isinstance(approach, list) and len(approach) == 3):
+        if not _numbers(approach, 3) or math.hypot(*approach) < 1e-9:
             continue
         if action.tool_id not in shapes:
             shapes[action.tool_id] = shape_of(action.tool)
@@ -104,7 +112,7 @@ def _latest_execution(session: Session, environment: Environment) -> Plan | None
     return session.scalars(
         select(Plan).where(Plan.environment_id == environment.id,
                            Plan.execution_status.in_(("done", "failed", "cancelled")))
-        .order_by(Plan.id.desc())).first()
+        .order_by(Plan.heartbeat_at.desc().nulls_last(), Plan.id.desc())).first()
 
 
 def _scene(session: Session, environment: Environment):
@@ -144,12 +152,19 @@ def list_surfaces(*, session: Session, environment: Environment) -> list[dict]:
     from app.services.plans import tray_of
     from sim.surfaces import TABLE_SURFACE
 
+    from sim.bodies import spec_of
+    from sim.tabletop import default_tray
+
     objects = list(session.scalars(objects_of(environment)).all())
-    tray, size = tray_of(objects, None)
+    tray, _ = tray_of(objects, None)
+    spec = spec_of(tray.name, properties_of(tray), tray.attributes or {}) if tray else \
+        default_tray()
+    wall = max(spec.wall, 0.0)   # the inside, as the place density maps it
+    size = sorted(spec.dimensions[:2], reverse=True)
     return [{"id": f"{environment.name}.table", "environment": environment.name,
              "surface": "table", "size_m": list(TABLE_SURFACE.size)},
             {"id": f"{environment.name}.tray", "environment": environment.name,
-             "surface": "tray", "size_m": [round(v, 4) for v in size],
+             "surface": "tray", "size_m": [round(v - 2 * wall, 4) for v in size],
              "object": tray.name if tray else None}]
 
 
@@ -204,7 +219,13 @@ def place_density(*, session: Session, surface_id: str, object_ref: str | None,
             past = placements.get((name, spec.shape), [])
             reach = reach_of(spec, surface)
             here = table.scene.pose(obj.name)[0][:2]
-            chosen = choose(grid, reach, surface.to_frame(here), past)
+            # Where the executor may put it: on the table within the arm's rows and away
+            # from where it stands (Tabletop.free_spot); on the tray anywhere it fits.
+            from sim.tabletop import REACH_BAND
+
+            allowed = table.allowed(obj.name, surface, grid, away=table.PUT_DOWN_AWAY,
+                                    band=REACH_BAND) if name == "table" else None
+            chosen = choose(grid, reach, surface.to_frame(here), past, allowed=allowed)
             out.update({
                 "object": obj.name, "shape": spec.shape, "placements": len(past),
                 "method": chosen.method, "reach_m": [round(v, 4) for v in reach],

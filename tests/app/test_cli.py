@@ -185,12 +185,18 @@ def test_grasp_trials_are_stored_once_and_feed_the_grasp_density(tmp_path):
         actions = httpx.get(f"{base}/actions", params={"limit": 100, "source": "experiment"}
                             ).json()["items"]
         grasps = [a for a in actions if a["affordance"] == "grasp"]
-        assert len(grasps) == 3 and all(len(a["effects"]["approach"]) == 3 for a in grasps)
+        assert len(grasps) == 3
+        # The approach is said exactly when the grasp came along the drawn one.
+        assert all((a["effects"]["approach"] is not None) == a["effects"]["steered"]
+                   for a in grasps)
+        assert all(len(a["effects"]["approach"]) == 3 for a in grasps
+                   if a["effects"]["steered"])
         assert not [a for a in actions if a["affordance"] == "carry"]
         butter = httpx.get(f"{base}/objects", params={"environment": "breakfast",
                                                       "name": "Butter"}).json()["items"][0]
         density = httpx.get(f"{base}/objects/{butter['id']}/grasp-density").json()
-        assert density["grasps"] == sum(a["success"] for a in grasps)
+        assert density["grasps"] == sum(a["success"] and a["effects"]["steered"]
+                                        for a in grasps)
         missing = akg("grasp-trials", "breakfast", "--object", "Unicorn", "--url", base,
                       url=url, key=key)
         assert missing.returncode == 2 and "Unicorn" in missing.stdout + missing.stderr

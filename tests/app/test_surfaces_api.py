@@ -34,7 +34,8 @@ def test_the_environment_lists_its_table_and_tray(client):
     env = client.get("/environments", params={"name": "breakfast"}).json()["items"][0]
     surfaces = client.get(f"/environments/{env['id']}/surfaces").json()
     assert [s["id"] for s in surfaces] == ["breakfast.table", "breakfast.tray"]
-    assert surfaces[1]["object"] == "Tray" and surfaces[1]["size_m"] == [0.45, 0.32]
+    # The tray's inside, less its 2 mm walls: the surface its density is drawn on.
+    assert surfaces[1]["object"] == "Tray" and surfaces[1]["size_m"] == [0.446, 0.316]
 
 
 def test_the_empty_tray_is_valid_inside_and_the_full_table_is_not(client):
@@ -177,8 +178,23 @@ def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approach
 def test_an_environment_without_a_tray_object_has_the_default_tray(client):
     env = client.get("/environments", params={"name": "toy"}).json()["items"][0]
     surfaces = client.get(f"/environments/{env['id']}/surfaces").json()
-    assert surfaces[1]["object"] is None and surfaces[1]["size_m"] == [0.45, 0.32]
+    assert surfaces[1]["object"] is None and surfaces[1]["size_m"] == [0.446, 0.316]
     tray = client.get(f"/surfaces/{env['id']}.tray/place-density",
                       params={"resolution": 0.05}).json()
     assert tray["id"] == "toy.tray" and (tray["rows"], tray["columns"]) == (7, 9)
     assert all(all(row) for row in tray["occupancy"])
+
+
+def test_effects_that_do_not_say_a_point_or_a_direction_are_not_read_as_one(client):
+    """Effects are free-form: a stored action whose placed_at or approach is not a list of
+    finite numbers (or a zero direction) is left out, and breaks nothing."""
+    apple = _object(client, "breakfast", "Apple")
+    for bad in (["a", None], [0.1], [1.0, None]):
+        _act(client, "place", apple, {"surface": "tray", "placed_at": bad})
+    _act(client, "place", apple, {"surface": "tray", "placed_at": [True, False]})
+    for bad in ([0, 0, 0], ["x", 0, -1], [0, -1]):
+        _act(client, "carry", apple, {"approach": bad})
+    tray = client.get("/surfaces/breakfast.tray/place-density", params={"object": "Apple"})
+    assert tray.status_code == 200 and tray.json()["placements"] == 0
+    density = client.get(f"/objects/{apple['id']}/grasp-density")
+    assert density.status_code == 200 and density.json()["grasps"] == 0
