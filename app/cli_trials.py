@@ -54,6 +54,15 @@ def _ensure(url: str, path: str, name: str, body: dict) -> dict:
                                                    json={"name": name, **body})
 
 
+def _store_once(url: str, external: str, body: dict) -> bool:
+    """POST the action unless one with this external id is stored; whether it was."""
+    seen = cli_http._call(url, "GET", "/actions", params={"external_id": external, "limit": 1})
+    if seen["total"]:
+        return False
+    cli_http._call(url, "POST", "/actions", json={**body, "external_id": external})
+    return True
+
+
 def register(cli: typer.Typer) -> None:
     @cli.command("equivalence-trials")
     def equivalence_trials(
@@ -89,19 +98,12 @@ def register(cli: typer.Typer) -> None:
                       progress=lambda i, n: progress.print(f"trial {i}/{n}", end="\r"))
         stored = 0
         for n, r in enumerate(records):
-            external = f"{experiment}-s{seed}-{n}"
-            seen = cli_http._call(url, "GET", "/actions",
-                                  params={"external_id": external, "limit": 1})
-            if seen["total"]:
-                continue
             effects = {**r.effects, **{k: v for k, v in r.features.items()
                                        if k == "object_x_start"}}
-            cli_http._call(url, "POST", "/actions", json={
+            stored += _store_once(url, f"{experiment}-s{seed}-{n}", {
                 "affordance_id": affordances[r.action]["id"], "actor_id": actors[r.actor]["id"],
                 "tool_id": objects[r.object]["id"], "source": "experiment",
-                "success": not r.effects.get("failed", False), "effects": effects,
-                "external_id": external})
-            stored += 1
+                "success": not r.effects.get("failed", False), "effects": effects})
         summary = {"experiment": experiment, "environment": environment,
                    "trials": len(records), "stored": stored}
         _emit(as_json, summary, lambda d: (
@@ -146,21 +148,16 @@ def register(cli: typer.Typer) -> None:
         stored = 0
         for n, t in enumerate(done):
             external = f"grasp-{environment}-s{seed}-{by_name[t.tool]['id']}-{n % trials}"
-            seen = cli_http._call(url, "GET", "/actions",
-                                  params={"external_id": external, "limit": 1})
-            if seen["total"]:
-                continue
-            cli_http._call(url, "POST", "/actions", json={
+            stored += _store_once(url, external, {
                 "affordance_id": grasp["id"], "actor_id": actor["id"],
                 "tool_id": by_name[t.tool]["id"], "source": "experiment", "success": t.success,
                 # A trial whose drawn approach the arm could not reach fell back to the
                 # geometric grasp: it is not a trial of an approach, so it says none
                 # (as bench/grasp_density.py fits only steered trials).
-                "external_id": external, "effects": {
+                "effects": {
                     "executor": "sim", "approach": list(t.used) if t.steered else None,
                     "requested": list(t.requested) if t.requested else None,
                     "steered": t.steered, "failure": t.failure, "max_tilt_deg": MAX_TILT}})
-            stored += 1
         summary = {"environment": environment, "objects": len(specs), "trials": len(done),
                    "steered": sum(t.steered for t in done),
                    "carried": sum(t.success for t in done), "stored": stored}

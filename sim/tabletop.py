@@ -413,7 +413,7 @@ class Tabletop:
             effects["approach"] = [round(float(v), 5) for v in hold.grasp.approach]
         if action == "place" and target_xy is not None:
             name = "table" if table_xy is not None else "tray"
-            surf, _ = map_of(self, name, exclude=(tool,))
+            surf = frames(self)[name]
             effects["surface"] = name
             effects["placed_at"] = [round(v, 4) for v in surf.to_frame(final[tool][0][:2])]
             if placement is not None:

@@ -6,7 +6,6 @@ occupies is given up for a free point."""
 from __future__ import annotations
 
 import itertools
-import json
 
 import numpy as np
 import pybullet as pb
@@ -14,20 +13,10 @@ import pytest
 
 from sim.surfaces import map_of
 from sim.tabletop import Tabletop
-from tests.conftest import DATA_DIR
+from tests.sim.test_tabletop import HANDLED, _breakfast
 
 pytestmark = pytest.mark.slow
 
-HANDLED = ("Cereal Box", "Apple", "Honey", "Orange Juice Bottle", "Coffee Cup", "Banana",
-           "Butter", "Cereal Bowl")
-
-
-def _breakfast():
-    from sim.bodies import bodies_of
-
-    specs = bodies_of(json.loads((DATA_DIR / "environments" / "breakfast.json").read_text())
-                      ["objects"])
-    return specs, specs.pop("Tray")
 
 
 def _overlaps(table, names) -> list[tuple[str, str, float]]:
