@@ -25,9 +25,19 @@ def _segment_read(s: Segment) -> dict:
             "evidence": dict(s.evidence)}
 
 
+def external_ids(external_id: str | None, count: int) -> list[str | None]:
+    """The external ids of a stream's ``count`` perceived actions: the stream's own id for
+    one action, ``<id>#1``, ``<id>#2`` ... for several; none without an id."""
+    if external_id is None:
+        return [None] * count
+    return [external_id] if count == 1 else [f"{external_id}#{n}" for n in range(1, count + 1)]
+
+
 def segment_stream(*, session: Session, environment: str, actor: str, text: str, fmt: str,
-                   dry_run: bool) -> dict:
-    """Segment the stream; unless ``dry_run``, record each perceived action (all or none)."""
+                   dry_run: bool, external_id: str | None = None) -> dict:
+    """Segment the stream; unless ``dry_run``, record each perceived action (all or none).
+    With ``external_id``, the actions get ids derived from it (:func:`external_ids`), so a
+    stream sent twice is refused (409 naming ``external_id``) instead of counted twice."""
     env = get_node_by_name(session, Environment, environment, field="environment")
     by_key = {o.name_key: o for o in session.scalars(objects_of(env))}
     stream = read_csv(text) if fmt == "csv" else read_jsonl(text.splitlines())
@@ -42,11 +52,12 @@ def segment_stream(*, session: Session, environment: str, actor: str, text: str,
     segments = segment(with_dimensions(stream, dimensions))
     actions = [s for s in segments if s.action is not None]
     recorded = []
+    ids = external_ids(external_id, len(actions))
     if not dry_run and actions:
         recorded = record_demonstrations(session=session, items=[
             DemonstrationIn(affordance=s.action, actor=actor, environment=environment,
-                            tool=s.tool, affected=s.affected,
+                            tool=s.tool, affected=s.affected, external_id=ids[i],
                             effects={"source": "stream", "segment": _segment_read(s)})
-            for s in actions])
+            for i, s in enumerate(actions)])
     return {"samples": len(stream.samples), "segments": [_segment_read(s) for s in segments],
-            "recorded": [a.id for a in recorded], "dry_run": dry_run}
+            "recorded": [a.id for a in recorded], "external_ids": ids, "dry_run": dry_run}

@@ -48,3 +48,28 @@ def test_csv_streams_and_bad_streams(client):
                       headers={"Content-Type": "application/x-ndjson"})
     assert_problem(bad, 422, "body")
     assert counts(client) == before
+
+
+def test_a_stream_with_its_id_is_counted_once(client):
+    first = _post(client, STREAM, external_id="stack-demo-7")
+    assert first.status_code == 201, first.text
+    assert first.json()["external_ids"] == ["stack-demo-7"]
+    [action_id] = first.json()["recorded"]
+    assert client.get("/actions", params={"external_id": "stack-demo-7"}).json()["items"][0][
+        "id"] == action_id
+    before = counts(client)
+    again = assert_problem(_post(client, STREAM, external_id="stack-demo-7"), 409,
+                           "external_id")
+    assert again["existing_id"] == action_id and counts(client) == before
+    # a dry run says which ids the actions would get, and records nothing
+    dry = _post(client, STREAM, external_id="stack-demo-8", dry_run="true").json()
+    assert dry["external_ids"] == ["stack-demo-8"] and dry["recorded"] == []
+    assert client.get("/actions", params={"external_id": "stack-demo-8"}).json()["total"] == 0
+
+
+def test_several_actions_of_one_stream_get_numbered_ids():
+    from app.services.streams import external_ids
+
+    assert external_ids("s", 1) == ["s"]
+    assert external_ids("s", 3) == ["s#1", "s#2", "s#3"]
+    assert external_ids(None, 2) == [None, None]

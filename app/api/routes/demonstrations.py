@@ -46,8 +46,14 @@ async def _text(request: Request) -> str:
 def record_stream(text: Annotated[str, Depends(_text)], session: SessionDep,
                   environment: Annotated[Name, Query()], actor: Annotated[Name, Query()],
                   format: Annotated[Literal["jsonl", "csv"], Query()] = "jsonl",
-                  dry_run: bool = False) -> dict[str, Any]:
-    """JSON lines or CSV (documented in the README); objects are named as in the
-    environment, whose stored dimensions the perception pipeline uses."""
+                  dry_run: bool = False,
+                  external_id: Annotated[Name | None, Query(
+                      description="The stream's own id: one perceived action gets it, several "
+                                  "get <id>#1, <id>#2 ...; sending the stream again is then "
+                                  "refused (409 naming external_id), never counted twice.")] = None,
+                  ) -> dict[str, Any]:
+    """JSON lines or CSV (docs/streams.md); objects are named as in the environment,
+    whose stored dimensions the perception pipeline uses."""
     return streams.segment_stream(session=session, environment=environment, actor=actor,
-                                  text=text, fmt=format, dry_run=dry_run)
+                                  text=text, fmt=format, dry_run=dry_run,
+                                  external_id=external_id)
