@@ -327,10 +327,11 @@ class Tabletop:
         placement = None
         if action == "place" and table_xy is None:
             # Where on the tray, decided before the grasp (only the tool moves until the
-            # release, and it is left out of the map): with no slot and no room, nothing
-            # is picked up.
+            # release, and it is left out of the map): with no room, nothing is picked up.
+            # A planned slot the open hand cannot clear any more is no room either:
+            # releasing there anyway knocks over what stands beside it.
             tray_xy, placement = self._tray_target(tool, slot_xy, scene.pose(tool)[0])
-            if placement["method"] == "no_room" and slot_xy is None:
+            if placement["method"] == "no_room":
                 return StepOutcome(action, tool, affected, False, "no room on the tray",
                                    "not_done", {"executor": "sim", "failure": "not_done",
                                                 "grasped": False, "placement": placement},
@@ -491,7 +492,7 @@ class Tabletop:
                                                   "point": [round(x, 4), round(y, 4)]}
         hand = self.slot_world(slot_xy) if slot_xy is not None else start[:2]
         chosen = self.place_point(tool, "tray", hand=hand, learned=slot_xy is None)
-        if chosen is None:   # no room left: the planned slot (or the centre), as before
+        if chosen is None:   # no room left: the step is refused (the slot is kept to say so)
             point = tuple(slot_xy) if slot_xy is not None else (0.0, 0.0)
             return self.slot_world(point), {"surface": "tray", "method": "no_room",
                                             "point": [round(float(v), 4) for v in point]}

@@ -70,6 +70,17 @@ def test_the_tray_task_fills_a_crowded_tray_without_overlap():
         # Crowded: the bodies alone cover over a quarter of the tray, and with the room
         # each release needs for the open hand the packing has no place for one more.
         assert map_of(table, "tray")[1].valid.mean() < 0.75
+        # One more, sent to a slot that is taken (a plan made before the tray filled):
+        # nothing fits, so it is not picked up, and nothing on the tray is knocked over.
+        extra = next(n for n in ("Orange Juice Bottle", "Banana", "Apple", "Coffee Cup")
+                     if n not in order)
+        poses = {n: table.scene.pose(n)[0] for n in placed}
+        outcome = table.perform("place", extra, slot_xy=slots[order[0]])
+        assert outcome.effects["placement"]["method"] == "no_room", outcome.effects
+        assert not outcome.success and outcome.failure == "not_done"
+        assert not outcome.effects["grasped"]
+        assert all(np.linalg.norm(np.subtract(table.scene.pose(n)[0], poses[n])) < 0.005
+                   for n in placed)
 
 
 def test_without_a_slot_the_executor_finds_room_or_picks_nothing_up():
