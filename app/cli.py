@@ -364,12 +364,14 @@ def evaluate(
 
 
 def _register_http_commands() -> None:
+    from app.cli_demo import register as register_demo
     from app.cli_http import register
     from app.cli_keys import keys
     from app.cli_trials import register as register_trials
 
     register(cli)
     register_trials(cli)
+    register_demo(cli)
     cli.add_typer(keys, name="keys")
 
 
