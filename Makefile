@@ -29,6 +29,7 @@ run: install
 	$(BIN)/akg migrate
 	$(BIN)/akg load-data
 	$(BIN)/akg keys local
+	@echo "serving http://$${AKG_HOST:-127.0.0.1}:$${AKG_PORT:-8000}/ (the dashboard; API docs at /docs). The whole story, in a second terminal: .venv/bin/akg demo"
 	$(BIN)/akg serve
 
 test: install browser

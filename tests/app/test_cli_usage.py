@@ -1,4 +1,4 @@
-"""Every ``akg`` command line the README shows parses and runs, and the client commands keep
+"""Every ``akg`` command line the README and docs/reference.md show parses and runs, and the client commands keep
 the terminal free of per-request log lines."""
 
 from __future__ import annotations
@@ -26,18 +26,24 @@ from tests.app.servers import AKG, headers_for, servers
 from tests.conftest import DATA_DIR
 
 README = PROJECT_ROOT / "README.md"
+REFERENCE = PROJECT_ROOT / "docs" / "reference.md"
+#: Run against a live server by their own tests (tests/app/test_demo.py).
+LIVE = {"demo"}
 
 
 def readme_command_lines() -> list[str]:
-    """The ``akg ...`` lines of the README's code blocks, comments dropped; an optional
-    part shown in brackets is kept, without its brackets."""
-    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", README.read_text(), flags=re.M | re.S)
+    """The ``akg ...`` lines of the README's and the reference's code blocks, comments
+    dropped; an optional part shown in brackets is kept, without its brackets."""
+    # The reference's command list first: it begins with ``akg migrate``.
+    text = REFERENCE.read_text() + "\n" + README.read_text()
+    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", text, flags=re.M | re.S)
     lines = []
     for block in blocks:
         for line in block.splitlines():
             line = line.split("#", 1)[0].strip()
-            if line.startswith("akg "):
-                lines.append(line.replace("[", "").replace("]", ""))
+            line = line.replace("[", "").replace("]", "")
+            if line.startswith("akg ") and line not in lines:   # each line once
+                lines.append(line)
     return lines
 
 
@@ -139,6 +145,8 @@ def test_every_readme_command_line_runs(offline):
     service, ran, data = offline
     runner = CliRunner()
     for line in readme_command_lines():
+        if shlex.split(line)[1] in LIVE:
+            continue
         result = runner.invoke(cli, shlex.split(line)[1:], catch_exceptions=False)
         assert result.exit_code == 0, f"{line!r} exited {result.exit_code}:\n{result.output}"
     assert ran["serve"]["host"] and ran["serve"]["port"]
