@@ -11,10 +11,11 @@ API only, in seven steps a person reads in seconds.
    the simulated PR2. It ends by saying where to look.
 
 Every step reads the service's state first, so the demo is idempotent and resumable:
-data and streams already there are kept (by name, by the streams' external ids), a run
-still going is followed and an interrupted one resumed, a run on converged pools stops
-at once with no experiment, and the plan made after the last evidence, and its
-execution, are shown again rather than made twice. Interrupting the demo (Ctrl-C) leaves
+data and streams already there are kept (by name, by the streams' external ids), and a
+step whose work is done is shown again, not redone, unless a step before it redid its
+own (new demonstrations are generated from, the run learns from new pools, a new run's
+knowledge gets a new plan, a new plan is executed). A run still going is followed and an
+interrupted one resumed; so is an execution. Interrupting the demo (Ctrl-C) leaves
 the service's run or execution going; ``akg demo`` again picks it up.
 """
 
@@ -24,11 +25,13 @@ import json
 import math
 import time
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Annotated, Any
 
 import httpx2 as httpx
 import typer
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn
 
 from app.cli_http import DEFAULT_URL, URL, _key_headers, _table, console
@@ -39,11 +42,21 @@ __all__ = ["register", "Api", "DemoError"]
 EXECUTORS = ("sim", "sim-scene", "table")
 ACTIVE = ("queued", "running")
 POLL_SECONDS = 0.5
+#: Page and batch sizes, below the service's default limits (AKG_MAX_PAGE_SIZE and
+#: AKG_MAX_BATCH_ITEMS are 1000) and any a lab would sensibly set.
+PAGE = BATCH = 100
+#: How a run ends when it has learned what its environment can teach.
+FINISHED = ("stopping rule",)
 
 
 def say(text: str) -> None:
     """A line of the demo's story, left for the terminal to wrap (tests read it whole)."""
     console.print(text, soft_wrap=True)
+
+
+def _plain(text: Any) -> str:
+    """Text from the service, shown as it is (never read as rich markup)."""
+    return escape(str(text))
 
 
 class DemoError(Exception):
@@ -73,9 +86,12 @@ class Api:
                 time.sleep(float(response.headers.get("retry-after", "1")))
                 continue
             break
-        body = response.json() if response.content else None
+        try:
+            body = response.json() if response.content else None
+        except ValueError:   # not JSON: a proxy's error page, say
+            body = None
         if response.status_code >= 400 and response.status_code not in allow:
-            detail = body.get("detail", "") if isinstance(body, dict) else response.text
+            detail = body.get("detail", "") if isinstance(body, dict) else response.text[:200]
             where = f" ({body['field']})" if isinstance(body, dict) and body.get("field") else ""
             raise DemoError(f"{method} {path}: {response.status_code} {detail}{where}")
         return response.status_code, body
@@ -86,11 +102,15 @@ class Api:
     def post(self, path: str, body: Any = None, **kwargs: Any) -> Any:
         return self.call("POST", path, json=body, **kwargs)[1]
 
+    def total(self, path: str, **params: Any) -> int:
+        """How many items a listing has."""
+        return self.get(path, **params, limit=1)["total"]
+
     def items(self, path: str, **params: Any) -> list[dict]:
         """Every item of a listing (a page of ``items``, or a plain list)."""
         out, offset = [], 0
         while True:
-            page = self.get(path, **params, limit=1000, offset=offset)
+            page = self.get(path, **params, limit=PAGE, offset=offset)
             if isinstance(page, list):
                 return page
             out += page["items"]
@@ -104,6 +124,11 @@ class Summary:
     """What the demo did, for its closing lines (the README's test reads them)."""
 
     pools: list[dict] = field(default_factory=list)
+    #: Whether a step redid its work; each later step redoes its own only then (a step
+    #: already done is shown again), so a rerun makes nothing twice.
+    changed: bool = False
+    #: The run whose outcome the rest of the story uses.
+    run: dict | None = None
     predictions: str = ""
     accuracy: str = ""
     plan: str = ""
@@ -151,8 +176,8 @@ def load(api: Api, data: Path) -> None:
         have = {name_key(o["name"]) for o in api.items("/objects", environment_id=env_id)}
         missing = [{**o, "environment_id": env_id} for o in env["objects"]
                    if name_key(o["name"]) not in have]
-        for start in range(0, len(missing), 500):
-            api.post("/objects/bulk", {"items": missing[start:start + 500]})
+        for start in range(0, len(missing), BATCH):
+            api.post("/objects/bulk", {"items": missing[start:start + BATCH]})
         _add(rows, "objects", len(missing), len(env["objects"]) - len(missing))
         _add(rows, "ground-truth labels",
              *_missing_labels(api, data / "ground_truth" / path.name, env["name"]))
@@ -182,7 +207,7 @@ def _missing_labels(api: Api, path: Path, environment: str) -> tuple[int, int]:
     return len(missing), len(doc["labels"]) - len(missing)
 
 
-def ingest_streams(api: Api, data: Path, environment: str) -> None:
+def ingest_streams(api: Api, data: Path, environment: str, summary: Summary) -> None:
     """Step 2: each recorded stream of the environment's demonstrations, segmented by the
     service; recorded under the demonstration's id unless an action has that id."""
     rows: dict[str, dict] = {}
@@ -194,7 +219,7 @@ def ingest_streams(api: Api, data: Path, environment: str) -> None:
             stream = data / "streams" / doc["environment"] / f"{demo['id']}.jsonl"
             if not stream.is_file():
                 continue
-            there = any(api.get("/actions", external_id=i, limit=1)["total"]
+            there = any(api.total("/actions", external_id=i)
                         for i in (demo["id"], f"{demo['id']}#1"))
             params = {"environment": doc["environment"], "actor": doc["actor"],
                       "external_id": demo["id"]}
@@ -220,7 +245,10 @@ def ingest_streams(api: Api, data: Path, environment: str) -> None:
             row["streams"] += 1
             row["samples"] += answer["samples"]
             row["perceived as shown"] += agrees
-            row["recorded now" if not there else "already in the graph"] += 1
+            recorded = bool(answer["recorded"])
+            summary.changed |= recorded
+            row["recorded now"] += recorded
+            row["already in the graph"] += there
     _table(f"2/7  demonstrations of {environment} from their recorded streams",
            list(rows.values()), ["affordance", "streams", "samples", "perceived as shown",
                                  "recorded now", "already in the graph"])
@@ -232,25 +260,25 @@ def _before(pool: dict) -> float:
     return math.log2(max(pool["consistent"], 1))
 
 
-def generate(api: Api) -> None:
-    """Step 3: pools from the demonstrations (every recorded outcome replayed)."""
-    data = api.post("/hypotheses/generate", {})
-    pools = data["pools"] if isinstance(data, dict) else data
-    _table("3/7  hypotheses generated from the demonstrations", [
+def generate(api: Api, summary: Summary) -> None:
+    """Step 3: pools from the demonstrations (every recorded outcome replayed), unless
+    there are pools and no demonstration came in step 2."""
+    if summary.changed or not api.get("/pools"):
+        data = api.post("/hypotheses/generate", {})
+        pools = data["pools"] if isinstance(data, dict) else data
+        summary.changed, how = True, "generated from the demonstrations"
+    else:
+        pools, how = api.get("/pools"), "generated before; no new demonstration since"
+    _table(f"3/7  hypotheses {how}", [
         {"pool": f"{p['affordance']}/{p['role']}", "candidate models": p["salient_super_set"],
          "consistent with them": p["consistent"], "uncertainty": f"{_before(p):.2f} bits"}
         for p in pools], ["pool", "candidate models", "consistent with them", "uncertainty"])
 
 
-def _converged(run: dict, pools: list[dict]) -> bool:
-    """The run stopped by the stopping rule and the pools are as it left them: a new run
-    would stop at once."""
-    result = run.get("result") or {}
-    if run["status"] != "done" or not str(result.get("reason", "")).startswith("stopping"):
-        return False
-    left = {p["pool"]: p["entropy_bits"] for p in result.get("pools", [])}
-    now = {f"{p['affordance']}/{p['role']}": p["entropy_bits"] for p in pools}
-    return left.keys() == now.keys() and all(abs(left[k] - now[k]) < 1e-9 for k in now)
+def _finished(run: dict) -> bool:
+    """The run ended because its environment had nothing left worth trying."""
+    reason = str((run.get("result") or {}).get("reason", ""))
+    return run["status"] == "done" and reason.startswith(FINISHED)
 
 
 def learn(api: Api, environment: str, executor: str, max_experiments: int, seed: int,
@@ -263,12 +291,13 @@ def learn(api: Api, environment: str, executor: str, max_experiments: int, seed:
         run, how = going[0], "following the run already going"
     elif runs and runs[0]["status"] == "interrupted":
         run, how = api.post(f"/runs/{runs[0]['id']}/resume"), "resuming the interrupted run"
-    elif runs and _converged(runs[0], api.get("/pools")):
-        run, how = runs[0], "done, and nothing learned since: shown again"
+    elif runs and _finished(runs[0]) and not summary.changed:
+        run, how = runs[0], "done, with the same demonstrations: shown again"
     else:
         run = api.post("/runs", {"environment": environment, "executor": executor,
                                  "max_experiments": max_experiments, "seed": seed})
         how = "a new run"
+    summary.changed |= not how.endswith("shown again")
     where = "the simulated PR2" if executor.startswith("sim") else "the ground-truth table"
     say(f"\n4/7  experiments chosen by information gain, tried on {where}: "
                   f"run {run['id']} ({how})")
@@ -288,10 +317,10 @@ def learn(api: Api, environment: str, executor: str, max_experiments: int, seed:
     if run["status"] != "done":
         raise DemoError(f"run {run['id']} ended {run['status']}: {run.get('error') or ''}")
     pools = api.get("/pools")
-    summary.pools = pools
-    done = sum(1 for _ in api.items("/experiments", status="done"))
+    summary.pools, summary.run = pools, run
+    done = api.total("/experiments", status="done", environment=environment)
     say(f"    run {run['id']}: {run['experiments_done']} experiments "
-                  f"({run['result']['reason']}); {done} experiments in the graph in all")
+                  f"({run['result']['reason']}); {done} experiments in {environment} in all")
     _table("    the pools shrink: each outcome reweighs the models (Bayes' rule)", [
         {"pool": f"{p['affordance']}/{p['role']}", "models": p["consistent"],
          "effective now": f"{2 ** p['entropy_bits']:.2f}",
@@ -345,6 +374,12 @@ def predict(api: Api, environment: str, train: str, summary: Summary) -> None:
                                      for r in scored["results"])
 
 
+def _when(text: str) -> datetime:
+    """An API timestamp (ISO 8601, ``Z`` or an offset) as an aware datetime."""
+    when = datetime.fromisoformat(text.replace("Z", "+00:00"))
+    return when if when.tzinfo else when.replace(tzinfo=timezone.utc)
+
+
 def _short(reason: str) -> str:
     """A left-out reason without its details: 'no room on the tray', 'cannot carry:
     certainty 0.00 is below the trust 0.33' (GET /plans/{id} has them all)."""
@@ -353,15 +388,17 @@ def _short(reason: str) -> str:
 
 
 def plan(api: Api, environment: str, out: Path, summary: Summary) -> dict:
-    """Step 6: the newest tray plan made after the last evidence, else a new one; its
-    PDDL written to ``out``."""
-    learned_at = max((p["updated_at"] for p in api.get("/pools")), default="")
+    """Step 6: the newest tray plan, made after the run, when nothing before was redone;
+    else a new one. Its PDDL is written to ``out``."""
+    learned_at = _when(summary.run["updated_at"]) if summary.run else None
     plans = [p for p in api.items("/plans", environment=environment)
-             if p["goal"] == "tray" and p["parent_id"] is None and p["status"] == "solved"
-             and p["created_at"] > learned_at]
-    made = plans[0] if plans else api.post("/plans", {"environment": environment,
-                                                     "goal": "tray"})
-    how = "made now" if not plans else "made after the last evidence, shown again"
+             if p["goal"] == "tray" and p["parent_id"] is None]
+    if (plans and not summary.changed and learned_at is not None
+            and _when(plans[0]["created_at"]) > learned_at):
+        made, how = plans[0], "made after the run, shown again"
+    else:
+        made = api.post("/plans", {"environment": environment, "goal": "tray"})
+        how, summary.changed = "made now", True
     pddl = api.get(f"/plans/{made['id']}/pddl")
     out.mkdir(parents=True, exist_ok=True)
     files = []
@@ -394,15 +431,21 @@ def execute(api: Api, made: dict, executor: str, summary: Summary) -> None:
                       "`akg demo` with the sim executor runs the plan on the PR2)")
         summary.execution = "skipped (table executor)"
         return
+    if made["status"] != "solved":
+        say(f"\n7/7  execution: none (plan {made['id']} is {made['status']})")
+        summary.execution = f"none (the plan is {made['status']})"
+        return
     state = api.get(f"/plans/{made['id']}")
     how = "shown again"
     if state["execution_status"] in ACTIVE:
         how = "following the execution already going"
-    elif state["execution_status"] != "done":
+    elif summary.changed or state["execution_status"] in (None, "interrupted"):
         state = api.post(f"/plans/{made['id']}/execute", {})
         how = "started now"
     say(f"\n7/7  executing plan {made['id']} on the simulated PR2 ({how})")
-    total = sum(1 for s in made["steps"])
+    # The trace has one entry per manoeuvre (the place, stack or insert a pick and a carry
+    # lead to).
+    total = sum(1 for s in made["steps"] if s["action"] in ("place", "stack", "insert"))
     with Progress(TextColumn("    plan {task.fields[plan]}"), BarColumn(),
                   TextColumn("{task.completed} steps done, {task.fields[replans]} replans"),
                   console=console) as bar:
@@ -464,8 +507,8 @@ def run_demo(api: Api, *, data: Path, train: str, target: str, executor: str,
              max_experiments: int, seed: int, out: Path) -> Summary:
     summary = Summary()
     load(api, data)
-    ingest_streams(api, data, train)
-    generate(api)
+    ingest_streams(api, data, train, summary)
+    generate(api, summary)
     learn(api, train, executor, max_experiments, seed, summary)
     predict(api, target, train, summary)
     made = plan(api, target, out, summary)
@@ -499,7 +542,7 @@ def register(cli: typer.Typer) -> None:
             run_demo(Api(url), data=get_settings().data_dir, train=train, target=target,
                      executor=executor, max_experiments=max_experiments, seed=seed, out=out)
         except DemoError as error:
-            say(f"[red]error:[/red] {error}")
+            say(f"[red]error:[/red] {_plain(error)}")
             raise typer.Exit(1) from None
         except KeyboardInterrupt:
             say("\ninterrupted: what the service runs goes on; `akg demo` again "

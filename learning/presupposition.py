@@ -26,6 +26,11 @@ PR2 cannot pick up tells nothing about how it rests). Two things follow, both ex
   make one), the pairs describe nothing the language could not already say: the
   expressibility ceiling is unchanged.
 
+An attempt that was **never made** (:data:`NOT_ATTEMPTED`: the executor refused it before
+touching anything, e.g. no room left on the tray) is evidence about nothing, whatever
+the affordance presupposes: it is recorded, so the experiment closes and says why, but
+no posterior moves.
+
 Choosing experiments follows the same split: an attempt teaches the second stage only if
 the tool is carried, so it is ranked by the probability of carrying it times the gain of
 the outcome given that it was carried. What the first stage may teach carry is not
@@ -44,7 +49,7 @@ from learning.explanations import explain_texts
 from learning.pools import AffordanceBelief
 from learning.space import OptionSpace
 
-__all__ = ["HOLD_FAILURES", "RELEASE_FAILURES", "informs", "carried", "certainties",
+__all__ = ["HOLD_FAILURES", "RELEASE_FAILURES", "NOT_ATTEMPTED", "informs", "carried", "certainties",
            "explained", "held", "end_to_end", "end_to_end_pairs",
            "with_presupposed_texts", "whole_action_space"]
 
@@ -59,12 +64,20 @@ RELEASE_FAILURES = frozenset({"rolled_off", "fell_off", "fell_in", "did_not_fit"
                               "no_opening", "tipped", "off_target", "not_kept"})
 
 
+#: Failure reasons of an attempt the executor did not make (refused before anything moved:
+#: no room where the object was to go): evidence about no model.
+NOT_ATTEMPTED = frozenset({"not_attempted"})
+
+
 def informs(presupposes: str | None, success: bool, effects: Mapping[str, Any] | None) -> bool:
     """Whether an outcome of an affordance that presupposes ``presupposes`` (None: nothing)
-    is evidence about its models: not when it failed before the tool was let go."""
-    if presupposes is None or success or not effects:
+    is evidence about its models: not when it was never attempted, nor, when it
+    presupposes another, when it failed before the tool was let go."""
+    if success or not effects:
         return True
-    return effects.get("failure") not in HOLD_FAILURES
+    if effects.get("failure") in NOT_ATTEMPTED:
+        return False
+    return presupposes is None or effects.get("failure") not in HOLD_FAILURES
 
 
 def carried(success: bool, effects: Mapping[str, Any] | None) -> bool | None:
@@ -74,6 +87,8 @@ def carried(success: bool, effects: Mapping[str, Any] | None) -> bool | None:
     if success:
         return True
     reason = (effects or {}).get("failure")
+    if reason in NOT_ATTEMPTED:
+        return None
     if reason in HOLD_FAILURES:
         return False
     return True if reason in RELEASE_FAILURES else None

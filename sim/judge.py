@@ -25,6 +25,10 @@ poses, never from a label:
 | ``tipped`` | let go, ended tilted (not upright) |
 | ``off_target`` | placed upright, settled too far from the target |
 | ``not_done`` | anything else perception did not see as the action |
+
+The executors add one reason no judge gives: ``not_attempted``, for a step refused before
+anything moved (no room on the tray, no free spot on the table). It is evidence about no
+model (:data:`learning.presupposition.NOT_ATTEMPTED`).
 """
 
 from __future__ import annotations

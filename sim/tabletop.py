@@ -333,7 +333,8 @@ class Tabletop:
             tray_xy, placement = self._tray_target(tool, slot_xy, scene.pose(tool)[0])
             if placement["method"] == "no_room":
                 return StepOutcome(action, tool, affected, False, "no room on the tray",
-                                   "not_done", {"executor": "sim", "failure": "not_done",
+                                   "not_attempted", {"executor": "sim",
+                                                     "failure": "not_attempted",
                                                 "grasped": False, "placement": placement},
                                    wall_seconds=time.perf_counter() - started)
         before = scene.snapshot() if self.snapshots else None
@@ -572,7 +573,8 @@ class Tabletop:
         spot = self.free_spot(name)
         if spot is None:
             return StepOutcome("place", name, None, False, "no free spot on the table",
-                               "not_done", {"executor": "sim", "failure": "not_done"})
+                               "not_attempted", {"executor": "sim",
+                                                 "failure": "not_attempted"})
         return self.perform("place", name, table_xy=spot)
 
     # --- what the scene looks like -----------------------------------------------------

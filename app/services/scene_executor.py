@@ -74,8 +74,9 @@ class SceneExecutor:
         else:
             outcome = self.table.perform(affordance, tool_name, affected_name)
         if outcome is None:
+            # Not attempted (no free spot on the table): evidence about no model.
             return Execution(False, {"executor": self.name, "reason": "no free spot",
-                                     "failure": "not_done", "setup": plan.as_dict()})
+                                     "failure": "not_attempted", "setup": plan.as_dict()})
         effects = {**outcome.effects, "executor": self.name,
                    "setup": {**plan.as_dict(), "moves": moves}}
         pictures = {k: v for k, v in (("before", outcome.before_png),

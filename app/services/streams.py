@@ -3,12 +3,14 @@ the perception pipeline into actions and recorded as demonstrations."""
 
 from __future__ import annotations
 
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.schemas.common import MAX_NAME_LENGTH
 from app.schemas.learning import DemonstrationIn
 from app.services.learning import record_demonstrations
-from graph.errors import InvalidReference
-from graph.models import Environment
+from graph.errors import DuplicateNode, InvalidReference
+from graph.models import Action, Environment
 from graph.names import name_key
 from graph.repositories.common import get_node_by_name
 from graph.repositories.objects import objects_of
@@ -30,7 +32,13 @@ def external_ids(external_id: str | None, count: int) -> list[str | None]:
     one action, ``<id>#1``, ``<id>#2`` ... for several; none without an id."""
     if external_id is None:
         return [None] * count
-    return [external_id] if count == 1 else [f"{external_id}#{n}" for n in range(1, count + 1)]
+    ids = [external_id] if count == 1 else [f"{external_id}#{n}" for n in range(1, count + 1)]
+    too_long = next((i for i in ids if len(i) > MAX_NAME_LENGTH), None)
+    if too_long is not None:
+        raise InvalidReference(f"the stream's {count} actions would get ids up to "
+                               f"{len(too_long)} characters ({too_long!r}); at most "
+                               f"{MAX_NAME_LENGTH}", field="external_id")
+    return ids
 
 
 def segment_stream(*, session: Session, environment: str, actor: str, text: str, fmt: str,
@@ -53,6 +61,15 @@ def segment_stream(*, session: Session, environment: str, actor: str, text: str,
     actions = [s for s in segments if s.action is not None]
     recorded = []
     ids = external_ids(external_id, len(actions))
+    if external_id is not None:
+        # Sent before, whether it was then segmented into one action or several.
+        for taken in (external_id, f"{external_id}#1"):
+            existing = session.scalars(select(Action.id).where(
+                Action.external_id == taken)).first()
+            if existing is not None and not dry_run:
+                raise DuplicateNode(f"Action {existing} already has external_id {taken!r}: "
+                                    f"this stream was recorded before.", field="external_id",
+                                    existing_id=existing)
     if not dry_run and actions:
         recorded = record_demonstrations(session=session, items=[
             DemonstrationIn(affordance=s.action, actor=actor, environment=environment,

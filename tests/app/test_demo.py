@@ -21,6 +21,14 @@ def _counts(base: str) -> dict[str, int]:
     out = {}
     for path in ("/actions", "/runs", "/plans", "/experiments", "/objects"):
         out[path] = httpx.get(f"{base}{path}", params={"limit": 1}).json()["total"]
+    # Pool history (a regeneration adds a point), beliefs' versions, ground truth
+    for pool in httpx.get(f"{base}/pools").json():
+        history = httpx.get(f"{base}/pools/{pool['affordance']}/{pool['role']}/history")
+        out[f"history {pool['affordance']}/{pool['role']}"] = len(history.json())
+        out[f"evidence {pool['affordance']}/{pool['role']}"] = pool["evidence"]
+    for env in ("toy", "breakfast", "bathroom", "chemistry"):
+        out[f"labels {env}"] = len(httpx.get(f"{base}/ground-truth",
+                                             params={"environment": env}).json())
     return out
 
 
@@ -63,13 +71,24 @@ def test_the_demo_from_an_empty_database_then_again(tmp_path):
         assert _counts(base) == before                        # nothing made twice
         assert _row(again.stdout, "objects", "0", "53")
         assert _row(again.stdout, "carry", "8", "1193", "8", "0", "8")
-        assert "nothing learned since: shown again" in again.stdout
-        assert "made after the last evidence, shown again" in again.stdout
+        assert "done, with the same demonstrations: shown again" in again.stdout
+        assert "made after the run, shown again" in again.stdout
+        assert "hypotheses generated before; no new demonstration since" in again.stdout
         summary = out[out.index("Summary"):]
         assert again.stdout[again.stdout.index("Summary"):] == summary
 
 
-def test_an_interrupted_demo_resumes_the_run_it_followed(tmp_path):
+def _wait_for(base: str, run_id: int, status: str, seconds: float = 60) -> dict:
+    deadline = time.monotonic() + seconds
+    while True:
+        run = httpx.get(f"{base}/runs/{run_id}").json()
+        if run["status"] == status:
+            return run
+        assert time.monotonic() < deadline, run
+        time.sleep(0.3)
+
+
+def test_an_interrupted_demo_follows_then_resumes_the_run(tmp_path):
     url = f"sqlite:///{tmp_path / 'akg.db'}"
     assert akg("migrate", url=url).returncode == 0
     assert akg("load-data", url=url).returncode == 0
@@ -77,9 +96,15 @@ def test_an_interrupted_demo_resumes_the_run_it_followed(tmp_path):
         headers = headers_for(base)
         assert httpx.post(f"{base}/hypotheses/generate", json={},
                           headers=headers).status_code == 200
-        # a run that takes a while (0.2 s between experiments), already going
         run = httpx.post(f"{base}/runs", headers=headers, json={
-            "environment": "toy", "executor": "table", "pace_seconds": 0.2}).json()
+            "environment": "toy", "executor": "table", "max_experiments": 8,
+            "pace_seconds": 0.3}).json()
+        _wait_for(base, run["id"], "running")
+        while httpx.get(f"{base}/runs/{run['id']}").json()["experiments_done"] < 1:
+            time.sleep(0.1)
+        # The worker frozen where it is: the run stays running while the demo follows it.
+        pid = _worker_pid(url, run["id"])
+        os.kill(pid, signal.SIGSTOP)
         key = headers["Authorization"].removeprefix("Bearer ")
         env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_API_KEY": key,
                "AKG_LOCAL_KEY_FILE": os.devnull, "PYTHONUNBUFFERED": "1", "COLUMNS": "120"}
@@ -87,7 +112,7 @@ def test_an_interrupted_demo_resumes_the_run_it_followed(tmp_path):
                                  "--out", str(tmp_path / "out")], env=env, text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         seen = ""
-        while "following the run already going" not in seen:
+        while f"run {run['id']} (following the run already going)" not in seen:
             line = proc.stdout.readline()
             assert line, seen
             seen += line
@@ -97,11 +122,29 @@ def test_an_interrupted_demo_resumes_the_run_it_followed(tmp_path):
         assert proc.returncode == 130, seen + rest
         assert "interrupted: what the service runs goes on" in rest
         assert httpx.get(f"{base}/runs/{run['id']}").json()["status"] == "running"
-
+    # The server stops; then the worker dies mid-run (as a machine's restart would do).
+    os.kill(pid, signal.SIGKILL)
+    with servers(url, count=1) as [base]:
+        # Seen once the process is gone (or its heartbeat is stale).
+        _wait_for(base, run["id"], "interrupted")
         resumed = _demo(base, url, tmp_path)
         assert resumed.returncode == 0, resumed.stdout + resumed.stderr
-        assert f"run {run['id']} (following the run already going)" in resumed.stdout
+        assert f"run {run['id']} (resuming the interrupted run)" in resumed.stdout
         assert httpx.get(f"{base}/runs", params={"limit": 1}).json()["total"] == 1
         state = httpx.get(f"{base}/runs/{run['id']}").json()
-        assert state["status"] == "done" and state["experiments_done"] > 10
-        assert f"run {run['id']}: {state['experiments_done']} experiments" in resumed.stdout
+        assert state["status"] == "done" and state["experiments_done"] == 8
+        assert f"run {run['id']}: 8 experiments" in resumed.stdout
+
+
+def _worker_pid(url: str, run_id: int) -> int:
+    from sqlalchemy.orm import sessionmaker
+
+    from graph.db import make_engine
+    from graph.models import Run
+
+    engine = make_engine(url)
+    try:
+        with sessionmaker(bind=engine)() as session:
+            return session.get(Run, run_id).worker_pid
+    finally:
+        engine.dispose()

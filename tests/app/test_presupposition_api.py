@@ -82,6 +82,29 @@ def test_a_failure_before_the_release_is_recorded_but_leaves_the_posterior(clien
     _assert_replayed(session, "carry")
 
 
+def test_an_attempt_never_made_is_recorded_and_moves_no_posterior(client, session):
+    client.post("/hypotheses/generate", json={})
+    before = {name: (_row(session, name).version, _row(session, name).evidence)
+              for name in ("place", "carry")}
+    e, done = _place_outcome(client, 0, {"failure": "not_attempted",
+                                         "reason": "no room on the tray"})
+    assert client.get(f"/experiments/{e['id']}").json()["status"] == "done"
+    assert client.get(f"/actions/{done['action_id']}").json()["success"] is False
+    assert {name: (_row(session, name).version, _row(session, name).evidence)
+            for name in ("place", "carry")} == before
+    _assert_replayed(session, "place")
+    _assert_replayed(session, "carry")
+    # A carry experiment never made moves carry's posterior no more than place's.
+    [c] = client.post("/experiments/select", json={
+        "environment": "toy", "affordances": ["carry"], "strategy": "random"}).json()
+    client.post(f"/experiments/{c['id']}/claim", json={"actor": "pr2"})
+    assert client.post(f"/experiments/{c['id']}/outcome", json={
+        "actor": "pr2", "success": False,
+        "effects": {"failure": "not_attempted"}}).status_code == 200
+    assert (_row(session, "carry").version, _row(session, "carry").evidence) == before["carry"]
+    _assert_replayed(session, "carry")
+
+
 def test_certainty_is_carry_times_the_stage_after_it_everywhere(client, session):
     client.post("/hypotheses/generate", json={})
     for i in range(3):  # move carry's posterior off its prior

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
+from graph.errors import InvalidReference
 from tests.factories import assert_problem, counts
 
 STREAM = (Path(__file__).parents[1] / "learning" / "streams"
@@ -67,9 +70,24 @@ def test_a_stream_with_its_id_is_counted_once(client):
     assert client.get("/actions", params={"external_id": "stack-demo-8"}).json()["total"] == 0
 
 
+def test_a_stream_recorded_under_numbered_ids_is_refused_under_its_plain_id(client):
+    # Recorded as a demonstration whose stream was then segmented into two actions.
+    client.post("/demonstrations", json={"affordance": "stack", "tool": "Red Cube",
+                                         "affected": "Blue Cube", "environment": "toy",
+                                         "actor": "human-teleop", "external_id": "two-part#1"})
+    before = counts(client)
+    assert_problem(_post(client, STREAM, external_id="two-part"), 409, "external_id")
+    assert counts(client) == before
+
+
 def test_several_actions_of_one_stream_get_numbered_ids():
     from app.services.streams import external_ids
 
     assert external_ids("s", 1) == ["s"]
     assert external_ids("s", 3) == ["s#1", "s#2", "s#3"]
     assert external_ids(None, 2) == [None, None]
+    # ids the actions could not be stored under are refused, naming the field
+    assert external_ids("x" * 128, 1) == ["x" * 128]
+    with pytest.raises(InvalidReference) as refused:
+        external_ids("x" * 127, 2)
+    assert refused.value.field == "external_id"

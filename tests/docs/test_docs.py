@@ -4,6 +4,7 @@ examples are read by the perception pipeline."""
 
 from __future__ import annotations
 
+import json
 import re
 
 import pytest
@@ -116,18 +117,43 @@ def test_the_links_commands_and_make_targets_exist(name):
         assert (PROJECT_ROOT / script).is_file(), (name, script)
 
 
+def _default_cells(section: str) -> dict[str, str]:
+    """``AKG_NAME`` -> its default cell, from the table rows (a row may name two
+    variables, ``A` / `B``, with two defaults, ``1` / `2``)."""
+    out = {}
+    for first, second in re.findall(r"^\| ([^|]*AKG_[^|]*) \| ([^|]*) \|", section, re.M):
+        names = re.findall(r"`(AKG_[A-Z_]+)`", first)
+        defaults = second.split(" / ") if len(names) > 1 else [second]
+        assert len(defaults) == len(names), (first, second)
+        out.update(zip(names, defaults))
+    return out
+
+
 def test_the_readme_configuration_table_has_every_setting_with_its_default():
+    from pydantic_core import PydanticUndefined
+
     from app.config import Settings
 
     text = (PROJECT_ROOT / "README.md").read_text()
     section = text[text.index("## Configuration"):]
     section = section[:section.index("\n## ", 1)]
-    rows = {m[0]: m[1] for m in re.findall(r"^\| `(AKG_[A-Z_]+)`[^|]*\| ([^|]*) \|",
-                                            section, flags=re.M)}
+    cells = _default_cells(section)
     for field, info in Settings.model_fields.items():
         name = f"AKG_{field.upper()}"
-        assert name in section, name
-    # Every variable the code reads from the environment is in the table too.
+        assert name in cells, name
+        default = info.default
+        if default is PydanticUndefined:
+            default = info.default_factory()
+        cell = cells[name]
+        if isinstance(default, bool) or isinstance(default, (list, dict)):
+            assert json.dumps(default) in cell or f"`{json.dumps(default)}`" in cell, (name, cell)
+        elif isinstance(default, (int, float)):
+            shown = re.search(r"`?(-?[\d.]+(?:e-?\d+)?)`?", cell)
+            assert shown and float(shown[1]) == float(default), (name, cell, default)
+        elif isinstance(default, str) and default:
+            assert f"`{default}`" in cell, (name, cell, default)
+        # paths and None are described in words (the repository's data/, beside the file)
+    # Every variable the code reads from the environment is in a table too.
     read = set()
     for folder in ("app", "graph", "learning", "planner", "sim", "docker"):
         for path in (PROJECT_ROOT / folder).rglob("*"):
@@ -136,9 +162,7 @@ def test_the_readme_configuration_table_has_every_setting_with_its_default():
     for name in sorted(read):
         if name.startswith("AKG_TEST_") or name == "AKG_":
             continue
-        assert name in section, name
-    assert rows["AKG_PORT"].strip("` ") == str(Settings.model_fields["port"].default)
-    assert rows["AKG_WORKERS"].strip("` ") == "1"
+        assert name in cells, name
 
 
 def test_the_readme_layout_table_matches_the_code():

@@ -46,6 +46,12 @@ def test_a_failure_before_the_release_is_not_evidence_about_the_second_stage(rea
     assert informs("carry", True, {"failure": reason})
 
 
+@pytest.mark.parametrize("presupposes", ["carry", None])
+def test_an_attempt_never_made_is_evidence_about_nothing(presupposes):
+    assert not informs(presupposes, False, {"failure": "not_attempted"})
+    assert carried(False, {"failure": "not_attempted"}) is None
+
+
 @pytest.mark.parametrize("effects", [{"failure": "rolled_off"}, {"failure": "tipped"},
                                      {"failure": "not_done"}, {}, None])
 def test_a_failure_after_the_release_or_without_a_reason_is_evidence(effects):

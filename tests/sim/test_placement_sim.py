@@ -77,7 +77,7 @@ def test_the_tray_task_fills_a_crowded_tray_without_overlap():
         poses = {n: table.scene.pose(n)[0] for n in placed}
         outcome = table.perform("place", extra, slot_xy=slots[order[0]])
         assert outcome.effects["placement"]["method"] == "no_room", outcome.effects
-        assert not outcome.success and outcome.failure == "not_done"
+        assert not outcome.success and outcome.failure == "not_attempted"
         assert not outcome.effects["grasped"]
         assert all(np.linalg.norm(np.subtract(table.scene.pose(n)[0], poses[n])) < 0.005
                    for n in placed)
@@ -91,7 +91,7 @@ def test_without_a_slot_the_executor_finds_room_or_picks_nothing_up():
             outcome = table.perform("place", name)
             if outcome.effects["placement"]["method"] == "no_room":
                 # Nothing fits: refused before the grasp, the object left where it stood.
-                assert not outcome.success and outcome.failure == "not_done"
+                assert not outcome.success and outcome.failure == "not_attempted"
                 assert not outcome.effects["grasped"]
                 continue
             assert outcome.effects["placement"]["method"] == "heuristic"
