@@ -30,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--environment", default="breakfast")
     parser.add_argument("--trust", type=float, default=0.5)
     parser.add_argument("--planner", default="fast-downward")
+    parser.add_argument("--slots", type=int, default=None,
+                        help="free slots of the tray (derived from its room if absent)")
     parser.add_argument("--execute", action="store_true", help="run it on the simulated PR2")
     parser.add_argument("--timeout", type=float, default=900, help="for the execution (s)")
     parser.add_argument("--out", type=Path, default=None, help="write the PDDL files here")
@@ -49,8 +51,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _plan(api: httpx.Client, args: argparse.Namespace) -> int:
-    response = api.post("/plans", json={"environment": args.environment, "trust": args.trust,
-                                        "planner": args.planner})
+    body = {"environment": args.environment, "trust": args.trust, "planner": args.planner}
+    if args.slots is not None:
+        body["slots"] = args.slots
+    response = api.post("/plans", json=body)
     response.raise_for_status()
     plan = response.json()
     print(f"plan {plan['id']}: {plan['status']} in {plan['seconds']:.2f} s "

@@ -60,8 +60,10 @@ def test_the_planner_client_plans_writes_the_pddl_and_executes(base, tmp_path):
                        key="akg_not-a-key")
     assert refused.returncode == 1 and "error 401" in refused.stderr, refused.stderr
     admin = headers_for(base)["Authorization"].removeprefix("Bearer ")
+    # One free slot keeps the execution to a manoeuvre or two (the whole tray is
+    # tests/app/test_plan_execution.py's and the demo's).
     done = _example(base, "planner_client.py", "--environment", "breakfast", "--trust", "0.5",
-                    "--out", str(tmp_path), "--execute", key=admin)
+                    "--slots", "1", "--out", str(tmp_path), "--execute", key=admin)
     lines = done.stdout.splitlines()
     assert lines[0].startswith("plan ") and ": solved in " in lines[0], done.stdout + done.stderr
     assert (tmp_path / f"plan-{lines[0].split()[1].rstrip(':')}-domain.pddl").read_text() \
@@ -70,4 +72,5 @@ def test_the_planner_client_plans_writes_the_pddl_and_executes(base, tmp_path):
     plan_id = int(lines[0].split()[1].rstrip(":"))
     state = httpx.get(f"{base}/plans/{plan_id}", headers=headers_for(base)).json()
     assert state["execution_status"] in ("done", "failed")
+    assert len(state["slots"]) == 1 and state["trace"]["steps"]
     assert done.returncode == (0 if state["execution_status"] == "done" else 1)
