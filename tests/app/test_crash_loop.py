@@ -1,6 +1,6 @@
 """The crash loop (issue 16, test 4), each backend: robots post outcomes as fast as they can
 while the server is killed (SIGKILL) at random moments and started again (``AKG_CRASH_KILLS``
-times: 25 in CI, which keeps it under an hour; the issue's figure is 50, by hand); they
+times: 15 in CI, which keeps the whole CI under an hour; the issue's figure is 50, by hand); they
 retry what got no answer with the same Idempotency-Key. Afterwards ``akg check`` finds
 no violation (one outcome action per closed experiment, every belief equal to a replay of
 its evidence, and on SQLite ``PRAGMA integrity_check`` ok), and every acknowledged
@@ -28,7 +28,7 @@ from tests.app.servers import AKG, _admin_headers, akg, child_url, free_port, wa
 
 pytestmark = pytest.mark.slow
 
-KILLS, ROBOTS, EXPERIMENTS = int(os.environ.get("AKG_CRASH_KILLS", 25)), 4, 3000
+KILLS, ROBOTS, EXPERIMENTS = int(os.environ.get("AKG_CRASH_KILLS", 15)), 4, 3000
 
 
 class Server:
