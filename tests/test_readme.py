@@ -14,13 +14,11 @@ import shlex
 import shutil
 import signal
 import subprocess
-import time
 
-import httpx2 as httpx
 import pytest
 
 from app.config import PROJECT_ROOT
-from tests.app.servers import free_port
+from tests.app.servers import free_port, wait_until_answers
 
 pytestmark = pytest.mark.slow
 
@@ -72,16 +70,8 @@ def test_the_readme_on_a_clean_checkout(tmp_path):
                            env={**env, "AKG_PORT": str(port)})
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + INSTALL_SECONDS
-        while True:
-            try:
-                if httpx.get(f"{base}/health", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            assert run.poll() is None, (tmp_path / "run.log").read_text()[-4000:]
-            assert time.monotonic() < deadline, (tmp_path / "run.log").read_text()[-4000:]
-            time.sleep(1)
+        wait_until_answers(base, run, lambda: (tmp_path / "run.log").read_text()[-4000:],
+                           seconds=INSTALL_SECONDS)
         said = (tmp_path / "run.log").read_text()
         assert "created the local admin key" in said and (repo / "var" / "akg.db").is_file()
 
