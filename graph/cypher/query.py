@@ -27,7 +27,9 @@ import ladybug
 
 from graph.cypher.build import Manifest, Projection
 from graph.cypher.snapshot import open_database
-from graph.cypher.guards import GuardError, check_query, quote_reserved_types, strip_literals
+from graph.cypher.dialect import column_names, translate
+from graph.cypher.guards import (GuardError, check_query, is_explain, quote_reserved_types,
+                                 strip_literals)
 from graph.cypher.schema import NODE_TABLES, REL_TABLES, node_columns
 from graph.errors import GraphError, InvalidQuery, QueryTimeout
 
@@ -172,7 +174,11 @@ class Reader:
         store's state, when not given)."""
         parameters = parameters or {}
         _check_text(query)
-        query = quote_reserved_types(query)
+        written, quoted = query, quote_reserved_types(query)
+        try:
+            query = translate(quoted)
+        except GuardError as error:
+            raise InvalidQuery(error.detail, field="query") from None
         for name in parameters:
             if not _PARAMETER.match(name):
                 raise InvalidQuery(f"{name!r} is not a parameter name (letters, digits, _).",
@@ -185,10 +191,12 @@ class Reader:
             try:
                 result = conn.execute(query, parameters) if parameters else conn.execute(query)
             except RuntimeError as error:
-                raise _engine_error(error, timeout_ms) from None
+                raise _engine_error(error, timeout_ms, query, quoted) from None
             if isinstance(result, list):  # several statements: refused in _check_text
                 raise InvalidQuery("One statement per query.", field="query")
             columns = list(result.get_column_names())
+            if not is_explain(written):
+                columns = column_names(written, columns)
             rows, truncated = [], False
             while result.has_next():
                 if len(rows) >= limit:
@@ -218,7 +226,10 @@ def _check_text(query: str) -> None:
 _POSITION = re.compile(r"\(line: (\d+), offset: (\d+)\)")
 
 
-def _engine_error(error: RuntimeError, timeout_ms: int) -> GraphError:
+def _engine_error(error: RuntimeError, timeout_ms: int, ran: str, written: str
+                  ) -> GraphError:
+    """The engine's error as a problem; ``ran`` is the query as the engine ran it,
+    ``written`` as the caller wrote it (with only the reserved types quoted)."""
     message = str(error)
     if message.strip().rstrip(".").lower().endswith("interrupted"):
         return QueryTimeout(f"The query did not finish within {timeout_ms} ms and was "
@@ -228,8 +239,15 @@ def _engine_error(error: RuntimeError, timeout_ms: int) -> GraphError:
         return InvalidQuery("The Cypher endpoint only reads: " + message, field="query")
     extra: dict[str, Any] = {}
     match = _POSITION.search(message)
-    if match:
+    if match and ran == written:
         extra = {"line": int(match.group(1)), "offset": int(match.group(2))}
+    if "does not exist" in message and message.startswith("Catalog exception: function"):
+        message += (" Ladybug's functions: CALL show_functions() RETURN DISTINCT name; "
+                    "akg also reads Neo4j's type, labels, toString, toInteger, toFloat, "
+                    "toBoolean, split, rand, head, last and tail.")
+    if ran != written:
+        # The engine's positions and excerpts are of the query as it ran.
+        message += f" The engine ran it with Neo4j's spellings translated: {ran}"
     return InvalidQuery(message, field="query", **extra)
 
 

@@ -131,6 +131,44 @@ def test_nodes_and_relationships_come_back_as_json(client):
     assert got["as_of"]["version"] >= 1 and got["truncated"] is False
 
 
+def test_neo4j_spellings_and_positions_answer_as_in_neo4j(client):
+    """Neo4j's Cypher, answered with Neo4j's meaning and column names (Ladybug's own
+    spellings and its 1-based positions would answer these differently or not at all)."""
+    toy = client.get("/objects", params={"environment_id": client.get(
+        "/environments", params={"name": "toy"}).json()["items"][0]["id"],
+        "limit": 1000}).json()["items"]
+    got = _cypher(client, """
+        MATCH (o:Object)-[:IN]->(:Environment {name: 'toy'}) WITH collect(o.name) AS l
+        RETURN l, l[0], l[1], l[-1], l[1..3], l[..-1], head(l), last(l), size(tail(l)),
+               count(*)""")
+    assert got["columns"] == ["l", "l[0]", "l[1]", "l[-1]", "l[1..3]", "l[..-1]", "head(l)",
+                              "last(l)", "size(tail(l))", "count(*)"]
+    [[names, *rest]] = got["rows"]
+    assert sorted(names) == sorted(o["name"] for o in toy)
+    assert rest == [names[0], names[1], names[-1], names[1:3], names[:-1], names[0],
+                    names[-1], len(names) - 1, 1]
+    kinds = _cypher(client, """
+        MATCH (o:Object {name: 'Red Cube'})-[r]->(x)
+        RETURN type(r), labels(x)[0] AS kind, labels(x), count(*) ORDER BY type(r)""")
+    assert kinds["columns"] == ["type(r)", "kind", "labels(x)", "count(*)"]
+    categories = len(next(o for o in toy if o["name"] == "Red Cube")["properties"])
+    assert kinds["rows"] == [["HAS_VALUE", "PropertyValue", ["PropertyValue"], categories],
+                             ["IN", "Environment", ["Environment"], 1]]
+    text = _cypher(client, "RETURN substring('hello', 1, 3) AS a, substring('hello', 1) AS b, "
+                           "toInteger('42') + 1 AS c, toString(7) AS d, split('a,b', ',') AS e")
+    assert text["rows"] == [["ell", "ello", 43, "7", ["a", "b"]]]
+    none = _cypher(client, "MATCH (o:Object {name: 'nobody'}) WITH collect(o) AS l "
+                           "RETURN head(l), last(l), tail(l)")
+    assert none["rows"] == [[None, None, []]]
+    # A function Neo4j has and Ladybug lacks says where to find Ladybug's.
+    body = assert_problem(client.post("/cypher", json={
+        "query": "MATCH (o:Object) RETURN elementId(o)"}), 400, field="query")
+    assert "show_functions" in body["detail"]
+    # A rewrite that repeats its argument nests only so deep.
+    assert_problem(client.post("/cypher", json={
+        "query": "WITH [1] AS l RETURN " + "head(" * 6 + "l" + ")" * 6}), 400, field="query")
+
+
 def _counts(session):
     return [session.scalar(select(func.count()).select_from(t))
             for t in (Object, Action, Experiment, Model)]
