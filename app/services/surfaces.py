@@ -5,7 +5,8 @@ A surface is named ``<environment>.<surface>``: the environment by name or id, t
 surface ``table`` or ``tray`` (:mod:`sim.surfaces` gives their frames). Its layout is the
 *current simulated scene*: the final poses of the environment's most recently executed
 plan (``source`` says which), else the scene as a plan's execution would lay it out
-(every object within reach where the rows have room). Past placements are the stored
+(every object within reach where the rows have room); the last few scenes are kept by
+what they are built of (:data:`SCENES`). Past placements are the stored
 successful place actions of the environment whose effects say where on which surface the
 object came to rest (``surface``, ``placed_at``: the simulated executor records both);
 approaches are the stored successful actions whose effects say which way the hand came
@@ -14,7 +15,12 @@ approaches are the stored successful actions whose effects say which way the han
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import threading
+from collections import OrderedDict
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -115,8 +121,86 @@ def _latest_execution(session: Session, environment: Environment) -> Plan | None
         .order_by(Plan.heartbeat_at.desc().nulls_last(), Plan.id.desc())).first()
 
 
+class _Scenes:
+    """The simulated scenes last answered from, by what they are built of, so a second
+    question about the same scene (the dashboard's next object, the other surface) does
+    not build and settle it again. A scene is used by one request at a time."""
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.entries: OrderedDict[str, dict] = OrderedDict()
+        self.lock = threading.Lock()
+        self.built = 0   # scenes built, for tests and the bench
+
+    @contextmanager
+    def use(self, key: str, build):
+        with self.lock:
+            entry = self.entries.get(key)
+            if entry is not None:
+                self.entries.move_to_end(key)
+        if entry is None:
+            table, source = build()
+            entry = {"table": table, "source": source, "lock": threading.Lock(),
+                     "closed": False}
+            evicted = []
+            with self.lock:
+                self.built += 1
+                self.entries[key] = entry
+                while len(self.entries) > self.size:
+                    evicted.append(self.entries.popitem(last=False)[1])
+            for old in evicted:
+                with old["lock"]:
+                    old["closed"] = True
+                    old["table"].close()
+        with entry["lock"]:
+            if not entry["closed"]:
+                yield entry["table"], entry["source"]
+                return
+        # Evicted between finding and using it: this request builds its own.
+        table, source = build()
+        try:
+            yield table, source
+        finally:
+            table.close()
+
+    def clear(self) -> None:
+        with self.lock:
+            entries, self.entries = list(self.entries.values()), OrderedDict()
+        for entry in entries:
+            with entry["lock"]:
+                entry["closed"] = True
+                entry["table"].close()
+
+
+#: A few scenes (each a PyBullet world with the PR2): an environment's table and tray
+#: share one.
+SCENES = _Scenes(size=3)
+
+
+def _scene_key(session: Session, environment: Environment, plan: Plan | None) -> str:
+    """What the scene is built of: the environment's objects as they are now and, for an
+    executed plan, its final poses and the settings it was laid out with."""
+    objects = [(o.id, o.name, sorted(properties_of(o).items()), o.attributes or {})
+               for o in session.scalars(objects_of(environment)).all()]
+    executed = None
+    if plan is not None and (plan.trace or {}).get("poses"):
+        executed = {"plan": plan.id, "poses": plan.trace["poses"],
+                    "seed": plan.trace["settings"].get("seed", 0),
+                    "handled": plan.result["handled"], "left_out": plan.result["left_out"],
+                    "tray": plan.request.get("tray")}
+    text = json.dumps([environment.id, objects, executed], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def _scene(session: Session, environment: Environment):
-    """The environment's simulated scene now: a Tabletop and where its layout comes from."""
+    """The environment's simulated scene now (a Tabletop, kept in :data:`SCENES`) and
+    where its layout comes from."""
+    plan = _latest_execution(session, environment)
+    return SCENES.use(_scene_key(session, environment, plan),
+                      lambda: _build_scene(session, environment, plan))
+
+
+def _build_scene(session: Session, environment: Environment, plan: Plan | None):
     import pybullet as pb
 
     from app.services.plan_execution import tabletop_for_plan
@@ -124,7 +208,6 @@ def _scene(session: Session, environment: Environment):
     from sim.bodies import spec_of
     from sim.tabletop import Tabletop
 
-    plan = _latest_execution(session, environment)
     if plan is not None and (plan.trace or {}).get("poses"):
         table = tabletop_for_plan(session, plan, list(plan.result["handled"]),
                           int(plan.trace["settings"].get("seed", 0)))
@@ -187,8 +270,7 @@ def place_density(*, session: Session, surface_id: str, object_ref: str | None,
             raise InvalidReference(f"{environment.name} has no object {object_ref!r}.",
                                    field="object")
     placements = past_placements(session, environment)
-    table, source = _scene(session, environment)
-    try:
+    with _scene(session, environment) as (table, source):
         surfaces = frames(table)
         if name not in surfaces:
             raise NodeNotFound(f"{environment.name} has no tray in its scene.",
@@ -237,8 +319,6 @@ def place_density(*, session: Session, surface_id: str, object_ref: str | None,
                     [chosen.point], surface.size, standing, reach=reach,
                     resolution=max(resolution / FINE, 0.001))})
         return out
-    finally:
-        table.close()
 
 
 def grasp_density(*, session: Session, obj: Object, samples: int, seed: int) -> dict:

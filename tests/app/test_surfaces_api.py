@@ -101,6 +101,29 @@ def test_the_layout_of_the_last_execution_is_the_current_scene(client, session):
     assert own.json()["objects"] == []
 
 
+def test_a_scene_is_built_once_for_many_questions_and_again_when_it_changes(client):
+    """The simulated scene is kept between requests (building and settling it is most of
+    an answer's time), and built again when an object it is made of changes."""
+    from app.services.surfaces import SCENES
+
+    SCENES.clear()
+    built = SCENES.built
+    first = client.get("/surfaces/breakfast.tray/place-density", params={"object": "Apple"})
+    assert first.status_code == 200, first.text
+    again = client.get("/surfaces/breakfast.tray/place-density", params={"object": "Apple"})
+    table = client.get("/surfaces/breakfast.table/place-density", params={"object": "Banana"})
+    assert again.json() == first.json() and table.status_code == 200
+    assert SCENES.built == built + 1          # one scene for both surfaces and both objects
+    # A box set on the table is in the next answer's scene.
+    env = _id(client, "/environments", "breakfast")
+    box = _object(client, "breakfast", "Cereal Box")
+    created(client.post("/objects", json={"name": "Big Box", "environment_id": env,
+                                          "properties": box["properties"]}))
+    moved = client.get("/surfaces/breakfast.table/place-density").json()
+    assert SCENES.built == built + 2
+    assert "Big Box" in {o["name"] for o in moved["objects"]}
+
+
 def test_the_grasp_density_is_fitted_to_successful_approaches_of_the_shape(client):
     apple = _object(client, "breakfast", "Apple")
     empty = client.get(f"/objects/{apple['id']}/grasp-density").json()
