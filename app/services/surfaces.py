@@ -149,9 +149,7 @@ class _Scenes:
                 while len(self.entries) > self.size:
                     evicted.append(self.entries.popitem(last=False)[1])
             for old in evicted:
-                with old["lock"]:
-                    old["closed"] = True
-                    old["table"].close()
+                self._close(old)
         with entry["lock"]:
             if not entry["closed"]:
                 yield entry["table"], entry["source"]
@@ -167,9 +165,14 @@ class _Scenes:
         with self.lock:
             entries, self.entries = list(self.entries.values()), OrderedDict()
         for entry in entries:
-            with entry["lock"]:
-                entry["closed"] = True
-                entry["table"].close()
+            self._close(entry)
+
+    @staticmethod
+    def _close(entry: dict) -> None:
+        """Close a scene no longer kept, once no request uses it."""
+        with entry["lock"]:
+            entry["closed"] = True
+            entry["table"].close()
 
 
 #: A few scenes (each a PyBullet world with the PR2): an environment's table and tray

@@ -209,24 +209,15 @@ def _positions(original: str, stripped: str, depth: int) -> str | None:
     if not dots:
         if not original.strip() or original.lstrip().startswith(("'", '"')):
             return None   # a key, not a position
-        return _index(original, depth)
+        return _bound(original, depth, start=True)   # an index reads as a slice's begin
     begin, end = original[:dots[0]], original[dots[0] + 2:]
     return f"{_bound(begin, depth, start=True)}..{_bound(end, depth, start=False)}"
 
 
-def _index(text: str, depth: int) -> str:
-    """An index: 0 is Ladybug's 1; a negative one counts from the end in both."""
-    literal = _INTEGER.fullmatch(text)
-    if literal:
-        value = int(literal.group(1) + literal.group(2))
-        return str(value if value < 0 else value + 1)
-    inner = _translate(text, depth + 1).strip()
-    return f"CASE WHEN ({inner}) < 0 THEN ({inner}) ELSE ({inner}) + 1 END"
-
-
 def _bound(text: str, depth: int, *, start: bool) -> str:
-    """A slice's bound: Neo4j's begin is 0-based and its end exclusive; Ladybug's are
-    1-based and inclusive (a negative one counts from the end in both)."""
+    """A slice's bound (or, as a begin, an index): Neo4j's begin is 0-based and its end
+    exclusive; Ladybug's are 1-based and inclusive (a negative one counts from the end in
+    both)."""
     if not text.strip():
         return ""
     literal = _INTEGER.fullmatch(text)
