@@ -5,7 +5,13 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 PIP_VERSION := 26.3
 
-.PHONY: install browser run test migrate load-data lint-imports bench clean
+.PHONY: install browser run test test-fast migrate load-data lint-imports bench clean
+
+# The tiers (tests/README.md). make test runs every one, on as many workers as the machine
+# has cores, and prints the 25 slowest tests; make test-fast is the inner loop: SQLite,
+# in-process, no simulator scenes, no subprocesses, no browser, no fuzzing.
+TEST_WORKERS ?= auto
+FAST_TIER    := not (postgres or sim or process or browser or fuzz or slow)
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -33,7 +39,10 @@ run: install
 	$(BIN)/akg serve
 
 test: install browser
-	$(BIN)/pytest $(PYTEST_ARGS)
+	$(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup --durations=25 $(PYTEST_ARGS)
+
+test-fast: install
+	$(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup -m "$(FAST_TIER)" $(PYTEST_ARGS)
 
 migrate: install
 	$(BIN)/akg migrate

@@ -9,8 +9,6 @@ from typing import Annotated, Optional
 
 import typer
 
-from app.config import get_settings
-
 __all__ = ["cli", "main"]
 
 cli = typer.Typer(help="akg: the causal affordance knowledge graph.", no_args_is_help=True,
@@ -21,6 +19,14 @@ cli = typer.Typer(help="akg: the causal affordance knowledge graph.", no_args_is
 _HTTP_LOGGERS = ("httpx2", "httpcore2")
 
 
+def get_settings():
+    """The settings (imported here, when a command runs: ``akg --help`` and the import of
+    this module load neither pydantic-settings nor anything of the service)."""
+    from app.config import get_settings as settings
+
+    return settings()
+
+
 @cli.callback()
 def _options(
     verbose: Annotated[bool, typer.Option(
@@ -28,8 +34,12 @@ def _options(
                           "AKG_LOG_LEVEL=debug does).")] = False,
 ) -> None:
     """akg: the causal affordance knowledge graph."""
+    level = get_settings().log_level
+    logging.basicConfig(level=level.upper(),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.getLogger("alembic.runtime.plugins").setLevel(logging.WARNING)
     # The HTTP client logs each request at INFO; that line would follow every table.
-    quiet = not verbose and get_settings().log_level != "debug"
+    quiet = not verbose and level != "debug"
     for name in _HTTP_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING if quiet else logging.NOTSET)
 
@@ -379,7 +389,4 @@ _register_http_commands()
 
 
 def main() -> None:
-    logging.basicConfig(level=get_settings().log_level.upper(),
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    logging.getLogger("alembic.runtime.plugins").setLevel(logging.WARNING)
     cli()

@@ -29,7 +29,6 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Annotated, Any
 
-import httpx2 as httpx
 import typer
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn
@@ -68,6 +67,9 @@ class Api:
     retries reads after a transport error."""
 
     def __init__(self, url: str):
+        import httpx2 as httpx  # here, not at the top: `akg --help` starts without it
+
+        self.transport_error = httpx.TransportError
         self.url = url.rstrip("/")
         self.http = httpx.Client(base_url=self.url, headers=_key_headers(), timeout=120)
 
@@ -76,7 +78,7 @@ class Api:
         for attempt in range(6):
             try:
                 response = self.http.request(method, path, **kwargs)
-            except httpx.TransportError as error:
+            except self.transport_error as error:
                 if method == "GET" and attempt < 5:
                     time.sleep(0.5 * (attempt + 1))
                     continue

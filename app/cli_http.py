@@ -9,13 +9,12 @@ import time
 import uuid
 from typing import Annotated, Any, Optional
 
-import httpx2 as httpx
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Table
 
-from learning.voting import DEFAULT_THRESHOLD
+from learning import DEFAULT_THRESHOLD
 
 __all__ = ["register"]
 
@@ -39,6 +38,8 @@ def _key_headers() -> dict[str, str]:
 def _call(url: str, method: str, path: str, *, retries: int = 0, **kwargs: Any) -> Any:
     """One request with the API key; ``retries`` more attempts after a transport error
     (only for requests that are safe to repeat: reads, or writes with an Idempotency-Key)."""
+    import httpx2 as httpx  # here, not at the top: `akg --help` starts without it
+
     kwargs["headers"] = {**_key_headers(), **kwargs.get("headers", {})}
     for attempt in range(retries + 1):
         try:

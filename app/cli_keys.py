@@ -10,8 +10,6 @@ from typing import Annotated, Optional
 
 import typer
 
-from app.config import get_settings
-
 __all__ = ["keys"]
 
 keys = typer.Typer(help="API keys: create (the secret is shown once), list, revoke.",
@@ -20,6 +18,7 @@ keys = typer.Typer(help="API keys: create (the secret is shown once), list, revo
 
 @contextmanager
 def _session() -> Iterator:
+    from app.config import get_settings
     from graph.db import make_engine, make_sessionmaker
 
     engine = make_engine(get_settings().database_url)
@@ -106,6 +105,7 @@ def revoke(name: Annotated[str, typer.Argument(help="The key's name.")]) -> None
 @keys.command()
 def local() -> None:
     """Make sure the laptop's admin key exists (in AKG_LOCAL_KEY_FILE) and print it."""
+    from app.config import get_settings
     from app.services.keys import ensure_local_key
 
     path = get_settings().local_key_file

@@ -9,10 +9,8 @@ from typing import Literal
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from app.errors import MAX_BODY_BYTES
-from app.schemas.common import MAX_PAGE_SIZE
-from app.schemas.predictions import MAX_RANKED_PAIRS
-from graph.db import DEFAULT_DATABASE_URL
+from app.bounds import MAX_BODY_BYTES, MAX_PAGE_SIZE, MAX_RANKED_PAIRS
+from graph import DEFAULT_DATABASE_URL
 
 __all__ = ["Settings", "get_settings", "PROJECT_ROOT"]
 

@@ -18,6 +18,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.bounds import MAX_BODY_BYTES
 from app.exceptions import AppError
 from graph.db import TRANSACTION_ATTEMPTS, retryable
 from graph.errors import (
@@ -45,9 +46,6 @@ log = logging.getLogger("akg.errors")
 
 PROBLEM_JSON = "application/problem+json"
 REQUEST_ID_HEADER = "X-Request-ID"
-#: Request bodies above this size are refused with 413 before they are read.
-MAX_BODY_BYTES = 16 * 1024 * 1024
-
 
 
 _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {

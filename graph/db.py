@@ -21,6 +21,8 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session, sessionmaker
 
+from graph import DEFAULT_DATABASE_URL
+
 T = TypeVar("T")
 log = logging.getLogger("akg.db")
 
@@ -42,8 +44,6 @@ __all__ = [
     "read_one_snapshot",
 ]
 
-#: The embedded default: a SQLite file under ``var/`` in the working directory.
-DEFAULT_DATABASE_URL = "sqlite:///var/akg.db"
 #: Writers queue on SQLite's single write lock; under load (several robots on a busy
 #: laptop) a few seconds of waiting is normal, so a writer gives up only after 15 s (503).
 SQLITE_BUSY_TIMEOUT_MS = 15_000

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from learning import DEFAULT_THRESHOLD
 from learning.generation import check_threshold
 from learning.pools import AffordanceBelief
 
 __all__ = ["DEFAULT_THRESHOLD", "certainty", "pair_certainty", "label"]
 
-#: The paper's decision threshold (Fig. 8): a third of the model weight must agree.
-DEFAULT_THRESHOLD = 0.33
 
 
 def certainty(belief: AffordanceBelief, objects: np.ndarray, role: str = "tool") -> np.ndarray:

@@ -1,9 +1,14 @@
 """Test databases on both backends: a SQLite file, and a private schema on a real PostgreSQL.
 
 PostgreSQL tests use ``AKG_TEST_POSTGRES_URL`` (default: the CI server on 127.0.0.1:5432,
-database ``test``). Each database gets its own schema, so tests never touch other data
-in that database. Where no server answers the tests are skipped with the reason, unless
-``AKG_TEST_POSTGRES_REQUIRED=1`` (set by ``.ci/run``), which turns that into a failure.
+database ``test``). Under pytest-xdist each worker has a database of its own on that server
+(``<database>_<worker>``, made on first use and dropped when the worker ends), so one
+worker's advisory locks and connections never meet another's; within it each test
+database is a schema of its own. Where no server answers the tests are skipped with the
+reason, unless ``AKG_TEST_POSTGRES_REQUIRED=1`` (set by ``.ci/run``), which turns that into
+a failure.
+
+Which tests run on PostgreSQL at all is the ``dialect`` marker's business (tests/README.md).
 """
 
 from __future__ import annotations
@@ -16,14 +21,29 @@ from pathlib import Path
 
 import pytest
 from sqlalchemy import Engine, create_engine, text
+from sqlalchemy.engine import make_url
 from sqlalchemy.exc import OperationalError
 
 from graph.db import make_engine
 
-POSTGRES_URL = os.environ.get(
+SERVER_URL = os.environ.get(
     "AKG_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/test"
 )
 POSTGRES_REQUIRED = os.environ.get("AKG_TEST_POSTGRES_REQUIRED") == "1"
+#: The pytest-xdist worker this process is ("gw0", ...), or "" when pytest runs alone.
+WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+
+
+def _worker_url(url: str) -> str:
+    if not WORKER:
+        return url
+    parsed = make_url(url)
+    return parsed.set(database=f"{parsed.database}_{WORKER}").render_as_string(
+        hide_password=False)
+
+
+#: Where this process's PostgreSQL test databases live (its worker's own database).
+POSTGRES_URL = _worker_url(SERVER_URL)
 BACKENDS = ["sqlite", pytest.param("postgresql", marks=pytest.mark.postgres)]
 
 _unavailable: str | None = None
@@ -35,15 +55,44 @@ def postgres_unavailable() -> str | None:
     global _checked, _unavailable
     if not _checked:
         _checked = True
-        probe = create_engine(POSTGRES_URL, connect_args={"connect_timeout": 3})
+        probe = create_engine(SERVER_URL, connect_args={"connect_timeout": 3},
+                              isolation_level="AUTOCOMMIT")
         try:
             with probe.connect() as connection:
                 connection.execute(text("SELECT 1"))
+                if POSTGRES_URL != SERVER_URL:
+                    _create_worker_database(connection)
         except OperationalError as error:
-            _unavailable = f"PostgreSQL at {POSTGRES_URL} does not answer: {error.orig}"
+            _unavailable = f"PostgreSQL at {SERVER_URL} does not answer: {error.orig}"
         finally:
             probe.dispose()
     return _unavailable
+
+
+def _create_worker_database(connection) -> None:
+    name = make_url(POSTGRES_URL).database
+    # Left over by a worker that was killed: its schemas are of no use to anyone.
+    _drop(connection, name)
+    connection.execute(text(f'CREATE DATABASE "{name}"'))
+
+
+def _drop(connection, name: str) -> None:
+    connection.execute(text("SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+                            "WHERE datname = :name AND pid <> pg_backend_pid()"),
+                       {"name": name})
+    connection.execute(text(f'DROP DATABASE IF EXISTS "{name}"'))
+
+
+def drop_worker_database() -> None:
+    """Drop this worker's own database, if it made one (at the end of the session)."""
+    if POSTGRES_URL == SERVER_URL or not _checked or _unavailable is not None:
+        return
+    admin = create_engine(SERVER_URL, isolation_level="AUTOCOMMIT")
+    try:
+        with admin.connect() as connection:
+            _drop(connection, make_url(POSTGRES_URL).database)
+    finally:
+        admin.dispose()
 
 
 def require_postgres() -> None:

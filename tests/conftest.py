@@ -1,12 +1,22 @@
-"""Fixtures: a migrated database with the bundled data per backend, per-test rollback, the app.
+"""Fixtures: a migrated database with the bundled data per backend, per-test rollback, the app;
+and the tiers (tests/README.md).
 
 Every test runs in a transaction that is rolled back at its end; services' commits
 release savepoints inside it (SQLAlchemy's ``join_transaction_mode="create_savepoint"``).
+
+A test that uses a database (``engine``, ``database``) runs on SQLite; marked ``dialect``
+it runs on PostgreSQL as well (and is then ``postgres`` there). Tests in ``tests/sim/`` are
+``sim``. A test that connects to PyBullet without ``sim``, or starts ``akg`` or Python in
+a subprocess without ``process``, fails and says so: the fast tier stays what it says.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
@@ -18,12 +28,88 @@ from app.main import create_app
 from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
 from app.services.keys import create_key
-from tests.backends import BACKENDS, fresh_database
+from tests.backends import BACKENDS, drop_worker_database, fresh_database
 
 DATA_DIR = PROJECT_ROOT / "data"
+TESTS = Path(__file__).resolve().parent
+
+#: The fixtures that open a database, and the scope each is parametrised at.
+_DATABASE_FIXTURES = {"engine": "session", "database": "function"}
 
 
-@pytest.fixture(scope="session", params=BACKENDS)
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    """SQLite for every test with a database; PostgreSQL too for those marked ``dialect``."""
+    dialect = metafunc.definition.get_closest_marker("dialect")
+    backends = ["sqlite"] if dialect is None else [
+        b for b in BACKENDS if not dialect.args or getattr(b, "values", [b])[0] in dialect.args]
+    # A test that parametrises the name itself (a planner's "engine") means its own thing.
+    named = {name.strip() for marker in metafunc.definition.iter_markers("parametrize")
+             for name in (marker.args[0].split(",") if isinstance(marker.args[0], str)
+                          else marker.args[0])}
+    for name, scope in _DATABASE_FIXTURES.items():
+        if name in metafunc.fixturenames and name not in named:
+            metafunc.parametrize(name, backends, indirect=True, scope=scope)
+            return
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if (TESTS / "sim") in Path(item.fspath).parents:
+            item.add_marker(pytest.mark.sim)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    drop_worker_database()
+
+
+_TIER_ERROR = ("{what} in a test not marked {marker!r}: mark it (tests/README.md) so that "
+               "`make test-fast` leaves it out")
+
+
+_OUR_PACKAGES = {"app", "graph", "learning", "planner", "sim", "tests", "examples", "bench"}
+
+
+def _runs_our_code(arguments: list[str]) -> bool:
+    """Whether ``python ARGUMENTS`` runs akg's code (a script of the repository, ``-c``, or
+    ``-m`` one of its packages); a planner's driver (``-m pyperplan``, fast-downward's
+    script) belongs to the library that starts it."""
+    if not arguments:
+        return True
+    first = arguments[0]
+    if first == "-c":
+        return True
+    if first == "-m":
+        return len(arguments) > 1 and arguments[1].split(".")[0] in _OUR_PACKAGES
+    path = Path(first).resolve()
+    return PROJECT_ROOT in path.parents and ".venv" not in path.parts
+
+
+@pytest.fixture(autouse=True)
+def _tier_guard(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Fail a test that does what its markers say it does not (the fast tier's promise)."""
+    if request.node.get_closest_marker("sim") is None:
+        import pybullet
+
+        def guarded_connect(*args, **kwargs):
+            raise AssertionError(_TIER_ERROR.format(what="pybullet.connect", marker="sim"))
+
+        monkeypatch.setattr(pybullet, "connect", guarded_connect)
+    if request.node.get_closest_marker("process") is None:
+        popen_init = subprocess.Popen.__init__
+
+        def guarded_init(self, args, *rest, **kwargs):
+            argv = ([os.fsdecode(args)] if isinstance(args, (str, bytes, os.PathLike))
+                    else [os.fsdecode(a) for a in args])
+            name = Path(argv[0].split()[0]).name
+            if name == "akg" or (name.startswith("python") and _runs_our_code(argv[1:])):
+                raise AssertionError(_TIER_ERROR.format(what=f"a {name} subprocess",
+                                                        marker="process"))
+            popen_init(self, args, *rest, **kwargs)
+
+        monkeypatch.setattr(subprocess.Popen, "__init__", guarded_init)
+
+
+@pytest.fixture(scope="session")
 def engine(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Engine]:
     """A database migrated to head with the bundled data loaded, shared by one backend's tests."""
     with fresh_database(request.param, tmp_path_factory.mktemp("db")) as (engine, _):

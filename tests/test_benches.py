@@ -11,6 +11,8 @@ import pytest
 
 from app.config import PROJECT_ROOT
 
+pytestmark = pytest.mark.process
+
 BENCHES = sorted(path.name for path in (PROJECT_ROOT / "bench").glob("*.py"))
 
 

@@ -77,7 +77,8 @@ def _stop(proc: subprocess.Popen) -> None:
     proc.wait(timeout=20)
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.postgres
 def test_the_entrypoint_waits_migrates_loads_and_serves_and_restarts(tmp_path):
     with fresh_database("postgresql", tmp_path) as (engine, _):
         url = child_url(engine)
@@ -98,6 +99,7 @@ def test_the_entrypoint_waits_migrates_loads_and_serves_and_restarts(tmp_path):
             assert created and (sum(created) > 0 if start == "first" else sum(created) == 0)
 
 
+@pytest.mark.process
 def test_the_entrypoint_gives_up_on_a_database_that_never_answers(tmp_path):
     closed = free_port()
     url = f"postgresql+psycopg://akg:secret@127.0.0.1:{closed}/akg"

@@ -18,6 +18,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from app.bounds import MAX_PAGE_SIZE
 from graph.names import normal_name
 
 __all__ = [
@@ -39,8 +40,6 @@ __all__ = [
 MAX_NAME_LENGTH = 128
 #: Ids are 32-bit on every backend.
 MAX_ID = 2**31 - 1
-#: The largest page a listing returns (``max_page_size`` may lower it).
-MAX_PAGE_SIZE = 1000
 MAX_JSON_BYTES = 256 * 1024
 _MAX_DEPTH = 32
 

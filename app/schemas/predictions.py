@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pydantic import Field, model_validator
 
+from app.bounds import MAX_RANKED_PAIRS
 from app.schemas.common import Name, ReadSchema, Schema
-from learning.voting import DEFAULT_THRESHOLD
+from learning import DEFAULT_THRESHOLD
 
 __all__ = ["AdHocObject", "PredictIn", "ObjectPrediction", "PairPrediction",
            "AffordancePrediction", "PredictRead", "MAX_OBJECTS", "MAX_TOP_PAIRS",
@@ -15,10 +16,6 @@ __all__ = ["AdHocObject", "PredictIn", "ObjectPrediction", "PairPrediction",
 MAX_OBJECTS = 1000
 #: Pairs one request may list per two-role affordance.
 MAX_TOP_PAIRS = 1000
-#: Ordered pairs a request may make the service vote on and rank for a two-role affordance
-#: (every pair of the candidates, whatever ``top_pairs`` lists: 500 objects): ~2 s of CPU
-#: per million pairs goes to the votes.
-MAX_RANKED_PAIRS = 250_000
 
 
 class AdHocObject(Schema):

@@ -7,13 +7,14 @@ from sqlalchemy.orm import sessionmaker
 
 from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
-from tests.backends import BACKENDS, fresh_database
+from tests.backends import fresh_database
 from tests.conftest import DATA_DIR
 
 
-@pytest.fixture(params=BACKENDS)
+@pytest.fixture
 def database(request, tmp_path):
-    """A fresh database of each backend, migrated, with the bundled data committed."""
+    """A fresh database (SQLite; PostgreSQL too for a test marked ``dialect``), migrated,
+    with the bundled data committed."""
     with fresh_database(request.param, tmp_path) as (engine, _):
         upgrade(engine)
         with sessionmaker(bind=engine)() as session:

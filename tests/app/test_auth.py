@@ -107,6 +107,7 @@ def test_every_operation_declares_the_scope_the_table_expects(anonymous):
     assert differ == {}
 
 
+@pytest.mark.sim
 def test_the_authorisation_matrix_has_no_cell_that_differs(anonymous, keys, capsys):
     """Every operation x (anonymous, read, robot A, robot B, write, admin): refused with
     401 (no key) or 403 (a key without the scope) exactly where the table says, and let

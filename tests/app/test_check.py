@@ -128,6 +128,7 @@ def test_a_store_the_api_wrote_passes_and_every_damage_is_found(client, session)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.process
 def test_the_command_exits_1_and_lists_what_it_found(backend, tmp_path):
     with fresh_database(backend, tmp_path) as (engine, _):
         app = bundled_app(engine, tmp_path)

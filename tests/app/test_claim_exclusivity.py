@@ -24,7 +24,7 @@ from sqlalchemy.orm import sessionmaker
 from graph.models import Action, Affordance, Environment, Experiment, Object
 from tests.app.servers import child_url, headers_for, servers
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.process, pytest.mark.dialect]
 
 EXPERIMENTS, POLLERS, LEASE_SECONDS = 500, 16, 4.0
 

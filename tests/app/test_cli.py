@@ -9,6 +9,8 @@ from tests.app.servers import akg, child_url, servers
 from tests.backends import BACKENDS, fresh_database
 from tests.factories import migration_head
 
+pytestmark = pytest.mark.process
+
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_migrate_then_load_data_twice(backend, tmp_path):
@@ -47,7 +49,6 @@ def test_serve_answers_over_http(tmp_path):
         assert missing.headers["content-type"].startswith("application/problem+json")
 
 
-@pytest.mark.slow
 def test_http_commands_drive_the_loop(tmp_path):
     """demonstrate, generate, select, claim, outcome, predict and run, over HTTP."""
     import json as _json
@@ -124,7 +125,6 @@ def test_http_commands_drive_the_loop(tmp_path):
         assert len(followed["trace"]["steps"]) >= 1
 
 
-@pytest.mark.slow
 def test_equivalence_trials_are_stored_once_and_answer_the_operator(tmp_path):
     """The simulator's trials become actions through the API; a rerun stores nothing."""
     import json as _json
@@ -157,7 +157,6 @@ def test_equivalence_trials_are_stored_once_and_answer_the_operator(tmp_path):
         assert "P(effect) per configuration" in printed and "push" in printed
 
 
-@pytest.mark.slow
 def test_grasp_trials_are_stored_once_and_feed_the_grasp_density(tmp_path):
     """Grasps from sampled approaches become ``grasp`` actions through the API (not carry
     evidence); a rerun stores nothing; the object's grasp density counts the carried."""

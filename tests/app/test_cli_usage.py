@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 import app.cli
 import app.cli_http
-import app.cli_keys
+import app.config
 from app.cli import cli
 from app.config import PROJECT_ROOT, Settings
 from app.migrate import upgrade
@@ -114,8 +114,8 @@ def offline(monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)  # files the commands write (akg export) land here
     settings = Settings(database_url=f"sqlite:///{tmp_path / 'akg.db'}", data_dir=data,
                         local_key_file=tmp_path / "var" / "local-admin.key")
-    monkeypatch.setattr(app.cli, "get_settings", lambda: settings)
-    monkeypatch.setattr(app.cli_keys, "get_settings", lambda: settings)
+    # every command reads the settings through app.config when it runs
+    monkeypatch.setattr(app.config, "get_settings", lambda: settings)
     service = _Service()
     monkeypatch.setattr(app.cli_http, "_call", service)
     ran: dict[str, dict] = {}
@@ -178,6 +178,7 @@ def test_k_has_a_short_and_a_long_form(offline):
     assert [kw["json"]["k"] for _, _, kw in service.calls] == [2, 2]
 
 
+@pytest.mark.process
 def test_client_commands_log_requests_only_when_asked(tmp_path):
     """A real server and the console script: by default the table is the whole output;
     ``--verbose`` or AKG_LOG_LEVEL=debug shows httpx2's line per request."""

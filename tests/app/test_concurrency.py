@@ -35,7 +35,8 @@ def _objects(http):
     return {o["id"]: o["properties"] for o in page["items"]}
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.dialect
 def test_eight_robots_post_a_hundred_outcomes(shared):
     engine, bases = shared
     with httpx.Client(base_url=bases[0], timeout=30, headers=headers_for(bases[0])) as http:
@@ -115,7 +116,8 @@ def stored_evidence(session, affordance) -> int:
     return session.scalars(select(Belief.evidence).where(Belief.affordance_id == affordance.id)).one()
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.dialect
 def test_twenty_concurrent_requests_with_one_key_have_one_effect(shared):
     engine, bases = shared
     with httpx.Client(base_url=bases[0], timeout=30, headers=headers_for(bases[0])) as http:

@@ -14,7 +14,7 @@ import pytest
 
 from tests.app.servers import akg, headers_for, servers
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.process
 
 #: Writes in disguise: case, spacing, comments, subqueries, and the engine's own
 #: statements that touch files, extensions, transactions or the catalog.

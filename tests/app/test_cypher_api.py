@@ -15,6 +15,8 @@ from graph import beliefs
 from graph.models import Action, Experiment, Model, Object
 from tests.factories import assert_problem
 
+pytestmark = pytest.mark.dialect
+
 
 @pytest.fixture(autouse=True)
 def _fresh_beliefs():

@@ -10,6 +10,8 @@ import pytest
 from tests.app.servers import akg, child_url, headers_for, servers
 from tests.backends import BACKENDS, fresh_database
 
+pytestmark = pytest.mark.process
+
 WEIGHTS = ("MATCH (m:Model)-[r:MODEL_OF]->(:Affordance {name: 'carry'}) "
            "RETURN m.id, r.weight ORDER BY m.id")
 

@@ -4,10 +4,14 @@ object's ground-truth labels go only when asked, with a report."""
 
 from __future__ import annotations
 
+import pytest
+
 from sqlalchemy import func, select
 
 from graph.models import GroundTruth
 from tests.factories import assert_problem, counts
+
+pytestmark = pytest.mark.dialect
 
 
 def _toy(client):

@@ -7,6 +7,8 @@ README's tour shows (its output was captured from a real run)."""
 
 from __future__ import annotations
 
+import pytest
+
 import os
 import signal
 import subprocess
@@ -15,6 +17,8 @@ import time
 import httpx2 as httpx
 
 from tests.app.servers import AKG, akg, headers_for, servers
+
+pytestmark = pytest.mark.process
 
 
 def _counts(base: str) -> dict[str, int]:

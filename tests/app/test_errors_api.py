@@ -110,6 +110,7 @@ def test_chunked_body_within_the_limit_is_read(client):
     assert created(response)["name"] == "chunked"
 
 
+@pytest.mark.process
 def test_chunked_body_over_the_limit_is_413_on_a_real_server(database):
     """40 MiB streamed in 1 MiB chunks to ``akg serve``: refused, and the server serves on."""
     with servers(child_url(database), count=1) as [base]:

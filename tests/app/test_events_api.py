@@ -7,6 +7,8 @@ import pytest
 from app.schemas.common import MAX_ID
 from tests.factories import assert_problem
 
+pytestmark = pytest.mark.dialect
+
 
 # 2**31 overflowed PostgreSQL's integer id and 2**63 SQLite's: both answered 200, then the
 # stream aborted with a traceback.

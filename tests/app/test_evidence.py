@@ -5,6 +5,8 @@ not rewrite what its past actions say), and beliefs stored by an earlier release
 
 from __future__ import annotations
 
+import pytest
+
 import io
 
 import numpy as np
@@ -15,6 +17,8 @@ from graph.beliefs import load
 from graph.models import Affordance, Belief, Pool
 from tests.app.test_learning_api import _objects, _replayed_posterior, _run_outcome
 from tests.factories import assert_problem
+
+pytestmark = pytest.mark.dialect
 
 
 def _assert_replayed(session, name):

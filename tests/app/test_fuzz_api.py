@@ -2,9 +2,16 @@
 
 Valid (positive) and invalid (negative) requests alike must never get a 5xx; every
 error is problem+json, and every success matches the documented response schema.
+
+The examples are derandomised (a fixed seed from each test's name: every run sends the
+same requests, so a failure found once is found again without an example database);
+``AKG_FUZZ_EXAMPLES`` sets how many per operation and mode (8 in ``make test``; 25 or more
+for a deeper run).
 """
 
 from __future__ import annotations
+
+import os
 
 import pytest
 import schemathesis
@@ -14,6 +21,8 @@ from app.config import Settings
 from app.main import create_app
 from tests.factories import PROBLEM_JSON
 
+pytestmark = [pytest.mark.fuzz, pytest.mark.dialect]
+
 # Only the OpenAPI document is read from this app; no database is opened.
 _DOCUMENT = schemathesis.openapi.from_asgi(
     "/openapi.json", create_app(Settings(database_url="sqlite://")))
@@ -21,6 +30,7 @@ _DOCUMENT = schemathesis.openapi.from_asgi(
 STREAMS = {"GET /events"}
 _OPERATIONS = [result.ok() for result in _DOCUMENT.get_all_operations()
                if result.ok().label not in STREAMS]
+EXAMPLES = int(os.environ.get("AKG_FUZZ_EXAMPLES", 8))
 POSITIVE, NEGATIVE = schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE
 # An operation without parameters or body has no invalid request to generate.
 CASES = [(op.label, POSITIVE) for op in _OPERATIONS] + [
@@ -33,7 +43,7 @@ def test_no_request_gets_a_server_error(app, admin_key, label, mode):
     operation = schemathesis.openapi.from_asgi("/openapi.json", app).find_operation_by_label(label)
 
     @given(case=operation.as_strategy(generation_mode=mode))
-    @settings(max_examples=25, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
               suppress_health_check=list(HealthCheck))
     def check(case):
         # with an admin key: every operation is let through to its validation and service

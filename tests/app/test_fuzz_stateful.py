@@ -1,9 +1,12 @@
 """Stateful fuzzing (issue 16, test 8): schemathesis chains operations along the links it
 infers from the OpenAPI document (what one response creates, the next request names), with
 an admin key, on each backend. No sequence gets a server error; every error is a problem,
-every success matches the documented schema."""
+every success matches the documented schema. ``AKG_FUZZ_STATEFUL_EXAMPLES`` sets how many
+sequences (100 by default)."""
 
 from __future__ import annotations
+
+import os
 
 import pytest
 import schemathesis
@@ -11,7 +14,7 @@ from hypothesis import HealthCheck, Phase, settings
 
 from tests.factories import PROBLEM_JSON
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.fuzz, pytest.mark.dialect]
 
 
 def test_sequences_of_calls_get_no_server_error_and_match_the_schema(app, admin_key, connection,
@@ -45,7 +48,8 @@ def test_sequences_of_calls_get_no_server_error_and_match_the_schema(app, admin_
                 case.validate_response(response)
 
     links = sum(1 for _ in Workflow.bundles) if hasattr(Workflow, "bundles") else None
-    Workflow.run(settings=settings(max_examples=100, stateful_step_count=8, deadline=None,
+    examples = int(os.environ.get("AKG_FUZZ_STATEFUL_EXAMPLES", 100))
+    Workflow.run(settings=settings(max_examples=examples, stateful_step_count=8, deadline=None,
                                    database=None, derandomize=True,
                                    phases=[Phase.explicit, Phase.generate],
                                    suppress_health_check=list(HealthCheck)))

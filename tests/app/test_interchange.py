@@ -27,6 +27,8 @@ from tests.backends import BACKENDS, fresh_database
 from tests.conftest import DATA_DIR
 from tests.factories import admin_headers, assert_problem
 
+pytestmark = pytest.mark.dialect
+
 
 def _client(engine, tmp_path, name):
     app = create_app(Settings(database_url=str(engine.url)), engine=engine)

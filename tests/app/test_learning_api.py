@@ -54,6 +54,7 @@ def test_generate_reports_counts_per_pool(client):
     assert client.get("/pools/carry/tool/history").json()[0]["event"] == "generated"
 
 
+@pytest.mark.dialect
 def test_select_claim_outcome_updates_the_posterior(client):
     client.post("/hypotheses/generate", json={"affordances": ["carry"]})
     toy = _objects(client, "toy")
@@ -84,6 +85,7 @@ def test_select_claim_outcome_updates_the_posterior(client):
     assert models[0]["weight_history"][1] > 0.125 > models[-1]["weight_history"][1]
 
 
+@pytest.mark.dialect
 def test_idempotent_outcome(client):
     client.post("/hypotheses/generate", json={"affordances": ["carry"]})
     toy = _objects(client, "toy")
@@ -326,6 +328,7 @@ def _sse(text: str) -> list[dict]:
     return events
 
 
+@pytest.mark.dialect
 def test_events_report_the_loop_in_order(client):
     client.post("/hypotheses/generate", json={"affordances": ["carry"]})
     toy = _objects(client, "toy")
@@ -401,6 +404,7 @@ def test_predictions_request_body_is_documented(client):
         "$ref": "#/components/schemas/AdHocObject"}
 
 
+@pytest.mark.dialect
 def test_claiming_the_next_experiment_is_a_post_that_a_retry_repeats(client):
     client.post("/hypotheses/generate", json={"affordances": ["carry"]})
     client.post("/experiments/select", json={"environment": "toy", "k": 2})
@@ -530,6 +534,7 @@ def test_a_run_tries_no_case_more_often_than_its_max_trials(client, sessions):
     assert max(cases.values()) == 1
 
 
+@pytest.mark.dialect
 def test_pool_counts_past_64_bits_are_stored_exactly(client):
     """Three more binary categories take the schema to 64 values: the power set (2^64)
     no longer fits a 64-bit integer, and generation still answers with it exactly."""

@@ -141,7 +141,7 @@ def _p99(values: list[float]) -> float:
     return statistics.quantiles(values, n=100)[98]
 
 
-@pytest.mark.slow
+@pytest.mark.process
 def test_a_flooding_key_gets_429_while_another_robots_latency_holds(tmp_path, capsys):
     url = f"sqlite:///{tmp_path / 'akg.db'}"
     from tests.app.servers import akg

@@ -7,6 +7,8 @@ import pytest
 
 from tests.factories import RED_CUBE, assert_problem, counts, created, environment, obj, unique
 
+pytestmark = pytest.mark.dialect
+
 COMBINING_ACUTE = "\u0301"
 
 

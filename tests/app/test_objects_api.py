@@ -67,6 +67,7 @@ def test_missing_category_is_422(client, env):
     assert body["missing"] == ["shape", "base", "top"]
 
 
+@pytest.mark.dialect
 def test_duplicate_name_in_one_environment_is_409_but_other_environments_may_reuse_it(client, env):
     obj(client, env["id"], name="Cube")
     before = counts(client)
@@ -77,6 +78,7 @@ def test_duplicate_name_in_one_environment_is_409_but_other_environments_may_reu
     obj(client, other["id"], name="Cube")
 
 
+@pytest.mark.dialect
 def test_rename_onto_an_existing_name_is_409(client, env):
     obj(client, env["id"], name="A")
     b = obj(client, env["id"], name="B")
@@ -140,6 +142,7 @@ def test_bulk_with_one_bad_item_writes_nothing(client, env, bad, status, field):
     assert counts(client) == before
 
 
+@pytest.mark.dialect
 def test_bulk_name_taken_by_a_stored_object_writes_nothing(client, env):
     obj(client, env["id"], name="Taken")
     items = [{"name": n, "environment_id": env["id"], "properties": RED_CUBE}
@@ -195,6 +198,7 @@ def test_paging(client, env):
     assert_problem(client.get("/objects", params={"offset": -1}), 422, "offset")
 
 
+@pytest.mark.dialect
 def test_object_referenced_by_an_action_cannot_be_deleted(client):
     cube = client.get("/objects", params={"name": "Red Cube"}).json()["items"][0]
     before = counts(client)

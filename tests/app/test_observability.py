@@ -4,6 +4,8 @@ writes them as JSON."""
 
 from __future__ import annotations
 
+import pytest
+
 import io
 import json
 import logging
@@ -134,6 +136,7 @@ def test_every_log_line_names_its_request(app, client):
     assert len(other) == 2 and len({x["request_id"] for x in other}) == 1
 
 
+@pytest.mark.process
 def test_the_server_writes_json_lines(tmp_path):
     url = f"sqlite:///{tmp_path / 'akg.db'}"
     env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_LOG_LEVEL": "info"}

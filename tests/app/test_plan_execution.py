@@ -13,7 +13,11 @@ from graph import beliefs
 from graph.models import Action, Plan
 from tests.app.test_plans_api import TRUST, _learn_toy
 
-pytestmark = pytest.mark.slow
+# One backend is enough for the simulator. These run on PostgreSQL, the production store,
+# so that an execution's writes (its steps, the evidence of a failed one, the online table)
+# are made there under its row locks; the same code on SQLite runs in
+# tests/app/test_plan_disturbance.py and the demo's test.
+pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(autouse=True)
@@ -34,10 +38,8 @@ def _actions(session) -> int:
     return session.scalar(select(func.count()).select_from(Action))
 
 
-def test_a_wrong_belief_fails_is_recorded_filtered_and_replanned(client, sessions, session,
-                                                                 backend):
-    if backend != "postgresql":
-        pytest.skip("one backend is enough for the simulator; planning runs on both")
+@pytest.mark.dialect("postgresql")
+def test_a_wrong_belief_fails_is_recorded_filtered_and_replanned(client, sessions, session):
     _learn_toy(client, sessions)
     names = [o["name"] for o in client.get("/objects", params={
         "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]
@@ -89,9 +91,8 @@ def _ground_truth(client, affordance: str) -> dict:
 # machine when it ran slow (a replan reaches for objects laid out behind the tray, see the
 # closing note), over the suite's 300 s hang guard.
 @pytest.mark.timeout(900)
-def test_the_breakfast_tray_task_learned_in_toy_runs_on_the_pr2(client, sessions, backend):
-    if backend != "postgresql":
-        pytest.skip("one backend is enough for the simulator; planning runs on both")
+@pytest.mark.dialect("postgresql")
+def test_the_breakfast_tray_task_learned_in_toy_runs_on_the_pr2(client, sessions):
     _learn_toy(client, sessions)
     plan = client.post("/plans", json={"environment": "breakfast", "trust": TRUST}).json()
     assert plan["status"] == "solved"

@@ -55,8 +55,9 @@ def _robot(base, name, objects, seed, stop, errors, counter, lock):
                 counter[0] += 1
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.process
+@pytest.mark.dialect
 def test_regenerating_during_outcomes_loses_none(database, seed):
     with servers(child_url(database), count=2) as bases:
         with httpx.Client(base_url=bases[0], timeout=60, headers=headers_for(bases[0])) as http:

@@ -97,7 +97,8 @@ def _consistent(engine):
         return actions
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.dialect
 def test_a_run_reaches_the_stopping_rule(database):
     with servers(child_url(database), count=1) as [base]:
         _prepare(base)
@@ -115,7 +116,8 @@ def test_a_run_reaches_the_stopping_rule(database):
             assert carry["accuracy"] == 1.0 and carry["cases"] == 15
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.dialect
 def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
     url = child_url(database)
     with servers(url, count=1) as [base]:
@@ -148,7 +150,8 @@ def test_a_killed_worker_leaves_an_interrupted_run_that_resumes(database):
             assert _consistent(database) == final["experiments_done"] >= done_before
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.dialect
 def test_a_cancelled_run_stops(database):
     with servers(child_url(database), count=1) as [base]:
         _prepare(base)
@@ -165,7 +168,7 @@ def test_a_cancelled_run_stops(database):
         _consistent(database)
 
 
-@pytest.mark.slow
+@pytest.mark.process
 def test_a_run_without_ground_truth_fails_with_the_reason(database):
     with servers(child_url(database), count=1) as [base]:
         with httpx.Client(base_url=base, timeout=30, headers=headers_for(base)) as http:
@@ -178,8 +181,8 @@ def test_a_run_without_ground_truth_fails_with_the_reason(database):
     _consistent(database)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("database", ["sqlite"], indirect=True)
+@pytest.mark.process
+@pytest.mark.sim
 def test_a_sim_run_reaches_the_stopping_rule_with_pictures(database):
     """The sim executor: every experiment is a physical attempt on the simulated PR2 whose
     outcome the perception pipeline decides; no ground truth is stored or read. One

@@ -12,6 +12,7 @@ def _start(client):
     return client.post("/runs", json={"environment": "toy", "max_experiments": 5})
 
 
+@pytest.mark.dialect
 def test_runs_beyond_the_limit_are_429_until_one_ends(client, app, session):
     assert app.state.settings.max_active_runs == 2  # the default
     first, second = (_start(client).json() for _ in range(2))
@@ -54,7 +55,8 @@ def test_max_active_runs_comes_from_the_environment(monkeypatch):
     assert Settings().max_active_runs == 2
 
 
-@pytest.mark.slow
+@pytest.mark.process
+@pytest.mark.dialect
 def test_concurrent_starts_on_two_servers_admit_no_more_than_the_limit(database):
     """Runs are admitted one at a time (PostgreSQL: an advisory lock; SQLite: the write
     lock), so concurrent starts through two server processes cannot both take the last

@@ -166,7 +166,7 @@ def _assert_ceilings_bound(report):
                 assert score["balanced_accuracy"] <= c["balanced_accuracy"] + 1e-12
 
 
-@pytest.mark.slow
+@pytest.mark.sim
 def test_the_headline_run_on_the_simulated_pr2_is_compared_with_the_table(tmp_path):
     """The study's sim run on the bundled toy world (a few experiments): each outcome is a
     physical attempt, compared with the calibrated table."""

@@ -38,6 +38,7 @@ def test_the_environment_lists_its_table_and_tray(client):
     assert surfaces[1]["object"] == "Tray" and surfaces[1]["size_m"] == [0.446, 0.316]
 
 
+@pytest.mark.sim
 def test_the_empty_tray_is_valid_inside_and_the_full_table_is_not(client):
     tray = client.get("/surfaces/breakfast.tray/place-density").json()
     assert tray["source"] == "laid out" and tray["objects"] == []
@@ -56,6 +57,7 @@ def test_the_empty_tray_is_valid_inside_and_the_full_table_is_not(client):
     assert ((sdf < 0) == (occupancy == 1)).all()
 
 
+@pytest.mark.sim
 def test_with_no_past_placements_the_heuristic_chooses_and_with_some_the_density(client):
     apple = _object(client, "breakfast", "Apple")
     first = client.get("/surfaces/breakfast.tray/place-density",
@@ -80,6 +82,7 @@ def test_with_no_past_placements_the_heuristic_chooses_and_with_some_the_density
     assert learned["model"]["components"] >= 1
 
 
+@pytest.mark.sim
 def test_the_layout_of_the_last_execution_is_the_current_scene(client, session):
     env = session.query(Environment).filter_by(name="breakfast").one()
     apple = _object(client, "breakfast", "Apple")
@@ -101,6 +104,7 @@ def test_the_layout_of_the_last_execution_is_the_current_scene(client, session):
     assert own.json()["objects"] == []
 
 
+@pytest.mark.sim
 def test_a_scene_is_built_once_for_many_questions_and_again_when_it_changes(client):
     """The simulated scene is kept between requests (building and settling it is most of
     an answer's time), and built again when an object it is made of changes."""
@@ -150,6 +154,7 @@ def test_the_grasp_density_is_fitted_to_successful_approaches_of_the_shape(clien
     assert again["samples"] == body["samples"]
 
 
+@pytest.mark.sim
 def test_bad_requests_name_their_field(client):
     assert_problem(client.get("/surfaces/breakfast.shelf/place-density"), 404, "surface_id")
     assert_problem(client.get("/surfaces/nowhere.tray/place-density"), 404, "surface_id")
@@ -165,6 +170,7 @@ def test_bad_requests_name_their_field(client):
                    "samples")
 
 
+@pytest.mark.sim
 def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approaches(
         client, session):
     """What POST /plans/{id}/execute hands the simulated PR2: the environment's stored
@@ -198,6 +204,7 @@ def test_an_execution_learns_its_placements_and_with_learned_grasps_its_approach
                    422, "grasps")
 
 
+@pytest.mark.sim
 def test_an_environment_without_a_tray_object_has_the_default_tray(client):
     env = client.get("/environments", params={"name": "toy"}).json()["items"][0]
     surfaces = client.get(f"/environments/{env['id']}/surfaces").json()
@@ -208,6 +215,7 @@ def test_an_environment_without_a_tray_object_has_the_default_tray(client):
     assert all(all(row) for row in tray["occupancy"])
 
 
+@pytest.mark.sim
 def test_effects_that_do_not_say_a_point_or_a_direction_are_not_read_as_one(client):
     """Effects are free-form: a stored action whose placed_at or approach is not a list of
     finite numbers (or a zero direction) is left out, and breaks nothing."""

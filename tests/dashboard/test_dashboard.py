@@ -36,6 +36,8 @@ if CHROMIUM is None:
 
 from playwright.sync_api import expect, sync_playwright  # noqa: E402
 
+pytestmark = [pytest.mark.browser, pytest.mark.process, pytest.mark.xdist_group("dashboard")]
+
 
 @contextmanager
 def _served(tmp_path_factory, name: str, env: dict[str, str] | None = None):
@@ -340,7 +342,6 @@ def test_the_dashboard_stays_usable_with_a_million_model_pool(page, big_pool):
     assert page.errors == []
 
 
-@pytest.mark.slow
 def test_a_plan_executed_from_the_page_shows_its_trace_with_pictures(page, base):
     """The simulated PR2 runs the plan in a worker process; the page follows the trace."""
     _login(page, base)

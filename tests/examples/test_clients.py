@@ -13,7 +13,7 @@ import pytest
 from app.config import PROJECT_ROOT
 from tests.app.servers import akg, headers_for, servers
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.process, pytest.mark.xdist_group("example-clients")]
 
 
 @pytest.fixture(scope="module")

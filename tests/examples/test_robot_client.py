@@ -13,7 +13,7 @@ import pytest
 from app.config import PROJECT_ROOT
 from tests.app.servers import akg, headers_for, servers
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.process
 
 
 def test_the_robot_client_claims_runs_and_posts_outcomes(tmp_path):

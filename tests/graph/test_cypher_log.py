@@ -4,10 +4,14 @@ change either way, and the next update carries the log forward."""
 
 from __future__ import annotations
 
+import pytest
+
 from pathlib import Path
 
 from graph.cypher.build import Projection
 from graph.cypher.query import Reader
+
+pytestmark = pytest.mark.dialect
 
 
 def _log(root: Path, manifest) -> Path:

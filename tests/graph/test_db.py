@@ -55,6 +55,7 @@ def test_sqlite_transactions_roll_back_ddl_and_savepoints(tmp_path):
     engine.dispose()
 
 
+@pytest.mark.dialect
 def test_value_must_belong_to_its_category(session):
     """has_value's composite foreign key refuses a value recorded under another category."""
     size = session.query(PropertyCategory).filter_by(name="size").one()
@@ -67,6 +68,7 @@ def test_value_must_belong_to_its_category(session):
     session.rollback()
 
 
+@pytest.mark.dialect
 def test_one_value_per_category(session):
     size = session.query(PropertyCategory).filter_by(name="size").one()
     cube = session.query(Object).filter_by(name="Red Cube").one()

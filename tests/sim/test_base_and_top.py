@@ -23,6 +23,8 @@ from sim.primitives import RELEASE_PUSH
 from sim.scene import TABLE_TOP
 from tests.sim.conftest import bundled
 
+pytestmark = pytest.mark.xdist_group("sim-base-and-top")
+
 MOVED_M = 0.05
 BLOCK_M = 0.03
 PUSH = RELEASE_PUSH[1]

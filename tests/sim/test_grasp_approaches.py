@@ -43,7 +43,6 @@ def test_an_aimed_grasp_comes_along_its_approach_and_closes_across_the_same_side
     assert aimed(butter, position, TABLE_TOP, tuple(base_matrix[:, 1])) is None
 
 
-@pytest.mark.slow
 def test_a_reachable_approach_is_the_one_the_grasp_takes():
     butter = _breakfast()["Butter"]
     tilt = math.radians(20)

@@ -77,7 +77,6 @@ def test_a_wide_box_is_not_pulled_but_pushed():
     assert pushed.failure is None and pushed.effects["displacement_m"] > 0.04
 
 
-@pytest.mark.slow
 def test_push_and_pull_bring_the_toy_near_the_target():
     records = run("push_pull", trials=3, seed=1)
     by_action = {a: [r.effects["final_x"] for r in records if r.action == a]

@@ -15,7 +15,6 @@ from sim.surfaces import map_of
 from sim.tabletop import Tabletop
 from tests.sim.test_tabletop import HANDLED, _breakfast
 
-pytestmark = pytest.mark.slow
 
 
 

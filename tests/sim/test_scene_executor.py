@@ -11,7 +11,6 @@ from app.services.scene_executor import SceneExecutor
 from sim.bodies import bodies_of
 from tests.conftest import DATA_DIR
 
-pytestmark = pytest.mark.slow
 
 
 def test_a_stacked_tool_is_taken_down_before_the_next_experiment_uses_what_it_is_on():

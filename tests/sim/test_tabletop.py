@@ -12,7 +12,6 @@ from sim.bodies import bodies_of
 from sim.tabletop import BACK_X, ROW2_X, ROW_DEPTH, ROW_X, TRAY_XY, Tabletop
 from tests.conftest import DATA_DIR
 
-pytestmark = pytest.mark.slow
 
 
 #: What breakfast's tray plan handles (the front rows of the table), the rest stands behind.
