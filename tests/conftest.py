@@ -37,11 +37,23 @@ TESTS = Path(__file__).resolve().parent
 _DATABASE_FIXTURES = {"engine": "session", "database": "function"}
 
 
+def _backends(definition) -> list:
+    """The databases a test runs on: SQLite; PostgreSQL too when it is marked ``dialect``
+    (or those it names); each with toy learned when it is marked ``learned``."""
+    dialect = definition.get_closest_marker("dialect")
+    chosen = [("sqlite", ())] if dialect is None else [
+        (b.values[0], b.marks) if hasattr(b, "values") else (b, ()) for b in BACKENDS]
+    if dialect is not None and dialect.args:
+        chosen = [(name, marks) for name, marks in chosen if name in dialect.args]
+    if definition.get_closest_marker("learned") is not None:
+        return [pytest.param(f"{name}-learned", marks=marks, id=f"{name}-learned")
+                for name, marks in chosen]
+    return [pytest.param(name, marks=marks, id=name) for name, marks in chosen]
+
+
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     """SQLite for every test with a database; PostgreSQL too for those marked ``dialect``."""
-    dialect = metafunc.definition.get_closest_marker("dialect")
-    backends = ["sqlite"] if dialect is None else [
-        b for b in BACKENDS if not dialect.args or getattr(b, "values", [b])[0] in dialect.args]
+    backends = _backends(metafunc.definition)
     # A test that parametrises the name itself (a planner's "engine") means its own thing.
     named = {name.strip() for marker in metafunc.definition.iter_markers("parametrize")
              for name in (marker.args[0].split(",") if isinstance(marker.args[0], str)
@@ -111,14 +123,37 @@ def _tier_guard(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch)
 
 @pytest.fixture(scope="session")
 def engine(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Engine]:
-    """A database migrated to head with the bundled data loaded, shared by one backend's tests."""
-    with fresh_database(request.param, tmp_path_factory.mktemp("db")) as (engine, _):
+    """A database migrated to head with the bundled data loaded, shared by one backend's tests
+    (``<backend>-learned``: with toy learned too, shared by the tests marked ``learned``)."""
+    backend, _, learned = request.param.partition("-")
+    folder = tmp_path_factory.mktemp("db")
+    with fresh_database(backend, folder) as (engine, _):
         upgrade(engine)
         with sessionmaker(bind=engine)() as session:
             load_bundled_data(session=session, data_dir=DATA_DIR)
             ADMIN_KEYS[engine] = create_key(session=session, name="tests-admin",
                                             scopes=["admin"]).secret
+        if learned:
+            _learn_toy(engine, folder)
         yield engine
+
+
+def _learn_toy(engine: Engine, folder: Path) -> None:
+    """Hypotheses from toy's demonstrations, then the information-gain loop against the
+    committed toy calibration (table executor) to the stopping rule, committed: what the
+    tests marked ``learned`` start from (made once per session, each test rolled back)."""
+    from app.worker import execute_run
+    from graph import beliefs
+
+    app = create_app(Settings(database_url=str(engine.url), rate_limit=""), engine=engine)
+    app.state.cypher_root = folder / "cypher"
+    app.state.launch_worker = lambda url, run_id: 0  # the run is executed here, below
+    with TestClient(app, headers={"Authorization": f"Bearer {ADMIN_KEYS[engine]}"}) as client:
+        assert client.post("/hypotheses/generate", json={}).status_code == 200
+        run = client.post("/runs", json={"environment": "toy", "max_experiments": 200})
+        assert run.status_code == 202, run.text
+        assert execute_run(app.state.sessionmaker, run.json()["id"]) == "done"
+    beliefs._CACHE.clear()
 
 
 #: The committed admin key of each test database, which the ``client`` fixture sends.

@@ -10,7 +10,6 @@ from collections import Counter
 import pytest
 from sqlalchemy import func, select
 
-from app.worker import execute_run
 from graph import beliefs
 from graph.models import Action, Experiment, Model, Object
 from tests.factories import assert_problem
@@ -21,15 +20,6 @@ pytestmark = pytest.mark.dialect
 @pytest.fixture(autouse=True)
 def _fresh_beliefs():
     beliefs._CACHE.clear()
-
-
-def _learn_toy(client, sessions) -> None:
-    """Hypotheses from toy's demonstrations, then the information-gain loop against the
-    committed toy calibration (table executor), in this process."""
-    assert client.post("/hypotheses/generate", json={}).status_code == 200
-    run = client.post("/runs", json={"environment": "toy", "max_experiments": 200})
-    assert run.status_code == 202, run.text
-    assert execute_run(sessions, run.json()["id"]) == "done"
 
 
 def _cypher(client, query, **body):
@@ -45,8 +35,8 @@ def _models(client, affordance, role):
     return [m for m in page["items"] if m["weight"] >= floor]
 
 
+@pytest.mark.learned
 def test_catalog_of_questions_answers_as_the_rest_api_does(client, sessions):
-    _learn_toy(client, sessions)
 
     # The carry models that require weight=light, with their weights.
     expected = sorted((m["logic"], m["weight"]) for m in _models(client, "carry", "tool")

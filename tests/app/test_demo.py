@@ -7,14 +7,13 @@ README's tour shows (its output was captured from a real run)."""
 
 from __future__ import annotations
 
-import pytest
-
 import os
 import signal
 import subprocess
 import time
 
 import httpx2 as httpx
+import pytest
 
 from tests.app.servers import AKG, akg, headers_for, servers
 

@@ -5,11 +5,10 @@ not rewrite what its past actions say), and beliefs stored by an earlier release
 
 from __future__ import annotations
 
-import pytest
-
 import io
 
 import numpy as np
+import pytest
 from sqlalchemy import select
 
 from app.services.evidence import rebuild_stale

@@ -4,8 +4,6 @@ writes them as JSON."""
 
 from __future__ import annotations
 
-import pytest
-
 import io
 import json
 import logging
@@ -15,6 +13,7 @@ import subprocess
 import time
 
 import httpx2 as httpx
+import pytest
 from prometheus_client.parser import text_string_to_metric_families
 from sqlalchemy import func, select
 

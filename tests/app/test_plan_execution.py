@@ -11,7 +11,7 @@ from sqlalchemy import func, select
 from app.services.plan_execution import execute_plan
 from graph import beliefs
 from graph.models import Action, Plan
-from tests.app.test_plans_api import TRUST, _learn_toy
+from tests.app.test_plans_api import TRUST
 
 # One backend is enough for the simulator. These run on PostgreSQL, the production store,
 # so that an execution's writes (its steps, the evidence of a failed one, the online table)
@@ -38,9 +38,9 @@ def _actions(session) -> int:
     return session.scalar(select(func.count()).select_from(Action))
 
 
+@pytest.mark.learned
 @pytest.mark.dialect("postgresql")
 def test_a_wrong_belief_fails_is_recorded_filtered_and_replanned(client, sessions, session):
-    _learn_toy(client, sessions)
     names = [o["name"] for o in client.get("/objects", params={
         "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]
     # Only the apple may be placed, and (wrongly) the butter on it: a ball holds nothing.
@@ -87,13 +87,13 @@ def _ground_truth(client, affordance: str) -> dict:
             if r["affordance"] == affordance and r.get("affected") is None}
 
 
-# Learning in toy, then the plan and up to three replans on the PR2: 380 s on this 2-core
-# machine when it ran slow (a replan reaches for objects laid out behind the tray, see the
-# closing note), over the suite's 300 s hang guard.
+# The plan and up to three replans on the PR2: 380 s on this 2-core machine when it ran
+# slow (a replan reaches for objects laid out behind the tray, see the closing note), over
+# the suite's 300 s hang guard.
+@pytest.mark.learned
 @pytest.mark.timeout(900)
 @pytest.mark.dialect("postgresql")
 def test_the_breakfast_tray_task_learned_in_toy_runs_on_the_pr2(client, sessions):
-    _learn_toy(client, sessions)
     plan = client.post("/plans", json={"environment": "breakfast", "trust": TRUST}).json()
     assert plan["status"] == "solved"
     assert any(s["action"] in ("stack", "insert") for s in plan["steps"])

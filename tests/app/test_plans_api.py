@@ -1,12 +1,11 @@
-"""The tray task over HTTP: learned in toy with the table executor, planned on breakfast
-with the real planners; bad requests answer 4xx and write nothing."""
+"""The tray task over HTTP: learned in toy with the table executor (the ``learned`` store),
+planned on breakfast with the real planners; bad requests answer 4xx and write nothing."""
 
 from __future__ import annotations
 
 import pytest
 from sqlalchemy import func, select
 
-from app.worker import execute_run
 from graph import beliefs
 from graph.models import Plan
 from planner.engines import parse_pddl, solve
@@ -24,15 +23,6 @@ def _fresh_beliefs():
     beliefs._CACHE.clear()
 
 
-def _learn_toy(client, sessions) -> None:
-    """Hypotheses from toy's demonstrations, then the information-gain loop against the
-    committed toy calibration (table executor) to the stopping rule, in this process."""
-    assert client.post("/hypotheses/generate", json={}).status_code == 200
-    run = client.post("/runs", json={"environment": "toy", "max_experiments": 200})
-    assert run.status_code == 202, run.text
-    assert execute_run(sessions, run.json()["id"]) == "done"
-
-
 def _plans(session) -> int:
     return session.scalar(select(func.count()).select_from(Plan))
 
@@ -41,9 +31,9 @@ def _rests(plan):
     return [s for s in plan["steps"] if s["action"] in ("place", "stack", "insert")]
 
 
+@pytest.mark.learned
 @pytest.mark.parametrize("planner", ["fast-downward", "pyperplan"])
 def test_tray_task_on_breakfast_after_learning_in_toy(client, sessions, planner):
-    _learn_toy(client, sessions)
     answer = client.post("/plans", json={"environment": "breakfast", "trust": TRUST,
                                          "planner": planner})
     assert answer.status_code == 201, answer.text
@@ -71,8 +61,8 @@ def test_tray_task_on_breakfast_after_learning_in_toy(client, sessions, planner)
     assert stored["steps"] == plan["steps"] and stored["left_out"] == plan["left_out"]
 
 
+@pytest.mark.learned
 def test_pddl_is_served_and_solves_outside_the_service(client, sessions):
-    _learn_toy(client, sessions)
     plan = client.post("/plans", json={"environment": "breakfast", "trust": TRUST}).json()
     pddl = client.get(f"/plans/{plan['id']}/pddl").json()
     domain = client.get(f"/plans/{plan['id']}/pddl", params={"part": "domain"})
@@ -85,8 +75,8 @@ def test_pddl_is_served_and_solves_outside_the_service(client, sessions):
         assert len(solution.actions) == len(plan["steps"]) or solution.actions
 
 
+@pytest.mark.learned
 def test_unsolvable_and_timeout_are_answers_not_errors(client, sessions):
-    _learn_toy(client, sessions)
     strict = client.post("/plans", json={"environment": "breakfast", "trust": TRUST,
                                          "slots": 1, "partial": False})
     assert strict.status_code == 201
@@ -97,8 +87,8 @@ def test_unsolvable_and_timeout_are_answers_not_errors(client, sessions):
     assert "within 0.001 s" in late.json()["reasons"][0]
 
 
+@pytest.mark.learned
 def test_a_trust_override_forces_a_predicate(client, sessions):
-    _learn_toy(client, sessions)
     names = [o["name"] for o in client.get("/objects", params={
         "environment": "breakfast", "limit": 100}).json()["items"] if o["name"] != "Tray"]
     # Only the butter may be placed, and the apple may go on it: one tower of two.
