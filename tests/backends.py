@@ -2,8 +2,8 @@
 
 PostgreSQL tests use ``AKG_TEST_POSTGRES_URL`` (default: the CI server on 127.0.0.1:5432,
 database ``test``). Under pytest-xdist each worker has a database of its own on that server
-(``<database>_<worker>``, made on first use and dropped when the worker ends), so one
-worker's advisory locks and connections never meet another's; within it each test
+(``<database>_<worker>_<run>``, made on first use and dropped when the worker ends), so one
+worker's advisory locks and connections never meet another's, nor another run's; within it each test
 database is a schema of its own. Where no server answers the tests are skipped with the
 reason, unless ``AKG_TEST_POSTGRES_REQUIRED=1`` (set by ``.ci/run``), which turns that into
 a failure.
@@ -32,13 +32,15 @@ SERVER_URL = os.environ.get(
 POSTGRES_REQUIRED = os.environ.get("AKG_TEST_POSTGRES_REQUIRED") == "1"
 #: The pytest-xdist worker this process is ("gw0", ...), or "" when pytest runs alone.
 WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+#: The run the worker belongs to: two runs at once on one server never share a database.
+RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID", "")[:8]
 
 
 def _worker_url(url: str) -> str:
     if not WORKER:
         return url
     parsed = make_url(url)
-    return parsed.set(database=f"{parsed.database}_{WORKER}").render_as_string(
+    return parsed.set(database=f"{parsed.database}_{WORKER}_{RUN}").render_as_string(
         hide_password=False)
 
 
@@ -70,10 +72,7 @@ def postgres_unavailable() -> str | None:
 
 
 def _create_worker_database(connection) -> None:
-    name = make_url(POSTGRES_URL).database
-    # Left over by a worker that was killed: its schemas are of no use to anyone.
-    _drop(connection, name)
-    connection.execute(text(f'CREATE DATABASE "{name}"'))
+    connection.execute(text(f'CREATE DATABASE "{make_url(POSTGRES_URL).database}"'))
 
 
 def _drop(connection, name: str) -> None:

@@ -37,7 +37,7 @@ TESTS = Path(__file__).resolve().parent
 _DATABASE_FIXTURES = {"engine": "session", "database": "function"}
 
 
-def _backends(definition) -> list:
+def backends_of(definition) -> list:
     """The databases a test runs on: SQLite; PostgreSQL too when it is marked ``dialect``
     (or those it names); each with toy learned when it is marked ``learned``."""
     dialect = definition.get_closest_marker("dialect")
@@ -53,7 +53,7 @@ def _backends(definition) -> list:
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     """SQLite for every test with a database; PostgreSQL too for those marked ``dialect``."""
-    backends = _backends(metafunc.definition)
+    backends = backends_of(metafunc.definition)
     # A test that parametrises the name itself (a planner's "engine") means its own thing.
     named = {name.strip() for marker in metafunc.definition.iter_markers("parametrize")
              for name in (marker.args[0].split(",") if isinstance(marker.args[0], str)
@@ -64,10 +64,22 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
             return
 
 
+#: Markers of the tests that take longest, by how early they are started.
+_FIRST = ("slow", "browser", "process", "sim", "fuzz")
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if (TESTS / "sim") in Path(item.fspath).parents:
             item.add_marker(pytest.mark.sim)
+    # The long tests first: the workers of a parallel run then end together, instead of
+    # one of them starting a minute-long test when the others are done. (The order is the
+    # same in every worker, as pytest-xdist needs; within a tier it is the files' order.)
+    def rank(item: pytest.Item) -> int:
+        return next((i for i, name in enumerate(_FIRST) if item.get_closest_marker(name)),
+                    len(_FIRST))
+
+    items.sort(key=rank)
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:

@@ -20,7 +20,7 @@ import pytest
 from app.config import PROJECT_ROOT
 from tests.app.servers import free_port, wait_until_answers
 
-pytestmark = pytest.mark.process
+pytestmark = [pytest.mark.process, pytest.mark.slow]
 
 README = PROJECT_ROOT / "README.md"
 INSTALL_SECONDS = 900

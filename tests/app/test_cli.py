@@ -49,6 +49,7 @@ def test_serve_answers_over_http(tmp_path):
         assert missing.headers["content-type"].startswith("application/problem+json")
 
 
+@pytest.mark.slow
 def test_http_commands_drive_the_loop(tmp_path):
     """demonstrate, generate, select, claim, outcome, predict and run, over HTTP."""
     import json as _json

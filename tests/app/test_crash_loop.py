@@ -26,7 +26,7 @@ from sqlalchemy.orm import sessionmaker
 from graph.models import Affordance, Environment, Experiment, Object
 from tests.app.servers import AKG, _admin_headers, akg, child_url, free_port, wait_until_answers
 
-pytestmark = [pytest.mark.process, pytest.mark.dialect]
+pytestmark = [pytest.mark.process, pytest.mark.dialect, pytest.mark.slow]
 
 KILLS, ROBOTS, EXPERIMENTS = int(os.environ.get("AKG_CRASH_KILLS", 15)), 4, 3000
 

@@ -21,7 +21,7 @@ from app.config import Settings
 from app.main import create_app
 from tests.factories import PROBLEM_JSON
 
-pytestmark = [pytest.mark.fuzz, pytest.mark.dialect]
+pytestmark = [pytest.mark.fuzz, pytest.mark.dialect, pytest.mark.sim]
 
 # Only the OpenAPI document is read from this app; no database is opened.
 _DOCUMENT = schemathesis.openapi.from_asgi(

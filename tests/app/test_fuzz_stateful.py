@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, Phase, settings
 
 from tests.factories import PROBLEM_JSON
 
-pytestmark = [pytest.mark.fuzz, pytest.mark.dialect]
+pytestmark = [pytest.mark.fuzz, pytest.mark.dialect, pytest.mark.sim]
 
 
 def test_sequences_of_calls_get_no_server_error_and_match_the_schema(app, admin_key, connection,

@@ -142,6 +142,7 @@ def _p99(values: list[float]) -> float:
 
 
 @pytest.mark.process
+@pytest.mark.slow
 def test_a_flooding_key_gets_429_while_another_robots_latency_holds(tmp_path, capsys):
     url = f"sqlite:///{tmp_path / 'akg.db'}"
     from tests.app.servers import akg

@@ -27,7 +27,7 @@ from tests import rules
 from tests.app.servers import child_url, headers_for, servers
 from tests.app.test_learning_api import _replayed_posterior
 
-pytestmark = [pytest.mark.process, pytest.mark.dialect]
+pytestmark = [pytest.mark.process, pytest.mark.dialect, pytest.mark.slow]
 
 ROBOTS = 8
 PER_ROBOT = int(os.environ.get("AKG_LOST_UPDATES_PER_ROBOT", 20))

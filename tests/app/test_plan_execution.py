@@ -93,6 +93,7 @@ def _ground_truth(client, affordance: str) -> dict:
 @pytest.mark.learned
 @pytest.mark.timeout(900)
 @pytest.mark.dialect("postgresql")
+@pytest.mark.slow
 def test_the_breakfast_tray_task_learned_in_toy_runs_on_the_pr2(client, sessions):
     plan = client.post("/plans", json={"environment": "breakfast", "trust": TRUST}).json()
     assert plan["status"] == "solved"

@@ -183,6 +183,7 @@ def test_a_run_without_ground_truth_fails_with_the_reason(database):
 
 @pytest.mark.process
 @pytest.mark.sim
+@pytest.mark.slow
 def test_a_sim_run_reaches_the_stopping_rule_with_pictures(database):
     """The sim executor: every experiment is a physical attempt on the simulated PR2 whose
     outcome the perception pipeline decides; no ground truth is stored or read. One

@@ -37,6 +37,7 @@ def test_every_case_is_measured_once_and_labelled_by_its_rate(path):
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 @pytest.mark.sim
+@pytest.mark.slow
 def test_a_sample_of_cases_is_reproduced_by_the_simulator(path):
     truth, bodies = _load(path)
     # One case that affords, one that does not and one with mixed trials, where they exist.

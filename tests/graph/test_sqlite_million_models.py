@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from sqlalchemy import select, text
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import sessionmaker
@@ -25,6 +26,8 @@ from graph.repositories.property_schema import list_categories
 from learning.belief import RoleBelief
 from learning.generation import PoolCounts, superset_space
 from learning.pools import AffordanceBelief
+
+pytestmark = pytest.mark.slow
 
 #: Salient values per category whose subsets make 2^20 = 1,048,576 models; the second
 #: pool is another one of the same size (a stored pool that did not change is kept).

@@ -36,6 +36,7 @@ def _overlaps(table, names) -> list[tuple[str, str, float]]:
     return out
 
 
+@pytest.mark.slow
 def test_the_tray_task_fills_a_crowded_tray_without_overlap():
     """The tray task's places: slots packed as the planner packs them (each object's reach
     with the open hand, plus margins), each checked against the tray's map before the

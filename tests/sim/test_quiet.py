@@ -5,7 +5,10 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 
+
+@pytest.mark.process
 def test_loading_the_simulator_prints_nothing():
     script = ("import sim.primitives, sim.bodies\n"
               "from sim.bodies import spec_of\n"
