@@ -14,8 +14,9 @@ Which tests run on PostgreSQL at all is the ``dialect`` marker's business (tests
 from __future__ import annotations
 
 import os
+import shutil
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -127,3 +128,88 @@ def fresh_database(backend: str, folder: Path) -> Iterator[tuple[Engine, str]]:
         with admin.begin() as connection:
             connection.execute(text(f'DROP SCHEMA "{schema}" CASCADE'))
         admin.dispose()
+
+
+class Templates:
+    """A migrated database with the bundled data, per backend, built once (per worker, on
+    first use) by ``build`` and copied for each test that needs a committed database of its
+    own: a file copy on SQLite, ``CREATE DATABASE ... TEMPLATE`` on PostgreSQL. Migrating
+    and loading take seconds; a copy, a fraction of one."""
+
+    def __init__(self, folder: Path, build: Callable[[Engine], None]) -> None:
+        self.folder, self.build = folder, build
+        self._sqlite: Path | None = None
+        self._postgres: str | None = None
+
+    @contextmanager
+    def copy(self, backend: str, folder: Path) -> Iterator[Engine]:
+        """A database of ``backend`` equal to the template; dropped afterwards."""
+        if backend == "sqlite":
+            target = folder / f"akg-{uuid.uuid4().hex[:8]}.db"
+            shutil.copyfile(self._sqlite_template(), target)
+            engine = make_engine(f"sqlite:///{target}")
+            try:
+                yield engine
+            finally:
+                engine.dispose()
+            return
+        require_postgres()
+        template = self._postgres_template()
+        name = f"{template}_{uuid.uuid4().hex[:8]}"
+        admin = create_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT")
+        try:
+            with admin.connect() as connection:
+                connection.execute(text(f'CREATE DATABASE "{name}" TEMPLATE "{template}"'))
+            engine = make_engine(_database_url(name))
+            try:
+                yield engine
+            finally:
+                engine.dispose()
+                with admin.connect() as connection:
+                    _drop(connection, name)
+        finally:
+            admin.dispose()
+
+    def close(self) -> None:
+        if self._postgres is not None:
+            admin = create_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT")
+            try:
+                with admin.connect() as connection:
+                    _drop(connection, self._postgres)
+            finally:
+                admin.dispose()
+
+    def _sqlite_template(self) -> Path:
+        if self._sqlite is None:
+            path = self.folder / "template.db"
+            engine = make_engine(f"sqlite:///{path}")
+            try:
+                self.build(engine)
+                with engine.connect() as connection:  # all of it in the file itself
+                    connection.exec_driver_sql("PRAGMA wal_checkpoint(TRUNCATE)")
+            finally:
+                engine.dispose()
+            self._sqlite = path
+        return self._sqlite
+
+    def _postgres_template(self) -> str:
+        if self._postgres is None:
+            name = f"{make_url(POSTGRES_URL).database}_tpl_{os.getpid()}"
+            admin = create_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT")
+            try:
+                with admin.connect() as connection:
+                    _drop(connection, name)
+                    connection.execute(text(f'CREATE DATABASE "{name}"'))
+            finally:
+                admin.dispose()
+            engine = make_engine(_database_url(name))
+            try:
+                self.build(engine)
+            finally:
+                engine.dispose()  # a template may have no connection when it is copied
+            self._postgres = name
+        return self._postgres
+
+
+def _database_url(name: str) -> str:
+    return make_url(POSTGRES_URL).set(database=name).render_as_string(hide_password=False)

@@ -28,7 +28,7 @@ from app.main import create_app
 from app.migrate import upgrade
 from app.services.bundled_data import load_bundled_data
 from app.services.keys import create_key
-from tests.backends import BACKENDS, drop_worker_database, fresh_database
+from tests.backends import BACKENDS, Templates, drop_worker_database, fresh_database
 
 DATA_DIR = PROJECT_ROOT / "data"
 TESTS = Path(__file__).resolve().parent
@@ -140,9 +140,8 @@ def engine(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
     backend, _, learned = request.param.partition("-")
     folder = tmp_path_factory.mktemp("db")
     with fresh_database(backend, folder) as (engine, _):
-        upgrade(engine)
+        migrated_with_bundled_data(engine)
         with sessionmaker(bind=engine)() as session:
-            load_bundled_data(session=session, data_dir=DATA_DIR)
             ADMIN_KEYS[engine] = create_key(session=session, name="tests-admin",
                                             scopes=["admin"]).secret
         if learned:
@@ -166,6 +165,24 @@ def _learn_toy(engine: Engine, folder: Path) -> None:
         assert run.status_code == 202, run.text
         assert execute_run(app.state.sessionmaker, run.json()["id"]) == "done"
     beliefs._CACHE.clear()
+
+
+def migrated_with_bundled_data(engine: Engine) -> None:
+    """Migrate ``engine``'s database to head and load the bundled data into it."""
+    upgrade(engine)
+    with sessionmaker(bind=engine)() as session:
+        load_bundled_data(session=session, data_dir=DATA_DIR)
+
+
+@pytest.fixture(scope="session")
+def templates(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Templates]:
+    """Migrated databases with the bundled data, built once per session (per worker) and
+    copied for each test that needs a committed database of its own (``database``)."""
+    made = Templates(tmp_path_factory.mktemp("templates"), migrated_with_bundled_data)
+    try:
+        yield made
+    finally:
+        made.close()
 
 
 #: The committed admin key of each test database, which the ``client`` fixture sends.

@@ -3,20 +3,11 @@
 from __future__ import annotations
 
 import pytest
-from sqlalchemy.orm import sessionmaker
-
-from app.migrate import upgrade
-from app.services.bundled_data import load_bundled_data
-from tests.backends import fresh_database
-from tests.conftest import DATA_DIR
 
 
 @pytest.fixture
-def database(request, tmp_path):
-    """A fresh database (SQLite; PostgreSQL too for a test marked ``dialect``), migrated,
-    with the bundled data committed."""
-    with fresh_database(request.param, tmp_path) as (engine, _):
-        upgrade(engine)
-        with sessionmaker(bind=engine)() as session:
-            load_bundled_data(session=session, data_dir=DATA_DIR)
+def database(request, templates, tmp_path):
+    """A database of its own (SQLite; PostgreSQL too for a test marked ``dialect``),
+    migrated, with the bundled data committed: a copy of the session's template."""
+    with templates.copy(request.param, tmp_path) as engine:
         yield engine

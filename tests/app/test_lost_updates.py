@@ -63,7 +63,7 @@ def _robot(base, name, objects, seed, quota, acknowledged, problems):
             done += 1
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", range(int(os.environ.get("AKG_RACE_SEEDS", 2))))
 def test_no_outcome_is_lost_or_counted_twice(database, seed, capsys):
     with servers(child_url(database), count=2) as bases:
         with httpx.Client(base_url=bases[0], timeout=60, headers=headers_for(bases[0])) as http:

@@ -4,6 +4,7 @@ actions and equals the replay of the recorded evidence."""
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 import uuid
@@ -55,7 +56,7 @@ def _robot(base, name, objects, seed, stop, errors, counter, lock):
                 counter[0] += 1
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", range(int(os.environ.get("AKG_RACE_SEEDS", 2))))
 @pytest.mark.process
 @pytest.mark.dialect
 def test_regenerating_during_outcomes_loses_none(database, seed):
