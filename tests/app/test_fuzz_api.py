@@ -11,6 +11,7 @@ for a deeper run).
 
 from __future__ import annotations
 
+import copy
 import os
 
 import pytest
@@ -23,9 +24,11 @@ from tests.factories import PROBLEM_JSON
 
 pytestmark = [pytest.mark.fuzz, pytest.mark.dialect, pytest.mark.sim]
 
-# Only the OpenAPI document is read from this app; no database is opened.
-_DOCUMENT = schemathesis.openapi.from_asgi(
-    "/openapi.json", create_app(Settings(database_url="sqlite://")))
+# The OpenAPI document, made once (FastAPI takes half a second to make it): the tests' apps
+# (tests/conftest.py) are built with the same settings but for the database, which the
+# document does not depend on, and are handed it. No database is opened here.
+_RAW = create_app(Settings(database_url="sqlite://", rate_limit="")).openapi()
+_DOCUMENT = schemathesis.openapi.from_dict(copy.deepcopy(_RAW))
 # The event stream never ends unless asked to; tests/app/test_learning_api.py covers it.
 STREAMS = {"GET /events"}
 _OPERATIONS = [result.ok() for result in _DOCUMENT.get_all_operations()
@@ -40,6 +43,7 @@ CASES = [(op.label, POSITIVE) for op in _OPERATIONS] + [
 
 @pytest.mark.parametrize("label, mode", CASES, ids=[f"{label} {mode.value}" for label, mode in CASES])
 def test_no_request_gets_a_server_error(app, admin_key, label, mode):
+    app.openapi_schema = copy.deepcopy(_RAW)
     operation = schemathesis.openapi.from_asgi("/openapi.json", app).find_operation_by_label(label)
 
     @given(case=operation.as_strategy(generation_mode=mode))
