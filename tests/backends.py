@@ -3,8 +3,8 @@
 PostgreSQL tests use ``AKG_TEST_POSTGRES_URL`` (default: the CI server on 127.0.0.1:5432,
 database ``test``). Under pytest-xdist each worker has a database of its own on that server
 (``<database>_<worker>_<run>``, made on first use and dropped when the worker ends), so one
-worker's advisory locks and connections never meet another's, nor another run's; within it each test
-database is a schema of its own. Where no server answers the tests are skipped with the
+worker's advisory locks and connections never meet another's, nor another run's; within it
+each test database is a schema of its own. Where no server answers the tests are skipped with the
 reason, unless ``AKG_TEST_POSTGRES_REQUIRED=1`` (set by ``.ci/run``), which turns that into
 a failure.
 
@@ -21,7 +21,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-from sqlalchemy import Engine, create_engine, text
+from sqlalchemy import Connection, Engine, create_engine, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import OperationalError
 
@@ -37,16 +37,14 @@ WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
 RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID", "")[:8]
 
 
-def _worker_url(url: str) -> str:
-    if not WORKER:
-        return url
-    parsed = make_url(url)
-    return parsed.set(database=f"{parsed.database}_{WORKER}_{RUN}").render_as_string(
-        hide_password=False)
+def _with_database(url: str, name: str) -> str:
+    """``url`` with its database replaced by ``name``."""
+    return make_url(url).set(database=name).render_as_string(hide_password=False)
 
 
 #: Where this process's PostgreSQL test databases live (its worker's own database).
-POSTGRES_URL = _worker_url(SERVER_URL)
+POSTGRES_URL = (_with_database(SERVER_URL, f"{make_url(SERVER_URL).database}_{WORKER}_{RUN}")
+                if WORKER else SERVER_URL)
 BACKENDS = ["sqlite", pytest.param("postgresql", marks=pytest.mark.postgres)]
 
 _unavailable: str | None = None
@@ -64,7 +62,8 @@ def postgres_unavailable() -> str | None:
             with probe.connect() as connection:
                 connection.execute(text("SELECT 1"))
                 if POSTGRES_URL != SERVER_URL:
-                    _create_worker_database(connection)
+                    connection.execute(text(
+                        f'CREATE DATABASE "{make_url(POSTGRES_URL).database}"'))
         except OperationalError as error:
             _unavailable = f"PostgreSQL at {SERVER_URL} does not answer: {error.orig}"
         finally:
@@ -72,11 +71,18 @@ def postgres_unavailable() -> str | None:
     return _unavailable
 
 
-def _create_worker_database(connection) -> None:
-    connection.execute(text(f'CREATE DATABASE "{make_url(POSTGRES_URL).database}"'))
+@contextmanager
+def _admin(url: str) -> Iterator[Connection]:
+    """A connection to ``url`` outside transactions (CREATE and DROP DATABASE need one)."""
+    engine = create_engine(url, isolation_level="AUTOCOMMIT")
+    try:
+        with engine.connect() as connection:
+            yield connection
+    finally:
+        engine.dispose()
 
 
-def _drop(connection, name: str) -> None:
+def _drop(connection: Connection, name: str) -> None:
     connection.execute(text("SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
                             "WHERE datname = :name AND pid <> pg_backend_pid()"),
                        {"name": name})
@@ -87,12 +93,8 @@ def drop_worker_database() -> None:
     """Drop this worker's own database, if it made one (at the end of the session)."""
     if POSTGRES_URL == SERVER_URL or not _checked or _unavailable is not None:
         return
-    admin = create_engine(SERVER_URL, isolation_level="AUTOCOMMIT")
-    try:
-        with admin.connect() as connection:
-            _drop(connection, make_url(POSTGRES_URL).database)
-    finally:
-        admin.dispose()
+    with _admin(SERVER_URL) as connection:
+        _drop(connection, make_url(POSTGRES_URL).database)
 
 
 def require_postgres() -> None:
@@ -156,28 +158,20 @@ class Templates:
         require_postgres()
         template = self._postgres_template()
         name = f"{template}_{uuid.uuid4().hex[:8]}"
-        admin = create_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT")
+        with _admin(POSTGRES_URL) as connection:
+            connection.execute(text(f'CREATE DATABASE "{name}" TEMPLATE "{template}"'))
+        engine = make_engine(_with_database(POSTGRES_URL, name))
         try:
-            with admin.connect() as connection:
-                connection.execute(text(f'CREATE DATABASE "{name}" TEMPLATE "{template}"'))
-            engine = make_engine(_database_url(name))
-            try:
-                yield engine
-            finally:
-                engine.dispose()
-                with admin.connect() as connection:
-                    _drop(connection, name)
+            yield engine
         finally:
-            admin.dispose()
+            engine.dispose()
+            with _admin(POSTGRES_URL) as connection:
+                _drop(connection, name)
 
     def close(self) -> None:
         if self._postgres is not None:
-            admin = create_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT")
-            try:
-                with admin.connect() as connection:
-                    _drop(connection, self._postgres)
-            finally:
-                admin.dispose()
+            with _admin(POSTGRES_URL) as connection:
+                _drop(connection, self._postgres)
 
     def _sqlite_template(self) -> Path:
         if self._sqlite is None:
@@ -195,21 +189,13 @@ class Templates:
     def _postgres_template(self) -> str:
         if self._postgres is None:
             name = f"{make_url(POSTGRES_URL).database}_tpl_{os.getpid()}"
-            admin = create_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT")
-            try:
-                with admin.connect() as connection:
-                    _drop(connection, name)
-                    connection.execute(text(f'CREATE DATABASE "{name}"'))
-            finally:
-                admin.dispose()
-            engine = make_engine(_database_url(name))
+            with _admin(POSTGRES_URL) as connection:
+                _drop(connection, name)
+                connection.execute(text(f'CREATE DATABASE "{name}"'))
+            engine = make_engine(_with_database(POSTGRES_URL, name))
             try:
                 self.build(engine)
             finally:
                 engine.dispose()  # a template may have no connection when it is copied
             self._postgres = name
         return self._postgres
-
-
-def _database_url(name: str) -> str:
-    return make_url(POSTGRES_URL).set(database=name).render_as_string(hide_password=False)
