@@ -303,10 +303,11 @@ def calibrate(
     """Measure ground truth on the simulated PR2: every single-role affordance on every
     object and every ordered pair for stack and insert; writes data/ground_truth/NAME.json
     and the physical reasons of the failed trials to data/failures/NAME.json."""
-    import json
     import time
 
+    from app.cli_rooms import write_calibration
     from sim.calibration import calibrate as measure
+    from sim.calibration import documents
 
     root = data_dir or get_settings().data_dir
     bodies = _bundled_bodies(root, environment)
@@ -318,20 +319,9 @@ def calibrate(
 
     measured = measure(bodies, trials=trials, noise=noise, seed=seed, workers=workers,
                        progress=progress)
-    labels = [{k: v for k, v in m.items() if k != "failures"} for m in measured]
-    folder = root / "ground_truth"
-    folder.mkdir(exist_ok=True)
-    document = {"environment": environment, "source": "akg calibrate", "trials": trials,
-                "pose_noise_m": noise, "seed": seed, "labels": labels}
-    path = folder / f"{environment}.json"
-    path.write_text(json.dumps(document, indent=1) + "\n")
-    # The physical reasons of the failed trials, beside the labels (not loaded).
-    reasons = root / "failures"
-    reasons.mkdir(exist_ok=True)
-    (reasons / f"{environment}.json").write_text(json.dumps(
-        {"environment": environment, "cases": [
-            {k: m[k] for k in ("affordance", "tool", "affected", "failures")}
-            for m in measured if m["failures"]]}, indent=1) + "\n")
+    truth, failures = documents(environment, measured, trials=trials, noise=noise, seed=seed)
+    path = write_calibration(root, truth, failures)
+    labels = truth["labels"]
     positive = sum(label["label"] for label in labels)
     typer.echo(f"{path}: {len(labels)} cases, {positive} afford, "
                f"{time.perf_counter() - started:.0f} s")
@@ -347,28 +337,48 @@ def evaluate(
                                          help="Probability of flipping an outcome.")] = 0.0,
     epsilon: Annotated[float, typer.Option(min=0, max=0.49, help="Outcome noise ε.")] = 0.05,
     quick: Annotated[bool, typer.Option(help="info_gain and linear only, 50 experiments.")] = False,
+    rooms: Annotated[Optional[Path], typer.Option(
+        help="A folder of generated rooms (akg generate-rooms; the committed ones: "
+             "data/generated) to judge on beside the bundled ones.")] = None,
+    fresh: Annotated[int, typer.Option(
+        min=0, help="Draw this many new rooms from fresh seeds (calibrated first, on "
+                    "--workers processes) and judge on them instead of --rooms.")] = 0,
+    workers: Annotated[int, typer.Option(min=1, help="Simulator processes for --fresh.")] = 2,
     data_dir: Annotated[
         Optional[Path], typer.Option(help="Default: AKG_DATA_DIR or the bundled data/.")
     ] = None,
 ) -> None:
     """Run the paper's study on fresh databases of its own (nothing of AKG_DATABASE_URL is
     touched) and write reports/NAME/report.md, report.json and the figures."""
+    import tempfile
     import time
 
+    from app.cli_rooms import calibrate_rooms, fresh_seeds, with_rooms
     from app.study import StudyConfig, run_study
     from app.study_report import write_report
 
     # The study migrates a dozen scratch databases: keep Alembic's notes off the terminal.
     logging.getLogger("alembic.runtime.migration").setLevel(logging.WARNING)
     root = data_dir or get_settings().data_dir
-    targets = tuple(sorted(p.stem for p in (root / "ground_truth").glob("*.json")))
-    config = StudyConfig(name=name, data_dir=root, training=training,
-                         targets=tuple(t for t in targets if t != training) + (training,),
-                         random_seeds=seeds, noise=noise, epsilon=epsilon,
-                         **({"strategies": ("info_gain", "linear"), "max_experiments": 50}
-                            if quick else {}))
     started = time.perf_counter()
-    report = run_study(config, progress=lambda line: typer.echo(line, err=True))
+    with tempfile.TemporaryDirectory(prefix="akg-rooms-") as scratch:
+        if fresh:
+            seeds_drawn = fresh_seeds(fresh)
+            typer.echo(f"fresh rooms from seeds {' '.join(map(str, seeds_drawn))}", err=True)
+            rooms = Path(scratch) / "fresh"
+            calibrate_rooms(seeds_drawn, rooms, workers=workers,
+                            progress=lambda line: typer.echo(line, err=True))
+        generated: tuple[str, ...] = ()
+        if rooms is not None:
+            root, generated = with_rooms(root, rooms, Path(scratch) / "data")
+        targets = tuple(sorted(p.stem for p in (root / "ground_truth").glob("*.json")))
+        config = StudyConfig(name=name, data_dir=root, training=training,
+                             targets=tuple(t for t in targets if t != training) + (training,),
+                             random_seeds=seeds, noise=noise, epsilon=epsilon,
+                             generated=generated,
+                             **({"strategies": ("info_gain", "linear"), "max_experiments": 50}
+                                if quick else {}))
+        report = run_study(config, progress=lambda line: typer.echo(line, err=True))
     path = write_report(report, out / name)
     typer.echo(f"{path} ({time.perf_counter() - started:.0f} s)")
 
@@ -377,10 +387,12 @@ def _register_http_commands() -> None:
     from app.cli_demo import register as register_demo
     from app.cli_http import register
     from app.cli_keys import keys
+    from app.cli_rooms import register as register_rooms
     from app.cli_trials import register as register_trials
 
     register(cli)
     register_trials(cli)
+    register_rooms(cli)
     register_demo(cli)
     cli.add_typer(keys, name="keys")
 

@@ -29,9 +29,10 @@ __all__ = ["register"]
 #: Progress goes to standard error: standard output is the table, or the JSON.
 progress = Console(stderr=True)
 
-#: The toy boxes' property values (the bundled schema's categories).
-BOX = {"size": "small", "weight": "light", "material": "plastic", "rigidity": "hard",
-       "concavity": "none", "surface": "medium", "shape": "cube", "height": "raised"}
+#: The toy boxes' property values (the bundled schema's categories); size, weight and
+#: height are derived by the service from the attributes (an 8 cm, 0.2 kg box).
+BOX = {"material": "plastic", "rigidity": "hard", "concavity": "none", "surface": "medium",
+       "shape": "cube"}
 COLOURS = {"toy": "blue", "orange-toy": "orange"}
 ACTORS = {"pr2": ("robot", "pr2-right-arm"), "pr2-left": ("robot", "pr2-left-arm-no-gripper"),
           "human-teleop": ("human", "pr2-right-arm")}

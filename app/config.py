@@ -71,6 +71,17 @@ class Settings(BaseSettings):
                                        description="Largest timeout_ms a query may ask for.")
     cypher_max_rows: int = Field(10_000, ge=1, le=1_000_000,
                                  description="Row cap of a Cypher answer (sets truncated).")
+    cypher_workers: int = Field(
+        2, ge=1, le=64, description="Query worker processes that run Cypher queries (each "
+        "runs one query at a time; a query waits for a free one up to its timeout, then "
+        "answers 503).")
+    cypher_worker_memory_mb: int = Field(
+        2048, ge=1024, le=1_048_576, description="Address space one query worker may use "
+        "(RLIMIT_AS), page cache included; a query needing more answers 422. A worker "
+        "opens snapshots of up to a quarter of it (the engine reserves that much).")
+    cypher_worker_cpu_seconds: int = Field(
+        60, ge=1, le=86_400, description="CPU seconds one query may use in its worker "
+        "(RLIMIT_CPU), beside its timeout_ms of wall time.")
     cors_origins: list[str] = Field(
         default_factory=list, description="Browser origins (scheme://host[:port]) other "
         "web pages may call the API from (CORS); empty, the default: none. A JSON list, "

@@ -22,6 +22,7 @@ from app.bounds import MAX_BODY_BYTES
 from app.exceptions import AppError
 from graph.db import TRANSACTION_ATTEMPTS, retryable
 from graph.errors import (
+    ContradictsAttributes,
     DuplicateNode,
     GraphError,
     ImportRejected,
@@ -30,7 +31,11 @@ from graph.errors import (
     MissingBelief,
     NodeInUse,
     NodeNotFound,
+    QueryBusy,
+    QueryFailed,
     QueryTimeout,
+    QueryTooLarge,
+    UnsupportedQuery,
 )
 from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
@@ -53,9 +58,14 @@ _GRAPH_STATUS: dict[type[GraphError], tuple[int, str]] = {
     DuplicateNode: (409, "duplicate"),
     NodeInUse: (409, "in-use"),
     MissingBelief: (409, "no-hypotheses"),
+    ContradictsAttributes: (422, "value-contradicts-attributes"),
     InvalidReference: (422, "invalid-reference"),
     InvalidQuery: (400, "invalid-query"),
     QueryTimeout: (422, "query-timeout"),
+    QueryTooLarge: (422, "query-too-large"),
+    QueryFailed: (422, "query-failed"),
+    QueryBusy: (503, "query-workers-busy"),
+    UnsupportedQuery: (422, "unsupported-cypher"),
     ImportRejected: (422, "import-rejected"),
 }
 _HTTP_SLUGS = {400: "bad-request", 404: "not-found", 405: "method-not-allowed",
@@ -117,8 +127,10 @@ def _on_graph_error(request: Request, exc: GraphError) -> JSONResponse:
     status, slug = next(
         (pair for cls, pair in _GRAPH_STATUS.items() if isinstance(exc, cls)), (400, "graph")
     )
+    retry = exc.extra.get("retry_after")
+    headers = {"Retry-After": str(retry)} if retry is not None else None
     return problem(status, exc.title, exc.detail, slug=slug, field=exc.field, request=request,
-                   **exc.extra)
+                   headers=headers, **exc.extra)
 
 
 def _on_app_error(request: Request, exc: AppError) -> JSONResponse:

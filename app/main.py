@@ -29,6 +29,7 @@ from app.api.routes import (
     hypotheses,
     interchange,
     metrics,
+    object_requests,
     objects,
     plans,
     predictions,
@@ -132,7 +133,7 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     for module in (predictions, experiments, health, property_schema, environments, objects,
                    affordances, actors, actions, demonstrations, hypotheses, evaluation, runs,
                    plans, equivalences, surfaces, cypher, interchange, reports, events, metrics, auth,
-                   home):
+                   object_requests, home):
         app.include_router(module.router)
     mount_dashboard(app)
     document_request_models(app)

@@ -38,6 +38,7 @@ from app.services import evaluation as evaluation_service
 from app.services import learning as learning_service
 from app.services import runs as run_service
 from app.services.bundled_data import load_bundled_data
+from app.services.ideal_objects import IDEAL_PREFIX
 from app.worker import execute_run
 from graph.beliefs import current_universe, load_all
 from graph.db import make_engine, make_sessionmaker
@@ -91,6 +92,15 @@ class StudyConfig:
     #: The headline run again with the ``sim`` executor (the simulated PR2), this pose
     #: noise (m); None leaves it out.
     sim_noise: float | None = 0.005
+    #: Targets that are rooms drawn from physical priors (:mod:`sim.rooms`), reported
+    #: apart from the bundled ones: the generalisation gap is bundled − generated.
+    generated: tuple[str, ...] = ()
+    #: The sim run once more with ``ideal_objects``: where the stopping rule would stop, the
+    #: simulated PR2 is given the ideal object (app.services.ideal_objects).
+    ideal_objects: bool = True
+    #: The sim runs' budget: enough for the plain run to reach its stopping rule and the
+    #: run with ideal objects to go on past it (toy: about 50, and 70).
+    sim_max_experiments: int = 150
 
 
 @dataclass
@@ -108,17 +118,19 @@ class Arm:
     scores: dict[str, dict[str, dict[str, dict[str, Any]]]] = field(default_factory=dict)
 
 
-def _confusions(session: Session, environment: str, threshold: float) -> dict[str, Confusion]:
+def _scores(session: Session, environment: str, threshold: float) -> dict[str, dict[str, Any]]:
+    """Per affordance: the confusion's scores, and how calibrated the certainties are
+    (Brier score, expected calibration error, reliability bins)."""
     answer = evaluation_service.evaluate(
         session=session, data=EvaluateIn(environment=environment, threshold=threshold))
-    return {r.affordance: Confusion(r.true_positive, r.false_positive, r.true_negative,
-                                    r.false_negative) for r in answer.results}
+    return {r.affordance: {**Confusion(r.true_positive, r.false_positive, r.true_negative,
+                                       r.false_negative).as_dict(),
+                           "brier": r.brier, "ece": r.ece, "bins": r.reliability}
+            for r in answer.results}
 
 
 def _score(session: Session, config: StudyConfig) -> dict[str, dict[str, dict[str, Any]]]:
-    return {env: {name: c.as_dict() for name, c in _confusions(session, env,
-                                                              config.threshold).items()}
-            for env in config.targets}
+    return {env: _scores(session, env, config.threshold) for env in config.targets}
 
 
 def _pools(session: Session) -> dict[str, dict[str, Any]]:
@@ -172,7 +184,7 @@ def _fresh(config: StudyConfig, path: Path, epsilon: float):
 
 def _learn(sessions, config: StudyConfig, *, environment: str, strategy: str, seed: int,
            noise: float, caps: Sequence[int], checkpoint: Callable[[Session, int], None],
-           executor: str = "table") -> tuple[int, str]:
+           executor: str = "table", ideal_objects: bool = False) -> tuple[int, str]:
     """A learning run (the table executor unless told) through the worker's loop, in this process,
     stopped at each of ``caps`` in turn (``checkpoint`` sees the database there) until the
     stopping rule ends it. Returns (experiments, why it ended); a run whose outcomes
@@ -181,7 +193,8 @@ def _learn(sessions, config: StudyConfig, *, environment: str, strategy: str, se
         run = run_service.create_run(
             session=session, admission=run_service.Admission(max_active=1), data=RunIn(
             environment=environment, strategy=strategy, executor=executor, noise=noise,
-            seed=seed, min_gain=config.min_gain, max_experiments=max(caps)))
+            seed=seed, min_gain=config.min_gain, max_experiments=max(caps),
+            ideal_objects=ideal_objects))
         run_id = run.id
     for cap in sorted(set(caps)):
         with sessions() as session:
@@ -303,21 +316,25 @@ def _svm(session: Session, config: StudyConfig) -> dict[str, Any]:
     return out
 
 
-def _sim_run(config: StudyConfig, folder: Path) -> dict[str, Any]:
+def _sim_run(config: StudyConfig, folder: Path, *, ideal: bool = False) -> dict[str, Any]:
     """The information-gain run with the simulated PR2 as executor: its experiments, wall
-    time per experiment, and how often its outcomes agree with the stored ground truth."""
-    engine, sessions = _fresh(config, folder / "sim.db", config.epsilon)
+    time per experiment, and how often its outcomes agree with the stored ground truth;
+    with ``ideal`` the run builds the ideal object where it would stop (how many: ``built``)."""
+    engine, sessions = _fresh(config, folder / ("sim-ideal.db" if ideal else "sim.db"),
+                              config.epsilon)
     try:
         started = time.perf_counter()
         experiments, reason = _learn(
             sessions, config, environment=config.training, strategy="info_gain", seed=0,
-            noise=config.sim_noise or 0.0, caps=[config.max_experiments],
-            checkpoint=lambda session, cap: None, executor="sim")
+            noise=config.sim_noise or 0.0, caps=[config.sim_max_experiments],
+            checkpoint=lambda session, cap: None, executor="sim", ideal_objects=ideal)
         seconds = time.perf_counter() - started
         with sessions() as session:
             environment = get_node_by_name(session, Environment, config.training,
                                            field="training")
             truth = labels_by_case(session, environment)
+            built = [o.name for o in session.scalars(objects_of(environment))
+                     if o.name.startswith(IDEAL_PREFIX)]
             pairs = [(truth.get((e.affordance.name, a.tool_id, a.affected_id)), a.success,
                       a.effects.get("wall_seconds"))
                      for e, a in experiment_repo.done_with_actions(session, environment.id)]
@@ -330,7 +347,7 @@ def _sim_run(config: StudyConfig, folder: Path) -> dict[str, Any]:
             "wall_per_experiment": float(np.median(walls)) if walls else float("nan"),
             "agreement": (sum(t == s for t, s in labelled) / len(labelled)
                           if labelled else float("nan")), "compared": len(labelled),
-            "scores": scores}
+            "scores": scores, "built": built}
 
 
 def _noise_study(config: StudyConfig, folder: Path, clean: dict[str, int]) -> list[dict]:
@@ -379,17 +396,19 @@ def _transfer(config: StudyConfig, folder: Path, trained: Path) -> dict[str, dic
                 noise=config.noise, caps=list(config.transfer_k), checkpoint=checkpoint)
             with sessions() as session:
                 final = _score_one(session, env, config)
+                pools = _pools_in(session, env)
             # A run that reached the stopping rule before k experiments stays as it ended.
             for k in config.transfer_k:
                 scores.setdefault(str(k), final)
-            out[env] = {"experiments": experiments, "reason": reason, "scores": scores}
+            out[env] = {"experiments": experiments, "reason": reason, "scores": scores,
+                        "pools": pools}
         finally:
             engine.dispose()
     return out
 
 
 def _score_one(session: Session, env: str, config: StudyConfig) -> dict[str, Any]:
-    return {name: c.as_dict() for name, c in _confusions(session, env, config.threshold).items()}
+    return _scores(session, env, config.threshold)
 
 
 def _baselines(config: StudyConfig, folder: Path) -> dict[str, dict[str, dict[str, Any]]]:
@@ -447,15 +466,7 @@ def _ceilings(config: StudyConfig, folder: Path) -> dict[str, dict[str, Any]]:
     try:
         with sessions() as session:
             universe = current_universe(session)
-            every = load_all(session)
-            pools = {name: {role: loaded.belief.space(role)
-                            for role in loaded.belief.pool_names()}
-                     for name, loaded in every.items()}
-            for name, loaded in every.items():
-                first = every.get(loaded.belief.presupposes or "")
-                if first is not None:  # scored as the whole action: carry AND its own
-                    pools[name]["tool"] = whole_action_space(first.belief.space("tool"),
-                                                             pools[name]["tool"])
+            pools = _pool_spaces(session)
             out: dict[str, dict[str, Any]] = {}
             for env in config.targets:
                 environment = get_node_by_name(session, Environment, env, field="targets")
@@ -479,14 +490,45 @@ def _ceilings(config: StudyConfig, folder: Path) -> dict[str, dict[str, Any]]:
         engine.dispose()
 
 
+def _pool_spaces(session: Session) -> dict[str, dict[str, OptionSpace]]:
+    """Each affordance's pools as they are stored, the tool pool of one that presupposes
+    another scored as the whole action (carry AND its own)."""
+    every = load_all(session)
+    pools = {name: {role: loaded.belief.space(role) for role in loaded.belief.pool_names()}
+             for name, loaded in every.items()}
+    for name, loaded in every.items():
+        first = every.get(loaded.belief.presupposes or "")
+        if first is not None:
+            pools[name]["tool"] = whole_action_space(first.belief.space("tool"),
+                                                     pools[name]["tool"])
+    return pools
+
+
+def _pools_in(session: Session, env: str) -> dict[str, dict[str, Any]]:
+    """Per affordance, the models its stored pools hold and the best of them on ``env``'s
+    own labels (:func:`_pool_ceiling`): after active transfer, pools that grew show here."""
+    universe = current_universe(session)
+    pools = _pool_spaces(session)
+    environment = get_node_by_name(session, Environment, env, field="targets")
+    out = {}
+    for affordance, (tools, affected, labels) in _labelled_cases(session, environment,
+                                                                 universe).items():
+        if affordance in pools:
+            out[affordance] = _pool_ceiling(pools[affordance], tools, labels, affected,
+                                            affordance)
+    return out
+
+
 def _pool_ceiling(spaces: dict[str, OptionSpace], tools: np.ndarray, labels: np.ndarray,
                   affected: np.ndarray | None, affordance: str) -> dict[str, Any]:
+    """The best model of these pools on the labels; ``sizes`` the models of each role."""
+    sizes = {role: space.size for role, space in spaces.items()}
     try:
         best = {o: pool_ceiling(spaces, tools, labels, affected, objective=o)
                 for o in OBJECTIVES}
     except PoolTooLarge as error:
-        return {"models": error.size, "too_large": True}
-    return {"models": best["accuracy"].searched, "too_large": False,
+        return {"models": error.size, "too_large": True, "sizes": sizes}
+    return {"models": best["accuracy"].searched, "too_large": False, "sizes": sizes,
             "accuracy": best["accuracy"].accuracy,
             "balanced_accuracy": best["balanced_accuracy"].balanced_accuracy,
             "best": {o: best[o].as_dict(affordance) for o in OBJECTIVES}}
@@ -519,6 +561,8 @@ def run_study(config: StudyConfig, *,
                     if config.transfer_k and "trained" in shared else {})
         progress(f"active transfer: {len(transfer)} environments")
         sim = _sim_run(config, Path(folder)) if config.sim_noise is not None else None
+        sim_ideal = (_sim_run(config, Path(folder), ideal=True)
+                     if config.sim_noise is not None and config.ideal_objects else None)
         if sim is not None:
             progress(f"sim executor: {sim['experiments']} experiments, {sim['reason']}")
         trivial = _baselines(config, Path(folder))
@@ -531,7 +575,7 @@ def run_study(config: StudyConfig, *,
                       "lower_bounds": shared["lower_bounds"]},
             "arms": [asdict(a) for a in arms], "baselines": trivial, "ceilings": ceiling,
             "noise_study": noise_rows, "transfer": transfer, "svm": shared.get("svm"),
-            "sim": sim,
+            "sim": sim, "sim_ideal": sim_ideal,
             "uncertainty_decrease": _uncertainty_decrease(shared, arms)}
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["write_report", "summary"]
+__all__ = ["write_report", "summary", "generalisation", "TARGETS"]
 
 #: The paper's figures (001): mean transfer accuracy before and after interventions, and
 #: the decrease in uncertainty.
@@ -38,8 +38,29 @@ def _pct(value: float) -> str:
     return "—" if value is None or math.isnan(value) else f"{100 * value:.1f}"
 
 
+def _generated(report: dict[str, Any]) -> list[str]:
+    """The targets drawn from physical priors (``akg evaluate --rooms`` / ``--fresh``)."""
+    return list(report["config"].get("generated") or [])
+
+
 def _unseen(report: dict[str, Any]) -> list[str]:
-    return [e for e in report["config"]["targets"] if e != report["config"]["training"]]
+    """The bundled targets other than the training environment (the headline's)."""
+    generated = set(_generated(report))
+    return [e for e in report["config"]["targets"]
+            if e != report["config"]["training"] and e not in generated]
+
+
+def _interval(values: list[float]) -> tuple[float, float]:
+    """Mean and the half-width of its 95 % confidence interval (Student's t over rooms)."""
+    from scipy import stats
+
+    values = [v for v in values if v is not None and not math.isnan(v)]
+    if not values:
+        return float("nan"), float("nan")
+    if len(values) == 1:
+        return float(values[0]), float("nan")
+    sem = float(np.std(values, ddof=1)) / math.sqrt(len(values))
+    return float(np.mean(values)), float(stats.t.ppf(0.975, len(values) - 1) * sem)
 
 
 def _phase_mean(scores: dict, environments: list[str], metric: str) -> float:
@@ -180,6 +201,26 @@ def _figures(report: dict[str, Any], folder: Path) -> list[str]:
         fig.savefig(folder / f"fig8_accuracy.{ext}")
     plt.close(fig)
     names.append("fig8_accuracy")
+    figures = generalisation(report)
+    if figures:
+        fig, ax = plt.subplots(figsize=(5, 5))
+        ax.plot([0, 1], [0, 1], linestyle=":", color="grey", label="calibrated")
+        points = [(m, r, n) for n, m, r in figures["reliability"] if n]
+        ax.plot([p[0] for p in points], [p[1] for p in points], marker="o",
+                label=f"generated rooms ({len(figures['rooms'])})")
+        for (m, r, n) in points:
+            ax.annotate(str(n), (m, r), fontsize=7, xytext=(3, -9), textcoords="offset points")
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.set_xlabel("certainty (mean in each of 10 bins; cases annotated)")
+        ax.set_ylabel("share that afford")
+        ax.set_title("Reliability after interventions (info_gain)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        for ext in ("png", "svg"):
+            fig.savefig(folder / f"fig9_reliability.{ext}")
+        plt.close(fig)
+        names.append("fig9_reliability")
     return names
 
 
@@ -260,8 +301,8 @@ def _markdown(report: dict[str, Any], heads: dict[str, Any], figures: list[str])
                 f"{after['fn']} | {_pct(no.get('accuracy'))} / "
                 f"{_pct(no.get('balanced_accuracy'))} | "
                 f"{_pct(base.get('majority', {}).get('accuracy'))} |")
-    lines += (_ceiling_lines(report) + _sim_lines(report) + _svm_lines(report)
-              + _noise_lines(report) + _transfer_lines(report))
+    lines += (_generated_lines(report) + _ceiling_lines(report) + _sim_lines(report)
+              + _svm_lines(report) + _noise_lines(report) + _transfer_lines(report))
     lines += ["", "## Figures", ""]
     lines += [f"![{name}]({name}.png)" for name in figures]
     lines += ["", "## Reading", "", *_reading(report, heads)]
@@ -336,7 +377,42 @@ def _sim_lines(report: dict[str, Any]) -> list[str]:
             f"{sim['wall_per_experiment']:.2f} s | {_pct(sim['agreement'])}% of "
             f"{sim['compared']} | {_pct(_phase_mean(sim['scores'], unseen, 'accuracy'))} | "
             f"{_pct(_phase_mean(sim['scores'], unseen, 'balanced_accuracy'))} | "
-            f"{_pair_of(report, sim['scores'], unseen)} |"]
+            f"{_pair_of(report, sim['scores'], unseen)} |"] + _ideal_lines(report)
+
+
+def _affordance_mean(scores: dict, environments: list[str], affordance: str,
+                     metric: str) -> float:
+    return _mean(scores[env][affordance][metric] for env in environments
+                 if affordance in scores.get(env, {}))
+
+
+def _ideal_lines(report: dict[str, Any]) -> list[str]:
+    """The sim run against the same run given ideal objects where it would stop."""
+    sim, ideal = report.get("sim"), report.get("sim_ideal")
+    if not sim or not ideal:
+        return []
+    groups = [("bundled", _unseen(report))] + (
+        [("generated", _generated(report))] if _generated(report) else [])
+    header = " | ".join(f"{name} acc / bal % | {name} stack / insert bal %" for name, _ in groups)
+    lines = ["", "### Ideal objects (the sim run again, given the ideal object where it would "
+             "stop)", "",
+             "Where the stopping rule would stop, the run with `ideal_objects` builds the "
+             "object whose experiment would teach most (`app/services/ideal_objects.py`) and "
+             "tries it, until no buildable object would teach the minimum gain. Means over "
+             "the environments of each group, after interventions.", "",
+             f"| run | experiments | ideal objects built | {header} |",
+             "|---|---|---|" + "---|---|" * len(groups)]
+    for label, arm in (("sim", sim), ("sim + ideal objects", ideal)):
+        cells = []
+        for _, envs in groups:
+            cells.append(f"{_pct(_phase_mean(arm['scores'], envs, 'accuracy'))} / "
+                         f"{_pct(_phase_mean(arm['scores'], envs, 'balanced_accuracy'))}")
+            cells.append(" / ".join(_pct(_affordance_mean(arm['scores'], envs, a,
+                                                          'balanced_accuracy'))
+                                    for a in ("stack", "insert")))
+        lines.append(f"| {label} | {arm['experiments']} | {len(arm.get('built') or [])} | "
+                     + " | ".join(cells) + " |")
+    return lines
 
 
 def _svm_lines(report: dict[str, Any]) -> list[str]:
@@ -411,7 +487,205 @@ def _transfer_lines(report: dict[str, Any]) -> list[str]:
                          f"{_pct(_mean(c['balanced_accuracy'] for c in scores.values()))} "
                          f"({_pair_of(report, {env: scores}, [env])})")
         lines.append(f"| {env} | {t['experiments']} | {ceiling} | " + " | ".join(cells) + " |")
+    return lines + _growth_lines(report)
+
+
+def _models_in(pool: dict[str, Any]) -> int | None:
+    """The models of a pool entry: the product of its roles' pool sizes."""
+    return int(np.prod(list(pool["sizes"].values()))) if pool.get("sizes") else None
+
+
+def _growth_lines(report: dict[str, Any]) -> list[str]:
+    """Per target and affordance, the best model the pools hold on its own labels before
+    active transfer (the training demonstrations' pools) and after it (grown where the
+    room's outcomes left them poorly explained, learning.growth), beside the ceiling."""
+    transfer = {env: t for env, t in (report.get("transfer") or {}).items() if t.get("pools")}
+    if not transfer:
+        return []
+    lines = ["", "### Pools before and after active transfer", "",
+             "The best single model each pool holds, on the environment's own labels (balanced "
+             "accuracy %), before the experiments in the room and after them; a pool grows "
+             "when its best model's mistakes exceed what ε allows (`docs/model-semantics.md`, "
+             "*Pools that grow*). Models: the product of the pools' sizes.", "",
+             "| environment | affordance | ceiling bal % | pool before bal % (models) | "
+             "pool after bal % (models) | grew |", "|---|---|---|---|---|---|"]
+    grew = 0
+    for env, t in transfer.items():
+        for affordance, after in sorted(t["pools"].items()):
+            ceiling = report["ceilings"].get(env, {}).get(affordance, {})
+            before = ceiling.get("pool") or {}
+
+            def shown(pool: dict[str, Any], models: int | None) -> str:
+                if not pool or pool.get("too_large"):
+                    return "—"
+                return f"{_pct(pool['balanced_accuracy'])}" + (
+                    f" ({models:,})" if models is not None else "")
+
+            after_models, before_models = _models_in(after), _models_in(before)
+            changed = before_models is not None and after_models != before_models
+            grew += changed
+            lines.append(f"| {env} | {affordance} | "
+                         f"{_pct(ceiling.get('balanced_accuracy', float('nan')))} | "
+                         f"{shown(before, before_models)} | "
+                         f"{shown(after, after_models)} | {'yes' if changed else ''} |")
+    lines += ["", f"Pools grew in {grew} of {sum(map(len, (t['pools'] for t in transfer.values())))} "
+                  "(environment, affordance) cells."]
     return lines
+
+
+#: The targets issue 37 set on generated rooms, learned in toy.
+TARGETS = {"accuracy": 0.90, "balanced_accuracy": 0.85, "stack_balanced": 0.80,
+           "insert_balanced": 0.80, "gap": 0.03, "transfer_of_ceiling": 0.95, "ece": 0.10}
+
+
+def generalisation(report: dict[str, Any]) -> dict[str, Any]:
+    """The figures on the generated rooms (information-gain run, after interventions):
+    per affordance the mean over rooms and its 95 % interval, beside the bundled mean, the
+    generalisation gap (bundled − generated), calibration, and active transfer."""
+    rooms = _generated(report)
+    if not rooms:
+        return {}
+    arm = next((a for a in report["arms"] if a["strategy"] == "info_gain"), report["arms"][0])
+    after = arm["scores"]["interventional"]
+    before = arm["scores"]["observational"]
+    bundled = _unseen(report)
+    affordances = sorted({a for env in rooms for a in after.get(env, {})})
+    rows: dict[str, Any] = {}
+    for affordance in affordances + ["mean"]:
+        def per_room(scores, metric, envs, affordance=affordance):
+            if affordance == "mean":
+                return [_mean(c[metric] for c in scores[e].values()) for e in envs if e in scores]
+            return [scores[e][affordance][metric] for e in envs
+                    if affordance in scores.get(e, {})]
+        row = {}
+        for metric in ("accuracy", "balanced_accuracy", "brier", "ece"):
+            row[f"generated {metric}"] = _interval(per_room(after, metric, rooms))
+            row[f"bundled {metric}"] = _mean(per_room(after, metric, bundled))
+        row["generated observational accuracy"] = _interval(per_room(before, "accuracy", rooms))
+        for metric in ("accuracy", "balanced_accuracy"):
+            row[f"gap {metric}"] = row[f"bundled {metric}"] - row[f"generated {metric}"][0]
+            row[f"ceiling {metric}"] = _mean(
+                (_ceiling_mean(report, [e], metric) if affordance == "mean"
+                 else _ceiling(report, e, affordance, metric)) for e in rooms)
+            no = [(_mean(b["all_no"][metric] for b in report["baselines"][e].values())
+                   if affordance == "mean" else
+                   report["baselines"][e].get(affordance, {}).get("all_no", {}).get(metric))
+                  for e in rooms]
+            row[f"all no {metric}"] = _mean(no)
+        rows[affordance] = row
+    transfer = report.get("transfer") or {}
+    shares = {}
+    for env in rooms:
+        t = transfer.get(env)
+        if not t:
+            continue
+        last = t["scores"].get(str(max(int(k) for k in t["scores"])))
+        shares[env] = _ratio(_mean(c["balanced_accuracy"] for c in last.values()),
+                             _ceiling_mean(report, [env], "balanced_accuracy"))
+    bins = np.zeros((10, 3))          # cases, sum of certainty, positives: pooled over rooms
+    for env in rooms:
+        for c in after.get(env, {}).values():
+            for b, (n, mean, rate) in enumerate(c.get("bins") or []):
+                if n:
+                    bins[b] += (n, n * mean, n * rate)
+    return {"rooms": rooms, "rows": rows, "transfer_of_ceiling": shares,
+            "reliability": [[int(n), (m / n if n else None), (p / n if n else None)]
+                            for n, m, p in bins]}
+
+
+def _generated_lines(report: dict[str, Any]) -> list[str]:
+    figures = generalisation(report)
+    if not figures:
+        return []
+    rows, rooms = figures["rows"], figures["rooms"]
+    lines = ["", f"## Generated rooms ({len(rooms)}, drawn from physical priors: "
+             "sim/rooms.py)", "",
+             f"Rooms {', '.join(f'`{r}`' for r in rooms)}; learned in "
+             f"`{report['config']['training']}`, information-gain run, after interventions. "
+             "Each generated cell: the mean over rooms ± the half-width of its 95 % "
+             "confidence interval (Student's t). Bundled: the mean over "
+             f"{', '.join(_unseen(report))}. Gap: bundled − generated.", "",
+             "| affordance | generated observational acc % | generated acc % | generated "
+             "bal % | bundled acc / bal % | gap acc / bal (points) | all no acc % | ceiling "
+             "acc / bal % | Brier | ECE |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for affordance, row in rows.items():
+        lines.append(
+            f"| {affordance} | {_fmt(row['generated observational accuracy'])} | "
+            f"{_fmt(row['generated accuracy'])} | {_fmt(row['generated balanced_accuracy'])} | "
+            f"{_pct(row['bundled accuracy'])} / {_pct(row['bundled balanced_accuracy'])} | "
+            f"{_points(row['gap accuracy'])} / {_points(row['gap balanced_accuracy'])} | "
+            f"{_pct(row['all no accuracy'])} | {_pct(row['ceiling accuracy'])} / "
+            f"{_pct(row['ceiling balanced_accuracy'])} | "
+            f"{row['generated brier'][0]:.3f} | {row['generated ece'][0]:.3f} |")
+    shares = figures["transfer_of_ceiling"]
+    if shares:
+        reached = sum(v >= TARGETS["transfer_of_ceiling"] for v in shares.values())
+        lines += ["", f"Active transfer on the generated rooms: after "
+                  f"{max(report['config']['transfer_k'])} experiments in each room, the "
+                  f"balanced accuracy is {_fmt(_interval(list(shares.values())))}% of the room's "
+                  f"balanced ceiling (mean over rooms); {reached} of {len(shares)} rooms "
+                  f"reach {TARGETS['transfer_of_ceiling']:.0%}."]
+    mean = rows["mean"]
+    checks = [
+        ("interventional accuracy", mean["generated accuracy"][0], TARGETS["accuracy"], ">="),
+        ("balanced accuracy", mean["generated balanced_accuracy"][0],
+         TARGETS["balanced_accuracy"], ">="),
+        *[(f"{a} balanced accuracy", rows[a]["generated balanced_accuracy"][0],
+           TARGETS[f"{a}_balanced"], ">=") for a in ("stack", "insert") if a in rows],
+        ("generalisation gap (accuracy)", mean["gap accuracy"], TARGETS["gap"], "<="),
+        ("generalisation gap (balanced accuracy)", mean["gap balanced_accuracy"],
+         TARGETS["gap"], "<="),
+        ("active transfer, rooms at 95 % of the balanced ceiling",
+         (sum(v >= TARGETS["transfer_of_ceiling"] for v in shares.values()) / len(shares))
+         if shares else float("nan"), 1.0, ">="),
+        ("expected calibration error", mean["generated ece"][0], TARGETS["ece"], "<="),
+    ]
+    lines += ["", "| target | measured | wanted | met |", "|---|---|---|---|"]
+    for what, value, wanted, sense in checks:
+        met = (value >= wanted - 1e-12) if sense == ">=" else (value <= wanted + 1e-12)
+        shown = f"{value:.3f}" if what.startswith("expected") else _pct(value) + "%"
+        want = f"{sense} {wanted:.2f}" if what.startswith("expected") else \
+            f"{sense} {_pct(wanted)}%"
+        lines.append(f"| {what} | {shown} | {want} | {'yes' if met else '**no**'} |")
+    return lines + _ideal_targets(report)
+
+
+def _ideal_targets(report: dict[str, Any]) -> list[str]:
+    """The scoring targets again for the sim run given ideal objects (the table above is
+    the information-gain run on the table executor, which builds none)."""
+    ideal, generated = report.get("sim_ideal"), _generated(report)
+    if not ideal or not generated:
+        return []
+    scores, bundled = ideal["scores"], _unseen(report)
+    measured = [("interventional accuracy", _phase_mean(scores, generated, "accuracy"),
+                 TARGETS["accuracy"]),
+                ("balanced accuracy", _phase_mean(scores, generated, "balanced_accuracy"),
+                 TARGETS["balanced_accuracy"]),
+                ("stack balanced accuracy",
+                 _affordance_mean(scores, generated, "stack", "balanced_accuracy"),
+                 TARGETS["stack_balanced"]),
+                ("insert balanced accuracy",
+                 _affordance_mean(scores, generated, "insert", "balanced_accuracy"),
+                 TARGETS["insert_balanced"])]
+    gap = (_phase_mean(scores, bundled, "accuracy") - _phase_mean(scores, generated, "accuracy"),
+           _phase_mean(scores, bundled, "balanced_accuracy")
+           - _phase_mean(scores, generated, "balanced_accuracy"))
+    said = "; ".join(f"{what} {_pct(value)}% ({'met' if value >= wanted - 1e-12 else 'not met'})"
+                     for what, value, wanted in measured)
+    return ["", f"The sim run given ideal objects ({len(ideal.get('built') or [])} built, "
+            f"{ideal['experiments']} experiments; *Ideal objects* above), on the generated "
+            f"rooms: {said}; gap {100 * gap[0]:+.1f} / {100 * gap[1]:+.1f} points "
+            f"({'met' if max(gap) <= TARGETS['gap'] + 1e-12 else 'not met'})."]
+
+
+def _fmt(interval: tuple[float, float]) -> str:
+    mean, half = interval
+    return f"{_pct(mean)} ± {_pct(half)}" if not math.isnan(half) else _pct(mean)
+
+
+def _points(value: float) -> str:
+    return "—" if math.isnan(value) else f"{100 * value:+.1f}"
 
 
 def _reading(report: dict[str, Any], heads: dict[str, Any]) -> list[str]:
@@ -482,7 +756,8 @@ def write_report(report: dict[str, Any], folder: Path) -> Path:
     Markdown file."""
     folder.mkdir(parents=True, exist_ok=True)
     heads = summary(report)
-    (folder / "report.json").write_text(json.dumps({**report, "summary": heads},
+    (folder / "report.json").write_text(json.dumps({**report, "summary": heads,
+                                                    "generalisation": generalisation(report)},
                                                    separators=(",", ":"), default=float) + "\n")
     figures = _figures(report, folder)
     path = folder / "report.md"

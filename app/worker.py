@@ -107,6 +107,31 @@ def _stop(session: Session, run: Run) -> StopDecision:
     return should_stop(beliefs, codes, run.min_gain, exclude)
 
 
+def _built_ideal(session: Session, run: Run, decision: StopDecision, executor: Executor,
+                 tried: set[tuple]) -> bool:
+    """Where the stopping rule would stop, build the ideal object when it would still
+    teach the run's ``min_gain`` (``app.services.ideal_objects``): learning goes on while
+    an object the simulator can build would teach. The room's own objects come first; a
+    request is built once (``tried``). Adds it to the simulated scene; True when built."""
+    from app.services.ideal_objects import best_ideal, build_ideal
+    from sim.bodies import spec_of
+
+    if not decision.stop:
+        return False
+    request = best_ideal(session)
+    if request is None or request.gain < run.min_gain:
+        return False
+    made = build_ideal(session=session, environment=run.environment, request=request,
+                       seed=run.seed + run.experiments_done, tried=tried,
+                       min_gain=run.min_gain)
+    for obj in made:
+        executor.bodies[obj.id] = spec_of(obj.name, properties_of(obj), obj.attributes or {})
+    if made:
+        log.info("run %s built %s for %s (%.4f bits)", run.id,
+                 ", ".join(o.name for o in made), request.affordance, request.gain)
+    return bool(made)
+
+
 def execute_run(sessions, run_id: int) -> str:
     """Run the loop to its end; returns the final status."""
     with sessions() as session:
@@ -117,6 +142,7 @@ def execute_run(sessions, run_id: int) -> str:
         run.heartbeat_at = utcnow()
         session.commit()
         executor = _executor(session, run)
+    tried: set[tuple] = set()  # ideal requests built, or that the priors could not build
     while True:
         with sessions() as session:
             run = session.get(Run, run_id)
@@ -128,6 +154,8 @@ def execute_run(sessions, run_id: int) -> str:
                 _finish(session, run, "done", "max experiments")
                 return "done"
             decision = _stop(session, run)
+            if run.ideal_objects and _built_ideal(session, run, decision, executor, tried):
+                continue  # the next selection sees the new object
             if decision.stop:
                 run.last_gain = decision.best_gain
                 _finish(session, run, "done", f"stopping rule: {decision.reason}")

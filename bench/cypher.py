@@ -17,8 +17,14 @@ random value in each of the nine property categories (N = 100,000: about 100k no
   on a networkx MultiDiGraph of the same graph, each checked equal to the Cypher answer.
   grand-cypher gets ``--gc-timeout`` seconds per question (it is pure Python).
 
+- process hop: users' queries run in query worker processes (graph.cypher.pool); the
+  1-hop and 3-hop questions answered there and, side by side, by the same code in this
+  process (as before the split): the medians and their difference; then throughput with
+  ``--readers`` concurrent readers (threads), in this process and through the workers.
+
 Run: ``.venv/bin/python bench/cypher.py [--objects 100000] [--repeats 20]
-[--postgres URL] [--gc-timeout 60] [--rounds 6] [--quick]`` (``--quick``: 5,000 objects, 5 repeats).
+[--postgres URL] [--gc-timeout 60] [--rounds 6] [--readers 16] [--quick]``
+(``--quick``: 5,000 objects, 5 repeats, no loop: its updates are the first two's kind).
 grand-cypher comes with ``pip install -e '.[bench]' -c constraints.txt``.
 """
 
@@ -96,8 +102,12 @@ def build_store(engine, n: int, seed: int = 0):
     sessions = sessionmaker(bind=engine)
     with sessions() as session:
         load_bundled_data(session=session, data_dir=ROOT / "data")
+    from app.services.keys import create_key
+
+    with sessions() as session:
+        key = create_key(session=session, name="bench-admin", scopes=["admin"]).secret
     app = create_app(Settings(database_url=str(engine.url)), engine=engine)
-    client = TestClient(app)
+    client = TestClient(app, headers={"Authorization": f"Bearer {key}"})
     assert client.post("/hypotheses/generate", json={}).status_code == 200
     rng = np.random.default_rng(seed)
     with sessions() as session:
@@ -190,6 +200,77 @@ def _grand_rows(answer: dict) -> list[tuple]:
     return sorted(zip(*columns)) if columns else []
 
 
+class _closing:
+    def __init__(self, pool):
+        self.pool = pool
+
+    def __enter__(self):
+        return self.pool
+
+    def __exit__(self, *exc) -> None:
+        self.pool.close()
+
+
+def _in_process(reader, manifest, snapshots, query: str, parameters: dict) -> list:
+    """The rows of ``query`` answered in this process by the workers' own code, after the
+    same guard and translation (the path before the split, without the process hop)."""
+    from graph.cypher.dialect import translate
+    from graph.cypher.guards import check_query, quote_reserved_types
+    from graph.cypher.worker import answer
+
+    ran = translate(quote_reserved_types(check_query(query).text))
+    reply = answer(snapshots, {"path": str(reader.projection.root / manifest.file),
+                               "query": ran, "parameters": parameters, "limit": 10_000,
+                               "timeout_ms": 10_000,
+                               "certainty": list(manifest.certainty_columns.values())},
+                   reader.pool.limits)
+    assert reply[0] == "ok", reply
+    return reply[2]
+
+
+def process_hop(reader, manifest, name: str, repeats: int, readers: int) -> None:
+    """The latency the process hop adds, and throughput with concurrent readers, side by
+    side with the same queries answered in this process."""
+    from collections import OrderedDict
+    from concurrent.futures import ThreadPoolExecutor
+
+    snapshots: OrderedDict = OrderedDict()
+    hop_repeats = max(repeats, 50)
+    print(f"\nprocess hop (median of {hop_repeats}, interleaved; {reader.pool.size} "
+          "query workers)")
+    print(f"  {'question':<10} {'in process ms':>14} {'worker ms':>10} {'hop ms':>8}")
+    for label in ("1-hop", "3-hop"):
+        cypher = QUESTIONS[label][0]
+        here, there = [], []
+        for _ in range(hop_repeats):
+            for way, times in ((0, here), (1, there)):
+                started = time.perf_counter()
+                if way:
+                    rows = reader.run(cypher, {"name": name}, manifest=manifest).rows
+                else:
+                    rows = _in_process(reader, manifest, snapshots, cypher, {"name": name})
+                times.append((time.perf_counter() - started) * 1000)
+            assert rows
+        a, b = statistics.median(here), statistics.median(there)
+        print(f"  {label:<10} {a:14.2f} {b:10.2f} {b - a:8.2f}")
+    cypher = QUESTIONS["1-hop"][0]
+    total = readers * max(repeats, 10)
+    print(f"  throughput, {readers} concurrent readers, {total} 1-hop questions:")
+    for way in ("in process", "query workers"):
+        def one(_):
+            if way == "in process":
+                return _in_process(reader, manifest, snapshots, cypher, {"name": name})
+            return reader.run(cypher, {"name": name}, manifest=manifest).rows
+        with ThreadPoolExecutor(readers) as threads:
+            list(threads.map(one, range(readers)))   # warm
+            started = time.perf_counter()
+            list(threads.map(one, range(total)))
+            took = time.perf_counter() - started
+        print(f"    {way:<14} {total / took:8.0f} queries/s")
+    for snapshot in snapshots.values():
+        snapshot.close()
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--objects", type=int, default=100_000)
@@ -199,13 +280,16 @@ def main(argv: list[str] | None = None) -> None:
                         help="Seconds grand-cypher gets per question.")
     parser.add_argument("--rounds", type=int, default=6,
                         help="Claim-and-outcome rounds of the update loop.")
-    parser.add_argument("--quick", action="store_true", help="5,000 objects, 5 repeats")
+    parser.add_argument("--readers", type=int, default=16,
+                        help="Concurrent readers of the throughput figure.")
+    parser.add_argument("--quick", action="store_true",
+                        help="5,000 objects, 5 repeats, no loop")
     parser.add_argument("--profile", action="store_true", help="Profile the update.")
     parser.add_argument("--show", action="store_true", help="Print the answers.")
     parser.add_argument("--keep", type=Path, help="Copy the final snapshot to this file.")
     args = parser.parse_args(argv)
     if args.quick:
-        args.objects, args.repeats = 5_000, 5
+        args.objects, args.repeats, args.rounds = 5_000, 5, 0
 
     from contextlib import ExitStack
 
@@ -233,8 +317,10 @@ def main(argv: list[str] | None = None) -> None:
         print(f"store: {where}, {args.objects:,} generated objects "
               f"(made in {time.perf_counter() - started:.1f} s)")
 
+        from graph.cypher.pool import QueryPool
+        pool = stack.enter_context(_closing(QueryPool(2)))
         projection = Projection(tmp / "cypher", sessions)
-        reader = Reader(projection)
+        reader = Reader(projection, pool)
         with sessions() as session:
             t0 = time.perf_counter()
             rows, _ = read_all(session, projection.bound)
@@ -293,7 +379,7 @@ def main(argv: list[str] | None = None) -> None:
         always = Projection(tmp / "cypher-checkpointed", sessions, wal_limit=0)
         always.refresh(full=True)
         ways = {f"log up to {WAL_LIMIT // 1024} kB": (projection, reader),
-                "checkpoint each": (always, Reader(always))}
+                "checkpoint each": (always, Reader(always, pool))}
         loop = {w: {"claim": [], "outcome": [], "first answer": []} for w in ways}
 
         def bring_up(kind: str, round_: int) -> None:
@@ -380,6 +466,7 @@ def main(argv: list[str] | None = None) -> None:
         print("  (3-hop WITH: the same question in two MATCH clauses, which Ladybug plans from "
               "the object outwards;\n   3-hop HINT: one MATCH, the join order given;\n   aggregate: the store holds no certainties, SQL would "
               "have to vote each object first)")
+        process_hop(reader, claimed, name, args.repeats, args.readers)
         if args.keep:
             import shutil
             shutil.copyfile(projection.root / claimed.file, args.keep)

@@ -1,9 +1,11 @@
 """The evaluation study (``akg evaluate``) as a benchmark: its run time, and the headline
 figures of the report it writes under ``reports/<name>/``.
 
-Run: ``.venv/bin/python bench/evaluate.py [--quick] [--name NAME]``. ``--quick`` runs the
-information-gain and linear strategies only, at most 50 experiments each (a check that
-the study runs); the full study adds 5 seeds of the random strategy.
+Run: ``.venv/bin/python bench/evaluate.py [--quick] [--name NAME] [--out DIR]``.
+``--quick`` runs every part of the study, small: the information-gain and linear
+strategies only, at most 10 experiments per run (the sim executor's too), one noise level
+and transfer after 5 experiments (a check that the study runs, not figures to quote); the
+full study adds the learning-progress strategy and 5 seeds of the random one.
 """
 
 from __future__ import annotations
@@ -16,11 +18,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+#: What ``--quick`` changes in the study's configuration.
+QUICK = {"strategies": ("info_gain", "linear"), "max_experiments": 10, "sim_max_experiments": 10,
+         "checkpoints": (5, 10), "noise_levels": (0.1,), "transfer_k": (5,)}
+
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="two strategies, 50 experiments")
-    parser.add_argument("--name", default=None, help="report folder (default: bench or quick)")
+    parser.add_argument("--quick", action="store_true",
+                        help="two strategies, 10 experiments, one noise level, transfer k=5")
+    parser.add_argument("--name", default=None, help="report name (default: bench or quick)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="report folder (default: reports/NAME)")
     args = parser.parse_args(argv)
 
     from app.study import StudyConfig, run_study
@@ -31,11 +40,10 @@ def main(argv: list[str] | None = None) -> None:
                            if p.stem != "toy"))
     config = StudyConfig(name=args.name or ("quick" if args.quick else "bench"), data_dir=data,
                          targets=targets + ("toy",),
-                         **({"strategies": ("info_gain", "linear"), "max_experiments": 50}
-                            if args.quick else {}))
+                         **(QUICK if args.quick else {}))
     started = time.perf_counter()
     report = run_study(config, progress=print)
-    path = write_report(report, ROOT / "reports" / config.name)
+    path = write_report(report, args.out or ROOT / "reports" / config.name)
     heads = summary(report)
     print(f"\n{path}: study {report['seconds']:.0f} s, with the report "
           f"{time.perf_counter() - started:.0f} s")

@@ -8,8 +8,9 @@
 
 Run: ``.venv/bin/python bench/service.py [--quick]`` (PostgreSQL from AKG_TEST_POSTGRES_URL,
 default the local server; skipped if it does not answer). ``--quick`` stores a 131,072-model
-pool, posts 40 outcomes to the 1,024-model pool and loads predictions for 3 s: a check that
-the bench runs, not figures to quote.
+pool, posts 20 outcomes to the 1,024-model pool and loads predictions for 2 s: a check that
+the bench runs, not figures to quote. Every request carries the admin key the bench makes
+in its store.
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ from graph.repositories.property_schema import list_categories  # noqa: E402
 from learning.belief import RoleBelief  # noqa: E402
 from learning.generation import PoolCounts, superset_space  # noqa: E402
 from learning.pools import AffordanceBelief  # noqa: E402
-from tests.app.servers import child_url, servers  # noqa: E402
+from bench._common import thread_load  # noqa: E402
+from tests.app.servers import child_url, headers_for, servers  # noqa: E402
 from tests.backends import fresh_database, postgres_unavailable  # noqa: E402
 
 SALIENT = {1_024: (2, 2, 1, 1, 1, 1, 1, 1), 131_072: (2, 2, 3, 3, 2, 2, 2, 1),
@@ -61,11 +63,13 @@ class Sizes:
     outcomes: int
     bodies: int  # distinct prediction bodies
     seconds: int  # of each prediction load
+    settle: float  # seconds let pass before each prediction load
 
 
 FULL = Sizes(stored_pool=1_048_576, outcome_pools=(1_024, 131_072), outcomes=160,
-             bodies=3000, seconds=10)
-QUICK = Sizes(stored_pool=131_072, outcome_pools=(1_024,), outcomes=40, bodies=200, seconds=3)
+             bodies=3000, seconds=10, settle=3)
+QUICK = Sizes(stored_pool=131_072, outcome_pools=(1_024,), outcomes=20, bodies=200, seconds=2,
+              settle=1)
 
 
 def install_carry_pool(engine, size: int) -> tuple[float, float]:
@@ -101,7 +105,8 @@ def robots(bases: list[str], outcomes: int) -> tuple[float, list[float]]:
 
     def robot(i: int) -> None:
         name = f"robot-{i}"
-        with httpx.Client(base_url=bases[i % len(bases)], timeout=60) as http:
+        base = bases[i % len(bases)]
+        with httpx.Client(base_url=base, headers=headers_for(base), timeout=60) as http:
             while True:
                 with lock:
                     if len(latencies) >= outcomes:
@@ -131,7 +136,7 @@ def robots(bases: list[str], outcomes: int) -> tuple[float, list[float]]:
 def prediction_bodies(base: str, count: int) -> list[bytes]:
     """``count`` request bodies, each about 100 random ad-hoc objects."""
     rng = np.random.default_rng(0)
-    with httpx.Client(base_url=base) as http:
+    with httpx.Client(base_url=base, headers=headers_for(base)) as http:
         schema = http.get("/property-categories").json()
 
     def body_of() -> bytes:
@@ -148,10 +153,12 @@ def prediction_bodies(base: str, count: int) -> list[bytes]:
 WRK_SCRIPT = """
 local bodies = {}
 for line in io.lines(os.getenv("AKG_BENCH_BODIES")) do bodies[#bodies + 1] = line end
+local key = os.getenv("AKG_AUTHORIZATION")
 local n = 0
 request = function()
   n = n + 1
-  return wrk.format("POST", "/predictions", {["Content-Type"] = "application/json"},
+  return wrk.format("POST", "/predictions", {["Content-Type"] = "application/json",
+                                             ["Authorization"] = key},
                     bodies[(n - 1) % #bodies + 1])
 end
 done = function(summary, latency, requests)
@@ -176,7 +183,7 @@ def readers(base: str, bodies: list[bytes], seconds: int = 10) -> str:
     threads, which share the 2 cores with the server and overstate its latency."""
     wrk = shutil.which("wrk")
     if wrk is None:
-        return _thread_readers(base, bodies)
+        return _thread_readers(base, bodies, seconds)
     with tempfile.TemporaryDirectory() as folder:
         script, lines = Path(folder, "post.lua"), Path(folder, "bodies.jsonl")
         script.write_text(WRK_SCRIPT)
@@ -184,7 +191,8 @@ def readers(base: str, bodies: list[bytes], seconds: int = 10) -> str:
         before = cpu_ticks()
         run = subprocess.run([wrk, "-t1", "-c50", f"-d{seconds}s", "--timeout", "60s", "-s",
                               str(script), base],
-                             env={**os.environ, "AKG_BENCH_BODIES": str(lines)},
+                             env={**os.environ, "AKG_BENCH_BODIES": str(lines),
+                                  "AKG_AUTHORIZATION": headers_for(base)["Authorization"]},
                              capture_output=True, text=True, check=True)
         busy, steal, total = cpu_ticks() - before
     line = next(x for x in run.stdout.splitlines() if x.startswith("AKG "))
@@ -199,26 +207,10 @@ def readers(base: str, bodies: list[bytes], seconds: int = 10) -> str:
             f"steal {steal / total:.0%}")
 
 
-def _thread_readers(base: str, bodies: list[bytes]) -> str:
-    latencies: list[float] = []
-    lock = threading.Lock()
-
-    def reader(n: int) -> None:
-        with httpx.Client(base_url=base, timeout=60) as http:
-            for k in range(6):
-                body = bodies[(n * 6 + k) % len(bodies)]
-                start = time.perf_counter()
-                response = http.post("/predictions", content=body,
-                                     headers={"Content-Type": "application/json"})
-                assert response.status_code == 200, response.text
-                with lock:
-                    latencies.append(time.perf_counter() - start)
-
-    start = time.perf_counter()
-    with ThreadPoolExecutor(50) as pool:
-        list(pool.map(reader, range(50)))
-    rate = len(latencies) / (time.perf_counter() - start)
-    return f"{percentiles(latencies)}  {rate:.0f} requests/s (Python threads; install wrk)"
+def _thread_readers(base: str, bodies: list[bytes], seconds: int) -> str:
+    load = thread_load(base, "POST", "/predictions", bodies, seconds, headers=headers_for(base))
+    return (f"p50 {load['p50']:6.1f} ms  p99 {load['p99']:6.1f} ms  "
+            f"{load['rate']:.0f} requests/s (Python threads; install wrk)")
 
 
 def bench(backend: str, sizes: Sizes) -> None:
@@ -232,7 +224,8 @@ def bench(backend: str, sizes: Sizes) -> None:
               f"load {loaded * 1e3:.0f} ms")
         url = child_url(engine)
         with servers(url, count=2) as bases:
-            with httpx.Client(base_url=bases[0], timeout=60) as http:
+            with httpx.Client(base_url=bases[0], headers=headers_for(bases[0]),
+                              timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
                 for i in range(ROBOTS):
                     http.post("/actors", json={"name": f"robot-{i}", "kind": "robot"})
@@ -242,12 +235,13 @@ def bench(backend: str, sizes: Sizes) -> None:
                 print(f"[{backend}] outcomes, carry pool {size:>7,} models, {ROBOTS} robots, "
                       f"2 servers: {len(latencies) / seconds:6.1f} outcomes/s  "
                       f"{percentiles(latencies)}")
-            with httpx.Client(base_url=bases[0], timeout=60) as http:
+            with httpx.Client(base_url=bases[0], headers=headers_for(bases[0]),
+                              timeout=60) as http:
                 assert http.post("/hypotheses/generate", json={}).status_code == 200
         with servers(url, count=1, workers=2) as [base]:
             distinct = prediction_bodies(base, sizes.bodies)
             for bodies, label in ((distinct[:1], "all the same"), (distinct, "all different")):
-                time.sleep(3)  # let the server finish what an earlier load left queued
+                time.sleep(sizes.settle)  # let the server finish what a load left queued
                 print(f"[{backend}] POST /predictions, 100 objects, 50 concurrent readers, "
                       f"requests {label}, 1 server x 2 workers: "
                       f"{readers(base, bodies, sizes.seconds)}")

@@ -12,7 +12,8 @@
 
 Run: ``.venv/bin/python bench/sim.py [--quick] [--pairs N] [--compare-models]
 [--calibrate ENV ...]``. ``--quick`` attempts three objects and two pairs and stops the run
-after 5 experiments: a check that the bench runs, not figures to quote.
+after 5 experiments: a check that the bench runs, not figures to quote. The learning
+run's requests carry the admin key the bench makes in its store.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 
 from sim.bodies import bodies_of  # noqa: E402
 from sim.primitives import attempt  # noqa: E402
-from tests.app.servers import child_url, servers  # noqa: E402
+from tests.app.servers import child_url, headers_for, servers  # noqa: E402
 from tests.backends import fresh_database  # noqa: E402
 
 
@@ -96,7 +97,7 @@ def learning_run(max_experiments: int = 200) -> None:
         with sessionmaker(bind=engine)() as session:
             load_bundled_data(session=session, data_dir=ROOT / "data")
         with servers(child_url(engine), count=1) as [base], \
-                httpx.Client(base_url=base, timeout=60) as http:
+                httpx.Client(base_url=base, headers=headers_for(base), timeout=60) as http:
             assert http.post("/hypotheses/generate", json={}).status_code == 200
             start = time.perf_counter()
             run = http.post("/runs", json={"environment": "toy", "executor": "sim",

@@ -1,15 +1,20 @@
 """Ask an akg service whether the robot can carry an object it has never seen, and why.
 
-The object is given by its property values only (nothing is stored): the service votes
-the learned models of ``carry`` on it and answers the certainty, the label at the
-threshold, and the explanation (which models say yes, which property rules it out). Any
-category left out takes the schema's first value; ``--list`` prints the schema.
+The object is given by its property values (nothing is stored) and, optionally, its
+measured dimensions and mass: the service then derives what they decide for the PR2
+(``size``, ``height``, ``weight``; ``base`` and ``top`` follow the shape) and refuses a
+given value that contradicts them, saying the rule. It votes the learned models of
+``carry`` on it and answers the certainty, the label at the threshold, and the
+explanation (which models say yes, which property rules it out). Any other category left
+out takes the schema's first value; ``--list`` prints the schema.
 
 Run against a running service (``make run``) whose pools were generated and, better,
 refined by experiments:
 
     .venv/bin/python examples/can_it_carry.py --name "Tin can" size=small weight=light \
         material=metal shape=cylinder
+    .venv/bin/python examples/can_it_carry.py --name "Jam jar" --dimensions 0.08 0.08 0.12 \
+        --mass 0.45 material=glass shape=cylinder
 """
 
 from __future__ import annotations
@@ -27,6 +32,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--name", default="new object")
     parser.add_argument("--affordance", default="carry")
     parser.add_argument("--threshold", type=float, default=None)
+    parser.add_argument("--dimensions", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                        help="bounding box in metres, z up: size and height are derived")
+    parser.add_argument("--mass", type=float, help="kilograms: weight is derived")
     parser.add_argument("--list", action="store_true", help="print the schema and stop")
     parser.add_argument("--url", default=os.environ.get("AKG_URL", "http://127.0.0.1:8000"))
     parser.add_argument("--key", default=os.environ.get("AKG_API_KEY"),
@@ -58,11 +66,20 @@ def _ask(api: httpx.Client, args: argparse.Namespace) -> int:
             print(f"error: {item!r} is not category=value", file=sys.stderr)
             return 2
         given[category] = value
-    # Categories left out take the schema's first value (base and top: derived by the
-    # service from the shape).
+    # Categories left out take the schema's first value, except those the service derives:
+    # base and top from the shape, size and height from the dimensions, weight from the mass.
+    attributes = {}
+    derived = {"base", "top"}
+    if args.dimensions:
+        attributes["dimensions_m"] = args.dimensions
+        derived |= {"size", "height"}
+    if args.mass is not None:
+        attributes["mass_kg"] = args.mass
+        derived.add("weight")
     properties = {c: given.get(c, values[0]) for c, values in schema.items()
-                  if c in given or c not in ("base", "top")}
-    body = {"objects": [{"name": args.name, "properties": properties}],
+                  if c in given or c not in derived}
+    body = {"objects": [{"name": args.name, "properties": properties,
+                         "attributes": attributes}],
             "affordances": [args.affordance]}
     if args.threshold is not None:
         body["threshold"] = args.threshold

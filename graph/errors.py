@@ -13,11 +13,16 @@ __all__ = [
     "NodeNotFound",
     "DuplicateNode",
     "InvalidReference",
+    "ContradictsAttributes",
     "NodeInUse",
     "StaleBelief",
     "MissingBelief",
     "InvalidQuery",
     "QueryTimeout",
+    "QueryTooLarge",
+    "QueryFailed",
+    "QueryBusy",
+    "UnsupportedQuery",
     "ImportRejected",
 ]
 
@@ -67,6 +72,13 @@ class InvalidReference(GraphError):
     title = "Invalid reference"
 
 
+class ContradictsAttributes(InvalidReference):
+    """A given value of an embodiment-relative category (``size``, ``weight``, ...) is not
+    the one the object's attributes derive, and the client did not say it overrides them."""
+
+    title = "Value contradicts the attributes"
+
+
 class NodeInUse(GraphError):
     """A change would break nodes that depend on this one (for example a delete)."""
 
@@ -97,6 +109,34 @@ class QueryTimeout(GraphError):
     """A Cypher query ran out of its time and was interrupted."""
 
     title = "Cypher query timed out"
+
+
+class QueryTooLarge(GraphError):
+    """A Cypher query or its parameters beyond a bound (``extra["bound"]`` names it):
+    nesting, operators in one expression, parameter size or depth."""
+
+    title = "Cypher query too large"
+
+
+class QueryFailed(GraphError):
+    """The query worker running a Cypher query ended (a crash of the engine, or its
+    memory or CPU limit); nothing changed, and the next query gets a new worker."""
+
+    title = "Cypher query failed"
+
+
+class QueryBusy(GraphError):
+    """Every query worker stayed busy for the query's time; ``extra["retry_after"]``
+    is the seconds to wait."""
+
+    title = "Cypher workers busy"
+
+
+class UnsupportedQuery(GraphError):
+    """A Neo4j construct the engine has no equivalent for; ``detail`` says what to
+    write instead."""
+
+    title = "Cypher construct not supported"
 
 
 class ImportRejected(GraphError):

@@ -92,14 +92,18 @@ def _unpack(blob: bytes) -> dict[str, np.ndarray]:
 #: Keys of the posterior's arrays in the stored blob; a blob without ``mistakes`` was
 #: written by an earlier release that kept pruned float weights (see StaleBelief).
 _MISTAKES = "mistakes"
+#: The outcome count at the last attempt to grow the pools (learning.growth); absent in
+#: beliefs stored before pools could grow: 0.
+_GROWN_AT = "grown_at"
 
 
 def _arrays(belief: AffordanceBelief) -> dict[str, np.ndarray]:
+    grown = {_GROWN_AT: np.array([belief.grown_at], dtype=np.int64)}
     if belief.single is not None:
-        return {_MISTAKES: belief.single.mistakes}
+        return {_MISTAKES: belief.single.mistakes, **grown}
     pair = belief.pair
     assert pair is not None
-    out = {_MISTAKES: pair.mistakes}
+    out = {_MISTAKES: pair.mistakes, **grown}
     for role, groups in pair.roles().items():
         out[f"{role}_labels"] = groups.labels
         out[f"{role}_counts"] = groups.counts
@@ -189,17 +193,18 @@ def load_belief(session: Session, row: Belief, *, name: str, roles: Sequence[str
             f"The stored posterior of {name!r} was written by an earlier release that pruned "
             "models; run `akg migrate` (or POST /hypotheses/generate) to rebuild it from the "
             "recorded evidence.", field="affordance", affordance=name)
+    grown_at = int(arrays[_GROWN_AT][0]) if _GROWN_AT in arrays else 0
     if "tool_labels" not in arrays:
         single = RoleBelief(spaces["tool"], row.epsilon, row.floor, arrays[_MISTAKES].copy())
         return AffordanceBelief(name, tuple(roles), universe, counts, single=single,
-                                presupposes=presupposes)
+                                presupposes=presupposes, grown_at=grown_at)
     groups = {role: RoleGroups(spaces[role], arrays[f"{role}_labels"].copy(),
                                arrays[f"{role}_counts"].copy())
               for role in ("tool", "affected", "relation")}
     pair = PairBelief(groups["tool"], groups["affected"], groups["relation"], row.epsilon,
                       row.floor, arrays[_MISTAKES].copy())
     return AffordanceBelief(name, tuple(roles), universe, counts, pair=pair,
-                            presupposes=presupposes)
+                            presupposes=presupposes, grown_at=grown_at)
 
 
 def is_stale(row: Belief) -> bool:

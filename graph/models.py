@@ -31,6 +31,8 @@ from sqlalchemy import (
     String,
     Text,
     UniqueConstraint,
+    false,
+    text,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship, validates
 
@@ -194,6 +196,10 @@ class Object(Named, Timestamped, Base):
     )
     #: Physical attributes for the simulator, e.g. ``{"dimensions_m": [...], "mass_kg": 0.05}``.
     attributes: Mapped[dict[str, Any]] = mapped_column(default=dict)
+    #: The embodiment-relative categories (``sim.embodiment.EMBODIED``) whose value was given
+    #: against what the attributes derive, and is kept when they change.
+    overrides: Mapped[list[str]] = mapped_column(JSONDocument, default=list,
+                                                 server_default=text("'[]'"))
 
     environment: Mapped[Environment] = relationship(lazy="joined")
     has_values: Mapped[list[HasValue]] = relationship(
@@ -515,6 +521,8 @@ class Run(Base):
     worker_host: Mapped[str | None] = mapped_column(String(255))
     #: Pause between experiments (to watch a run, or to let robots share the queue).
     pace_seconds: Mapped[float] = mapped_column(default=0.0)
+    #: A simulated run builds the ideal object when no available one teaches as much.
+    ideal_objects: Mapped[bool] = mapped_column(default=False, server_default=false())
     heartbeat_at: Mapped[datetime | None]
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)

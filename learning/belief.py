@@ -25,14 +25,17 @@ exact.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import sparse
 
 from learning.contraction import grid_votes, votes
 from learning.errors import EmptyPool, InvalidParameter
 from learning.information import check_epsilon, entropy_bits
 from learning.space import OptionSpace
+
+if TYPE_CHECKING:
+    from scipy import sparse
 
 __all__ = ["RoleBelief", "PairBelief", "RoleGroups", "PRUNE_FLOOR", "likelihoods",
            "relative_weights", "visible"]
@@ -195,7 +198,9 @@ class RoleGroups:
         labels = np.where(self.labels >= 0, remap[np.maximum(self.labels, 0)], -1)
         return RoleGroups(self.space, labels, self.counts[alive])
 
-    def onehot(self) -> sparse.csr_matrix:
+    def onehot(self) -> "sparse.csr_matrix":
+        from scipy import sparse  # here: importing scipy costs every service process 0.4 s
+
         live = np.flatnonzero(self.labels >= 0)
         return sparse.csr_matrix(
             (np.ones(len(live)), (live, self.labels[live])),

@@ -21,7 +21,8 @@ from learning.information import entropy_bits
 from learning.pools import AffordanceBelief
 
 __all__ = ["Confusion", "confusion", "baselines", "effective_models", "lower_bound",
-           "distinguishable_classes", "mean_scores", "BASELINES"]
+           "distinguishable_classes", "mean_scores", "BASELINES", "Calibration",
+           "calibration", "CALIBRATION_BINS"]
 
 #: The trivial predictors: "no" everywhere, "yes" everywhere, and the majority label of
 #: the training environment (per affordance).
@@ -175,3 +176,57 @@ def mean_scores(scores: Mapping[str, Confusion]) -> dict[str, float]:
     values = list(scores.values())
     return {"accuracy": float(np.mean([s.accuracy for s in values])),
             "balanced_accuracy": float(np.nanmean([s.balanced_accuracy for s in values]))}
+
+
+#: Bins of the reliability diagram and of the expected calibration error.
+CALIBRATION_BINS = 10
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """How far certainties are from the rates they claim.
+
+    ``brier``: the mean squared difference between certainty and outcome (0 is perfect, a
+    constant 0.5 scores 0.25). ``ece``: the expected calibration error, the mean over
+    :data:`CALIBRATION_BINS` equal-width bins of certainty, weighted by their cases, of
+    |mean certainty − share that afford|. ``bins``: per bin, ``[cases, mean certainty,
+    share that afford]`` (``None`` for the last two in an empty bin): the reliability
+    diagram.
+    """
+
+    brier: float
+    ece: float
+    bins: list[list[float | None]]
+
+    def as_dict(self) -> dict[str, object]:
+        return {"brier": self.brier, "ece": self.ece, "bins": self.bins}
+
+
+def calibration(certainty: np.ndarray, truth: np.ndarray,
+                bins: int = CALIBRATION_BINS) -> Calibration:
+    """Brier score, expected calibration error and reliability bins of ``certainty`` (in
+    [0, 1]) against the boolean ``truth``; certainty 1.0 falls in the last bin.
+
+    >>> c = calibration(np.array([0.0, 1.0, 1.0, 0.5]), np.array([False, True, False, True]))
+    >>> round(c.brier, 4), round(c.ece, 4)
+    (0.3125, 0.375)
+    """
+    certainty = np.asarray(certainty, dtype=float)
+    truth = np.asarray(truth, dtype=bool)
+    if certainty.shape != truth.shape or certainty.size == 0:
+        raise InvalidParameter("certainty and truth must be non-empty and of one length",
+                               field="certainty")
+    brier = float(np.mean((certainty - truth) ** 2))
+    which = np.minimum((certainty * bins).astype(int), bins - 1)
+    rows: list[list[float | None]] = []
+    ece = 0.0
+    for b in range(bins):
+        inside = which == b
+        n = int(inside.sum())
+        if not n:
+            rows.append([0, None, None])
+            continue
+        mean, rate = float(certainty[inside].mean()), float(truth[inside].mean())
+        ece += n / certainty.size * abs(mean - rate)
+        rows.append([n, round(mean, 6), round(rate, 6)])
+    return Calibration(brier, float(ece), rows)

@@ -68,6 +68,9 @@ class AffordanceBelief:
     #: The affordance whose action this one's begins with (place, stack and insert begin
     #: by carrying the tool), or None: see :mod:`learning.presupposition`.
     presupposes: str | None = None
+    #: The outcome count at the last attempt to grow the pools (0: none yet); the next
+    #: attempt waits until the count has doubled (:mod:`learning.growth`).
+    grown_at: int = 0
 
     @property
     def two_role(self) -> bool:

@@ -15,7 +15,7 @@ never falls, so without a cap the loop would repeat them to its budget.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -58,6 +58,11 @@ class IdealRequest:
     gain: float
     p_success: float
     informs: tuple[str, ...]
+    #: Per role and category, the values interchangeable with the one named (the same
+    #: acceptance in every model of the pool and of the one it presupposes; an ordinal
+    #: category of a pair only its own value, as relations read it): any object with a
+    #: value of each set teaches the same.
+    alternatives: dict[str, dict[str, tuple[str, ...]]] = field(default_factory=dict)
 
 
 def _informs(belief: AffordanceBelief,
@@ -155,6 +160,18 @@ def _reduce(accept, keep: set[int] = frozenset()):
     return reduced, representatives
 
 
+def _alternatives(universe, accept, codes, keep=frozenset()) -> dict[str, tuple[str, ...]]:
+    """Per category, the values whose acceptance column (``accept``, stacked as by
+    :func:`_stacked`) equals that of the chosen code; only the code in ``keep``."""
+    out = {}
+    for c, (category, a) in enumerate(zip(universe.categories, accept)):
+        v = int(codes[c])
+        same = [v] if c in keep else [w for w in range(a.shape[1])
+                                      if np.array_equal(a[:, w], a[:, v])]
+        out[category.name] = tuple(category.values[w] for w in same)
+    return out
+
+
 def _decode(representatives, reduced_index, shape) -> np.ndarray:
     position = np.unravel_index(int(reduced_index), shape)
     return np.array([int(r[p]) for r, p in zip(representatives, position)], dtype=np.int64)
@@ -196,8 +213,17 @@ def ideal_experiment(belief: AffordanceBelief,
                             float(gain.reshape(-1)[best]),
                             float(carried.reshape(-1)[best]
                                   * predictive(vote.reshape(-1)[best], belief.epsilon)),
-                            _informs(belief, context))
+                            _informs(belief, context),
+                            {"tool": _alternatives(universe, _stacked(single.space.accept,
+                                                                      extra), codes)})
     return _ideal_pair(belief, first, context)
+
+
+def ranked_ideals(beliefs: Mapping[str, AffordanceBelief],
+                  context: Mapping[str, AffordanceBelief] | None = None) -> list[IdealRequest]:
+    """:func:`ideal_experiment` of every belief, largest gain first (ties by affordance)."""
+    return sorted((ideal_experiment(b, context) for b in beliefs.values()),
+                  key=lambda r: (-round(r.gain, 12), r.affordance))
 
 
 def _stacked(accept, extra):
@@ -275,8 +301,12 @@ def _ideal_pair(belief: AffordanceBelief, first: AffordanceBelief | None = None,
     tool = np.array(np.unravel_index(t, universe.sizes))
     affected = np.array(np.unravel_index(a, universe.sizes))
     relations = relational.decode(universe.relate(tool, affected)) if ordinal else {}
+    extra = first.single.space.accept if first is not None else None
+    keep = set(ordinal)
     return IdealRequest(
         belief.name,
         {"tool": universe.decode(tool), "affected": universe.decode(affected)},
         relations, float(carry * gain_from_vote(vote, belief.epsilon)),
-        float(carry * predictive(vote, belief.epsilon)), _informs(belief, context))
+        float(carry * predictive(vote, belief.epsilon)), _informs(belief, context),
+        {"tool": _alternatives(universe, _stacked(pair.tool.space.accept, extra), tool, keep),
+         "affected": _alternatives(universe, list(pair.affected.space.accept), affected, keep)})

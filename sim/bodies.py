@@ -7,7 +7,7 @@ The mapping (each rule is tested in ``tests/sim/test_bodies.py``):
 | ``dimensions_m`` (x, y, z) | the body's bounding box, z up |
 | ``mass_kg`` | the body's mass |
 | shape | collision geometry: cube/cuboid/wedge/disc-like boxes and cylinders, spheres, poles (a cylinder along the longest side), cones and pyramids (convex hulls), ellipsoids (a convex hull of an ellipsoid), torus and irregular (convex hulls of their outline) |
-| concavity | ``none``: solid. Otherwise a hollow container built from compound shapes (a floor and walls, round or rectangular after the footprint) whose opening is ``low`` 20 %, ``medium`` 50 %, ``high`` 85 % of the height deep: a tray or plate, a bowl, a cup or box |
+| concavity | ``none``: solid. Otherwise a hollow container built from compound shapes (a floor and walls, round or rectangular after the footprint) whose opening is ``low`` 20 %, ``medium`` 50 %, ``high`` 85 % of the height deep: a tray or plate, a bowl, a cup or box (other outlines, a flask, a funnel, a scoop, get the same walls on their bounding box's footprint; a torus with an opening is refused: :func:`unbuildable`) |
 | surface | lateral friction: smooth 0.4, medium 0.7, rough 1.0 |
 | rigidity | contact stiffness and damping: ``soft`` 4,000 N/m (it gives about 1 cm under the gripper's 40 N squeeze), ``medium`` 20,000 N/m (about 2 mm), ``hard`` Bullet's rigid contact |
 | color | the visual colour only (``transparent`` is drawn at 30 % opacity) |
@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pybullet as pb
 
-__all__ = ["ROUND_SHAPES", "BodySpec", "spec_of", "bodies_of", "build", "axis_of", "round_section", "FRICTION", "DEPTH", "COLOURS"]
+__all__ = ["ROUND_SHAPES", "BodySpec", "spec_of", "bodies_of", "build", "axis_of", "round_section", "FRICTION", "DEPTH", "COLOURS", "THROUGH", "unbuildable"]
 
 FRICTION = {"smooth": 0.4, "medium": 0.7, "rough": 1.0}
 #: Depth of the opening as a share of the height, by concavity.
@@ -49,6 +49,24 @@ ROUND_SHAPES = frozenset(_ROUND)
 #: (a mug's rim is about 5 mm), everything else thin (plastic, glass, metal, cardboard).
 WALLS = {"ceramic": 0.005, "stone": 0.008}
 _THIN_WALL = 0.002
+#: An opening is built as a floor and upright walls on the bounding box's round or
+#: rectangular footprint: what a box, a cup, a bowl, a tray or a plate is, and an
+#: approximation of a flask or a funnel (a cone), a scoop (a pole) or a lidless jar of any
+#: other outline. A ring's opening (a torus) goes through it: a floor would make it a cup
+#: that holds what falls into it, so the simulator refuses it (:func:`unbuildable`).
+THROUGH = frozenset({"torus"})
+
+
+def unbuildable(shape: str, concavity: str) -> str | None:
+    """Why the simulator cannot build an object of this shape and concavity, or None.
+
+    >>> unbuildable("cylinder", "high") is None, unbuildable("torus", "medium")
+    (True, "a torus's opening goes through it, and the simulator builds an opening with a floor (a cup): concavity 'medium' on a torus cannot be simulated")
+    """
+    if concavity == "none" or concavity not in DEPTH or shape not in THROUGH:
+        return None
+    return (f"a {shape}'s opening goes through it, and the simulator builds an opening with "
+            f"a floor (a cup): concavity {concavity!r} on a {shape} cannot be simulated")
 
 
 @dataclass(frozen=True)
@@ -64,6 +82,8 @@ class BodySpec:
     friction: float
     contact: tuple[float, float] | None
     rgba: tuple[float, float, float, float]
+    #: Why the simulator cannot build it as described (:func:`unbuildable`), or None.
+    unbuildable: str | None = None
 
 
 def spec_of(name: str, properties: Mapping[str, str], attributes: Mapping[str, object]) -> BodySpec:
@@ -88,6 +108,8 @@ def spec_of(name: str, properties: Mapping[str, str], attributes: Mapping[str, o
         friction=FRICTION.get(properties.get("surface", "medium"), 0.7),
         contact=CONTACT.get(properties.get("rigidity", "hard")),
         rgba=(*COLOURS.get(colour, (0.5, 0.5, 0.5)), alpha),
+        unbuildable=unbuildable(properties.get("shape", "cuboid"),
+                                properties.get("concavity", "none")),
     )
 
 

@@ -36,20 +36,19 @@ bundled room) and whether anything stays on top of it were said only by ``shape`
 nominal category of 12 values that the salience rule leaves unconstrained whenever the
 demonstrations show several shapes (6 place demonstrations show 4). Both follow from the
 shape and the pose :mod:`sim.bodies` builds, so they are derived where an object does
-not give them (:data:`DERIVED`).
+not give them (:data:`EMBODIED`, :func:`derivations`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 from sim import limits
 from sim.bodies import DEPTH, axis_of, round_section
 from sim.grasps import FITS, MIN_PINCH, rim_holds
 
-__all__ = ["size_of", "weight_of", "height_of", "base_of", "top_of", "derived_values",
-           "DERIVED", "SMALL", "LIGHT"]
+__all__ = ["size_of", "weight_of", "height_of", "base_of", "top_of", "EMBODIED", "SMALL", "LIGHT", "Derivation", "derivations", "RULES"]
 
 SMALL = 0.08
 LIGHT = 0.15
@@ -128,39 +127,131 @@ def top_of(shape: str, concavity: str = "none",
     return "uneven"
 
 
-def _from_geometry(rule: Callable[..., str]) -> Callable[[Mapping[str, str], Mapping[str, Any]],
-                                                       str | None]:
-    def derive(properties: Mapping[str, str], attributes: Mapping[str, Any]) -> str | None:
+class Derivation(NamedTuple):
+    """The value the attributes give a category, and why, in words a person can check."""
+
+    value: str
+    rule: str
+    #: False when the value is only a default: ``base`` and ``top`` from a shape without
+    #: ``dimensions_m`` (a cylinder given no dimensions is taken to stand), which a given
+    #: value may correct.
+    decided: bool = True
+
+
+def _m(v: float) -> str:
+    return f"{v:.3g} m"
+
+
+def _size(properties: Mapping[str, str], attributes: Mapping[str, Any]) -> Derivation | None:
+    dims = attributes.get("dimensions_m")
+    if not dims:
+        return None
+    concavity = properties.get("concavity", "none")
+    value = size_of(dims, concavity)
+    x, y, z = (float(v) for v in dims)
+    largest, narrow = max(x, y, z), min(x, y)
+    if value == "small":
+        why = f"largest extent {_m(largest)} <= {_m(SMALL)}: it fits inside the open hand"
+    elif narrow <= FITS:
+        why = (f"largest extent {_m(largest)} > {_m(SMALL)}, and its narrower horizontal side "
+               f"{_m(narrow)} <= {_m(FITS)}: the gripper closes across it")
+    elif value == "medium":
+        why = (f"narrower horizontal side {_m(narrow)} > {_m(FITS)}, but concavity "
+               f"{concavity!r} has walls at least half its height: held by the rim")
+    else:
+        why = (f"narrower horizontal side {_m(narrow)} > {_m(FITS)} (the gripper's opening less "
+               f"5 mm) and no rim to hold (concavity {concavity!r}): no grasp fits")
+    return Derivation(value, f"dimensions_m {list(dims)}: {why}")
+
+
+def _weight(properties: Mapping[str, str], attributes: Mapping[str, Any]) -> Derivation | None:
+    mass = attributes.get("mass_kg")
+    if mass is None:
+        return None
+    value = weight_of(mass)
+    why = {"light": f"< {LIGHT} kg",
+           "medium": f"from {LIGHT} kg to the arm's payload of {limits.PAYLOAD_KG} kg",
+           "heavy": f"over the arm's payload of {limits.PAYLOAD_KG} kg"}[value]
+    return Derivation(value, f"mass_kg {mass}: {why}")
+
+
+def _height(properties: Mapping[str, str], attributes: Mapping[str, Any]) -> Derivation | None:
+    dims = attributes.get("dimensions_m")
+    if not dims:
+        return None
+    value = height_of(dims)
+    sign = "<" if value == "flat" else ">="
+    return Derivation(value, f"dimensions_m z {_m(float(dims[2]))} {sign} {_m(MIN_PINCH)}, "
+                             "the least height the fingertips pinch")
+
+
+def _geometric(rule: Callable[..., str], words: Mapping[str, str]):
+    """A derivation from ``shape`` (and ``concavity``, and ``dimensions_m`` where given):
+    none without a shape, only a default without dimensions."""
+    def explain(properties: Mapping[str, str], attributes: Mapping[str, Any]) -> Derivation | None:
         shape = properties.get("shape")
         if shape is None:
             return None
-        dimensions = attributes.get("dimensions_m") if attributes else None
-        return rule(shape, properties.get("concavity", "none"), dimensions)
-    return derive
+        concavity = properties.get("concavity", "none")
+        dims = attributes.get("dimensions_m") if attributes else None
+        value = rule(shape, concavity, dims)
+        given = f"shape {shape!r}, concavity {concavity!r}"
+        if dims:
+            given += f", dimensions_m {list(dims)}"
+        return Derivation(value, f"{given}: {words[value]}", decided=bool(dims))
+    return explain
 
 
-#: The categories whose value follows from an object's other values and attributes, so an
-#: object that does not give one gets it derived (from ``shape``, ``concavity`` and, where
-#: given, ``dimensions_m``): clients and environment files written for the 9-category
-#: schema keep working.
-DERIVED: dict[str, Callable[[Mapping[str, str], Mapping[str, Any]], str | None]] = {
-    "base": _from_geometry(base_of),
-    "top": _from_geometry(top_of),
+#: The rule of each embodiment-relative category in words (its thresholds), for the schema's
+#: descriptions and the answers that refuse a contradicting value.
+RULES: dict[str, str] = {
+    "size": (f"what the PR2's hand makes of the object: small when its largest extent is at most "
+             f"{SMALL} m (it fits inside the open hand); medium when larger but a grasp fits (its "
+             f"narrower horizontal side at most {FITS:.3f} m, or an open container with concavity "
+             f"medium or high, held by the rim); large when no grasp fits. Derived from "
+             f"dimensions_m and concavity."),
+    "weight": (f"mass against the arm's {limits.PAYLOAD_KG} kg payload: light below {LIGHT} kg, "
+               f"medium up to {limits.PAYLOAD_KG} kg, heavy above. Derived from mass_kg."),
+    "height": (f"as it stands on the table: flat when lower than {MIN_PINCH} m (too low for the "
+               f"fingertips to pinch), raised otherwise. Derived from dimensions_m."),
+    "base": ("rolls when it rests on a round surface (a sphere; a cylinder, pole or disc lying "
+             "along the table with a round cross-section), steady otherwise. Derived from shape, "
+             "concavity and dimensions_m."),
+    "top": ("level when it offers a flat face on top (boxes, a torus, standing cylinders and "
+            "discs, open containers, an irregular lump no higher than half its narrower side), "
+            "uneven otherwise. Derived from shape, concavity and dimensions_m."),
+}
+
+#: Every category whose value is relative to the PR2's embodiment, with the function that
+#: derives it (and says why) from an object's attributes and its other values, or None
+#: when what it needs is not given.
+EMBODIED: dict[str, Callable[[Mapping[str, str], Mapping[str, Any]], Derivation | None]] = {
+    "size": _size,
+    "weight": _weight,
+    "height": _height,
+    "base": _geometric(base_of, {
+        "rolls": "it rests on a round surface and rolls when pushed",
+        "steady": "it rests on a flat face, its floor or its flattest side"}),
+    "top": _geometric(top_of, {
+        "level": "it offers a flat face on top", "uneven": "it offers no flat face on top"}),
 }
 
 
-def derived_values(properties: Mapping[str, str], attributes: Mapping[str, Any] | None,
-                   categories: Iterable[str]) -> dict[str, str]:
-    """The values of the :data:`DERIVED` categories among ``categories`` that
-    ``properties`` leaves out and its shape can say.
+def derivations(properties: Mapping[str, str], attributes: Mapping[str, Any] | None,
+                categories: Iterable[str]) -> dict[str, Derivation]:
+    """What the attributes (and ``shape`` and ``concavity`` among ``properties``) decide of the
+    embodiment-relative categories among ``categories``: only those whose inputs are given.
 
-    >>> derived_values({"shape": "sphere"}, {}, ["shape", "base", "top"])
-    {'base': 'rolls', 'top': 'uneven'}
+    >>> derivations({"shape": "cube"}, {"mass_kg": 2.5}, ["weight", "size", "top"])["weight"].value
+    'heavy'
+    >>> sorted(derivations({"shape": "cube"}, {"mass_kg": 2.5}, ["weight", "size", "top"]))
+    ['top', 'weight']
     """
     out = {}
     for name in categories:
-        if name in DERIVED and name not in properties:
-            value = DERIVED[name](properties, attributes or {})
-            if value is not None:
-                out[name] = value
+        explain = EMBODIED.get(name)
+        if explain is not None:
+            found = explain(properties, attributes or {})
+            if found is not None:
+                out[name] = found
     return out

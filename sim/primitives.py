@@ -242,6 +242,15 @@ def attempt(affordance: str, tool: BodySpec, affected: BodySpec | None = None, *
             f"{affordance} takes {'no' if affected is None else 'an'} affected object",
             field="affected")
     started = time.perf_counter()
+    refused = next((f"{spec.name}: {spec.unbuildable}" for spec in (tool, affected)
+                    if spec is not None and spec.unbuildable), None)
+    if refused is not None:
+        # Nothing built, nothing tried: evidence about no model (NOT_ATTEMPTED).
+        return Attempt(affordance, tool.name, affected.name if affected else None, False,
+                       refused, [], Stream(()), {"failure": "not_attempted",
+                                                 "grasped": False, "grasp": None,
+                                                 "unbuildable": refused},
+                       wall_seconds=time.perf_counter() - started)
     with Scene(seed=seed) as scene:
         scene.add(tool, TOOL_XY, noise=noise)
         if affected is not None:

@@ -54,6 +54,11 @@ class AccuracyRead(ReadSchema):
     false_positive: int
     true_negative: int
     false_negative: int
+    brier: float = Field(description="Mean squared difference of certainty and label.")
+    ece: float = Field(description="Expected calibration error over 10 bins of certainty.")
+    reliability: list[list[float | None]] = Field(
+        description="Per bin of certainty (0–0.1, …, 0.9–1): [cases, mean certainty, share "
+                    "that afford]; the reliability diagram.")
 
 
 class EvaluateRead(ReadSchema):

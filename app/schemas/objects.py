@@ -9,14 +9,26 @@ from pydantic import ConfigDict, Field, PositiveFloat, model_validator
 
 from app.schemas.common import Id, Name, ReadSchema, Schema, UpdateSchema, _json_document
 
-__all__ = ["ObjectAttributes", "ObjectCreate", "ObjectUpdate", "ObjectRead", "ObjectBulkCreate"]
+__all__ = ["Overrides", "ObjectAttributes", "ObjectCreate", "ObjectUpdate", "ObjectRead", "ObjectBulkCreate"]
 
 Metres = Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)]
 
 Properties = Annotated[
     dict[Name, Name],
-    Field(description='One value per category, e.g. {"size": "small", "weight": "light"}.',
+    Field(description='One value per category, e.g. {"size": "small", "weight": "light"}. The '
+                      'embodiment-relative ones (size, weight, height, base, top: see GET '
+                      '/property-categories for their rules) may be left out where the '
+                      'attributes decide them, and are then derived; a given one that '
+                      'contradicts the attributes is refused unless named in overrides.',
           max_length=256),
+]
+
+Overrides = Annotated[
+    list[Name],
+    Field(description='Embodiment-relative categories whose given value is kept although the '
+                      'attributes derive another (e.g. ["size"] for a slippery jar the PR2 '
+                      'cannot hold); they are not derived again when the attributes change.',
+          max_length=16),
 ]
 
 
@@ -44,6 +56,7 @@ class ObjectCreate(Schema):
     environment_id: Id
     properties: Properties
     attributes: ObjectAttributes = Field(default_factory=ObjectAttributes)
+    overrides: Overrides = Field(default_factory=list)
 
 
 class ObjectBulkCreate(Schema):
@@ -59,6 +72,7 @@ class ObjectUpdate(UpdateSchema):
         None, description="Only the categories to change."
     )
     attributes: ObjectAttributes | None = Field(None, description="Replaces the attributes.")
+    overrides: Overrides | None = Field(None, description="Replaces the overrides.")
 
 
 class ObjectRead(ReadSchema):
@@ -68,5 +82,8 @@ class ObjectRead(ReadSchema):
     environment: str
     properties: dict[str, str]
     attributes: dict[str, Any]
+    overrides: list[str] = Field(
+        description="Embodiment-relative categories whose value was given against the "
+                    "attributes' rule and is kept.")
     created_at: datetime
     updated_at: datetime

@@ -6,6 +6,7 @@ from pydantic import Field, model_validator
 
 from app.bounds import MAX_RANKED_PAIRS
 from app.schemas.common import Name, ReadSchema, Schema
+from app.schemas.objects import ObjectAttributes, Overrides
 from learning import DEFAULT_THRESHOLD
 
 __all__ = ["AdHocObject", "PredictIn", "ObjectPrediction", "PairPrediction",
@@ -19,12 +20,17 @@ MAX_TOP_PAIRS = 1000
 
 
 class AdHocObject(Schema):
-    """An object unknown to the store, given by its properties (``base`` and ``top``, when
-    left out, are derived from its shape: a pole rolls, a sphere too, a cube is steady and
-    level; an object lying along the table needs them given)."""
+    """An object unknown to the store, given by its properties and, optionally, the physical
+    attributes of an object's create: the embodiment-relative values they decide (size,
+    weight, height, base, top) are then derived where left out and checked where given, as
+    for a stored object. Without attributes, ``base`` and ``top``, when left out, are
+    derived from the shape alone (a pole rolls, a sphere too, a cube is steady and level; an
+    object lying along the table needs them given or its dimensions)."""
 
     name: Name
     properties: dict[Name, Name]
+    attributes: ObjectAttributes = Field(default_factory=ObjectAttributes)
+    overrides: Overrides = Field(default_factory=list)
 
 
 class PredictIn(Schema):

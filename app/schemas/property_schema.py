@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from pydantic import Field
+from pydantic import Field, computed_field
 
 from app.schemas.common import Name, ReadSchema, Schema, Text, UpdateSchema
+from sim.embodiment import RULES
 
 __all__ = [
     "PropertyValueRead",
@@ -55,3 +56,11 @@ class PropertyCategoryRead(ReadSchema):
     values: list[PropertyValueRead]
     created_at: datetime
     updated_at: datetime
+
+    @computed_field(description="For a category relative to the PR2's embodiment: its rule, "
+                                "with thresholds, and the attributes it is derived from (a "
+                                "given value that contradicts them is refused unless named in "
+                                "the object's overrides); null for the others.")
+    @property
+    def derived_from_attributes(self) -> str | None:
+        return RULES.get(self.name)

@@ -36,6 +36,12 @@ class RunIn(Schema):
                                      f"(≤ {MAX_POSE_NOISE}).")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     pace_seconds: float = Field(0.0, ge=0, le=60, allow_inf_nan=False)
+    ideal_objects: bool = Field(
+        False, description="sim executor only: when the ideal object (the property "
+        "values whose experiment would teach most, whether or not such an object exists) "
+        "would teach more than any available object, build an object with those values and "
+        "physically consistent attributes (drawn from sim.rooms' priors), add it to the "
+        "environment and try it; the stopping rule then counts the ideal object's gain.")
 
 
 class RunRead(ReadSchema):
@@ -49,6 +55,7 @@ class RunRead(ReadSchema):
     max_trials: int | None
     noise: float
     seed: int
+    ideal_objects: bool
     status: str
     cancel_requested: bool
     experiments_done: int

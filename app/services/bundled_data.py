@@ -21,6 +21,7 @@ from app.schemas.agents import ActorKind
 from app.schemas.evaluation import LabelIn
 from app.schemas.objects import ObjectAttributes
 from app.services.evaluation import resolve_labels
+from app.services.embodied_values import checked_overrides
 from app.services.evidence import evidence_changed
 from app.services.objects import with_derived
 from graph.errors import GraphError, InvalidReference
@@ -33,6 +34,7 @@ from graph.repositories import objects as object_repo
 from graph.repositories import property_schema as schema_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.ground_truth import label_of
+from sim.embodiment import derivations
 
 __all__ = ["BundledDataError", "LoadReport", "load_bundled_data"]
 
@@ -88,6 +90,7 @@ class _Object(_File):
     name: str
     properties: dict[str, str]
     attributes: ObjectAttributes
+    overrides: list[str] = []
 
 
 class _Environment(_File):
@@ -172,13 +175,15 @@ def _load_environment(session: Session, doc: _Environment, report: LoadReport,
                 object_repo.update_object(session, kept, values=values)
             continue
         try:
+            overrides = checked_overrides(obj.overrides, obj.properties, index.categories)
             values = index.resolve(with_derived(index, obj.properties,
-                                                obj.attributes.as_document()), complete=True)
+                                                obj.attributes.as_document(), overrides),
+                                   complete=True)
         except InvalidReference as error:
             raise error.at(f"objects.{i}")
         object_repo.create_object(
             session, environment=environment, name=obj.name, values=values,
-            attributes=obj.attributes.as_document(),
+            attributes=obj.attributes.as_document(), overrides=overrides,
         )
         report["objects"]["created"] += 1
 
@@ -228,8 +233,9 @@ def _derive_added(session: Session, new_categories: set[str]) -> None:
     for obj in session.scalars(select(Object)):
         held = {c: v for c, v in object_repo.properties_of(obj).items()
                 if c not in new_categories}
-        derived = {c: v for c, v in with_derived(index, held, obj.attributes).items()
-                   if c in new_categories}
+        derived = {c: found.value for c, found in
+                   derivations(held, obj.attributes, new_categories).items()
+                   if found.value in index.values[c]}
         if derived:
             object_repo.update_object(session, obj, values=index.resolve(derived,
                                                                           complete=False))
@@ -267,6 +273,8 @@ class _GroundTruth(_File):
     trials: int = Field(1, ge=1)
     pose_noise_m: float = Field(0.0, ge=0)
     seed: int = 0
+    #: Calibrated on a seeded sample of this many ordered pairs (akg generate-rooms).
+    sampled_pairs: int | None = Field(None, ge=1)
     labels: list[LabelIn]
 
 

@@ -15,11 +15,28 @@ from app.schemas.cypher import CypherIn
 from graph.cypher.build import Projection
 from graph.cypher.snapshot import count_tables
 from graph.cypher.extract import ModelBound
+from graph.cypher.pool import Limits, QueryPool
 from graph.cypher.query import Reader
 
-__all__ = ["projection_root", "reader_of", "run_query", "projection_status"]
+__all__ = ["projection_root", "reader_of", "pool_of", "run_query", "projection_status"]
 
 _LOCK = threading.Lock()
+#: The query workers of this process, by their size and limits: apps in one process with
+#: the same settings share them (a server has one app; a test session has many).
+_POOLS: dict[tuple[int, Limits], QueryPool] = {}
+_POOLS_LOCK = threading.Lock()
+
+
+def pool_of(settings: Settings) -> QueryPool:
+    """The query workers for ``settings`` (started at their first query)."""
+    limits = Limits(memory_bytes=settings.cypher_worker_memory_mb << 20,
+                    cpu_seconds=settings.cypher_worker_cpu_seconds)
+    key = (settings.cypher_workers, limits)
+    with _POOLS_LOCK:
+        pool = _POOLS.get(key)
+        if pool is None:
+            pool = _POOLS[key] = QueryPool(settings.cypher_workers, limits)
+    return pool
 
 
 def projection_root(settings: Settings) -> Path:
@@ -47,7 +64,8 @@ def reader_of(state: Any) -> Reader:
             settings: Settings = state.settings
             root = getattr(state, "cypher_root", None) or projection_root(settings)
             bound = ModelBound(floor=settings.cypher_model_floor, cap=settings.cypher_model_cap)
-            reader = Reader(Projection(root, state.sessionmaker, bound=bound))
+            reader = Reader(Projection(root, state.sessionmaker, bound=bound),
+                            pool_of(settings))
             state.cypher_reader = reader
     return reader
 

@@ -18,6 +18,7 @@ from graph.repositories import agents as agent_repo
 from graph.repositories.common import get_node_by_name
 from graph.repositories.ground_truth import label_of, labels_by_case, labels_of
 from graph.repositories.objects import objects_of
+from learning.metrics import calibration
 from learning.presupposition import end_to_end, end_to_end_pairs
 
 __all__ = ["resolve_labels", "store_labels", "list_labels", "evaluate"]
@@ -116,8 +117,11 @@ def evaluate(*, session: Session, data: EvaluateIn) -> EvaluateRead:
         tn = int((~predicted & ~truth).sum())
         fp = int((predicted & ~truth).sum())
         fn = int((~predicted & truth).sum())
+        calibrated = calibration(certainty, truth)
         results.append(AccuracyRead(affordance=name, environment=environment.name,
                                     cases=len(items), correct=tp + tn,
                                     accuracy=(tp + tn) / len(items), true_positive=tp,
-                                    false_positive=fp, true_negative=tn, false_negative=fn))
+                                    false_positive=fp, true_negative=tn, false_negative=fn,
+                                    brier=calibrated.brier, ece=calibrated.ece,
+                                    reliability=calibrated.bins))
     return EvaluateRead(threshold=data.threshold, results=results)

@@ -15,19 +15,22 @@ from collections.abc import Iterable
 from sqlalchemy.orm import Session
 
 from app.exceptions import NoDemonstrations
-from graph.beliefs import current_universe
+from graph.beliefs import Loaded, current_universe
 from graph.evidence import evidence_of, lock_affordance, outcome_count
 from graph.learning_store import append_history, is_stale, lock_belief, save_belief
 from graph.models import Affordance, Belief
 from graph.repositories.events import emit
 from graph.repositories.pools import pools_of, stored_beliefs
 from learning.belief import PRUNE_FLOOR
-from learning.replay import replay
+from learning.growth import should_try
+from learning.replay import after_outcome, replay
 
-__all__ = ["rebuild", "evidence_changed", "rebuild_stale", "REBUILD_EVENTS"]
+__all__ = ["rebuild", "evidence_changed", "rebuild_stale", "grow_after_outcome",
+           "REBUILD_EVENTS"]
 
-#: Why a belief was rebuilt, as its learning curve marks it.
-REBUILD_EVENTS = ("generated", "corrected", "rebuilt")
+#: Why a belief was rebuilt, as its learning curve marks it ("grown": an outcome left its
+#: pools poorly explained, :mod:`learning.growth`).
+REBUILD_EVENTS = ("generated", "corrected", "rebuilt", "grown")
 
 
 def rebuild(*, session: Session, affordance: Affordance, event: str,
@@ -55,8 +58,14 @@ def rebuild(*, session: Session, affordance: Affordance, event: str,
                if existing is not None else " yet."), field=field)
     beliefs = replay(universe, {affordance.name: tuple(affordance.roles)}, demos, outcomes,
                      threshold=threshold, epsilon=epsilon, floor=floor)
-    row = save_belief(session, affordance_id=affordance.id, belief=beliefs[affordance.name],
-                      threshold=threshold, evidence=len(outcomes))
+    return _store(session, affordance, beliefs[affordance.name], threshold=threshold,
+                  evidence=len(outcomes), event=event)
+
+
+def _store(session: Session, affordance: Affordance, belief, *, threshold: float,
+           evidence: int, event: str) -> Belief:
+    row = save_belief(session, affordance_id=affordance.id, belief=belief,
+                      threshold=threshold, evidence=evidence)
     append_history(session, row, event=event)
     session.flush()
     pools = pools_of(session, row.id)
@@ -64,6 +73,26 @@ def rebuild(*, session: Session, affordance: Affordance, event: str,
          pools=[{"pool": f"{affordance.name}/{p.role}", "size": p.size,
                  "entropy_bits": p.entropy_bits} for p in pools])
     return row
+
+
+def grow_after_outcome(*, session: Session, affordance: Affordance, loaded: Loaded) -> bool:
+    """After an outcome was applied to ``loaded`` and before it is stored (its action made,
+    the row lock held): grow its pools when they are poorly explained, by the rule a
+    replay follows (:func:`learning.replay.after_outcome`), so the stored posterior stays a
+    replay of the evidence. When it grew, the grown belief is stored (and replaces
+    ``loaded.belief``) and True is returned; else the caller stores the belief, which
+    may carry a new ``grown_at``."""
+    if not should_try(loaded.belief, loaded.row.evidence + 1):
+        return False
+    session.flush()
+    demos, outcomes = evidence_of(session, affordance, loaded.belief.universe)
+    grown = after_outcome(loaded.belief, demos, outcomes, loaded.row.threshold)
+    if grown is None:
+        return False
+    _store(session, affordance, grown, threshold=loaded.row.threshold,
+           evidence=len(outcomes), event="grown")
+    loaded.belief = grown
+    return True
 
 
 def evidence_changed(*, session: Session, affordance_ids: Iterable[int | None]) -> None:

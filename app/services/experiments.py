@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session
 
 from app.exceptions import IdempotencyConflict
 from app.schemas.common import Page, Schema
+from app.services.evidence import grow_after_outcome
 from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
 from graph.beliefs import Loaded, beliefs_by_name, current_universe, load, load_all
 from graph.errors import InvalidReference, MissingBelief, NodeInUse, NodeNotFound
@@ -35,7 +36,7 @@ from graph.repositories.common import get_node, get_node_by_name, page
 from graph.repositories.events import emit
 from graph.types import utcnow
 from graph.repositories.objects import objects_of
-from learning.selection import ideal_experiment
+from learning.selection import ranked_ideals
 from learning.strategies import NEEDS_HISTORY, Step, make_strategy
 
 __all__ = ["experiment_read", "list_experiments", "select_experiments", "claim", "claim_next", "record_outcome",
@@ -109,12 +110,13 @@ def select_experiments(*, session: Session, data: SelectIn,
     created = []
     if data.mode == "ideal":
         every = beliefs_by_name(session, universe=universe)
-        requests = sorted((ideal_experiment(b, every) for b in beliefs.values()),
-                          key=lambda r: (-round(r.gain, 12), r.affordance))[: data.k]
+        requests = ranked_ideals(beliefs, every)[: data.k]
         for r in requests:
             created.append(Experiment(
                 affordance=loaded[r.affordance].row.affordance, environment_id=environment.id,
-                ideal={"properties": r.properties, "relations": r.relations},
+                ideal={"properties": r.properties, "relations": r.relations,
+                       "alternatives": {role: {c: list(v) for c, v in values.items()}
+                                        for role, values in r.alternatives.items()}},
                 strategy="info_gain", mode="ideal", gain=r.gain, p_success=r.p_success,
                 informs=list(r.informs), belief_version=loaded[r.affordance].row.version))
     else:
@@ -278,12 +280,16 @@ def record_outcome(*, session: Session, experiment: Experiment, data: OutcomeIn,
     tool_codes, affected_codes = observed_codes(loaded.belief.universe, action)
     if informs(loaded.belief.presupposes, data.success, data.effects):
         loaded.belief.update(tool_codes, affected_codes, data.success)
-        store_update(session, loaded.row, loaded.belief)
+        if not grow_after_outcome(session=session, affordance=experiment.affordance,
+                                  loaded=loaded):
+            store_update(session, loaded.row, loaded.belief)
     # else: it failed before the tool was let go, which its models do not describe.
     stage = carried(data.success, data.effects) if first is not None else None
     if stage is not None:  # the first stage is an outcome of the presupposed affordance
         first.belief.update(tool_codes, None, stage)
-        store_update(session, first.row, first.belief)
+        if not grow_after_outcome(session=session, affordance=experiment.affordance.presupposes,
+                                  loaded=first):
+            store_update(session, first.row, first.belief)
     experiment.status = "done"
     experiment.action_id = action.id
     experiment.tool, experiment.affected = tool, affected

@@ -14,11 +14,10 @@ from graph.models import Environment, Object
 from graph.repositories import objects as repo
 from graph.repositories.common import get_node, get_node_by_name
 from graph.repositories.property_schema import SchemaIndex, load_schema_index
-from sim.embodiment import DERIVED, derived_values
+from app.services.embodied_values import checked_overrides, resettled, settled
 
 __all__ = [
     "with_derived",
-    "rederived",
     "object_read",
     "list_objects",
     "create_object",
@@ -32,7 +31,7 @@ def object_read(obj: Object) -> ObjectRead:
     return ObjectRead(
         id=obj.id, name=obj.name, environment_id=obj.environment_id,
         environment=obj.environment.name, properties=repo.properties_of(obj),
-        attributes=obj.attributes, created_at=obj.created_at, updated_at=obj.updated_at,
+        attributes=obj.attributes, overrides=list(obj.overrides or []), created_at=obj.created_at, updated_at=obj.updated_at,
     )
 
 
@@ -77,33 +76,23 @@ def list_objects(
 
 
 def with_derived(index: SchemaIndex, properties: Mapping[str, str],
-                 attributes: Mapping[str, Any] | None) -> dict[str, str]:
-    """``properties`` with the values of the schema's derived categories (``base``, ``top``:
-    :data:`sim.embodiment.DERIVED`) it leaves out, from its shape and the attributes."""
-    return {**properties, **derived_values(properties, attributes, index.categories)}
-
-
-def rederived(index: SchemaIndex, obj: Object, changes: Mapping[str, str],
-              attributes: Mapping[str, Any] | None) -> dict[str, str]:
-    """The derived values an update must follow: when it changes what they are derived
-    from (shape, concavity, the attributes) and does not give them itself."""
-    if not ({"shape", "concavity"} & set(changes) or attributes is not None):
-        return {}
-    merged = {**repo.properties_of(obj), **changes}
-    for name in DERIVED:
-        if name not in changes:
-            merged.pop(name, None)
-    return derived_values(merged, obj.attributes if attributes is None else attributes,
-                          [c for c in index.categories if c not in changes])
+                 attributes: Mapping[str, Any] | None, overrides: Sequence[str] = (), *,
+                 field: str = "properties") -> dict[str, str]:
+    """``properties`` with the embodiment-relative values (:mod:`app.services.embodied_values`)
+    the attributes decide: derived where left out, refused where they contradict them
+    (unless overridden)."""
+    return settled(properties, attributes, index.values, overrides, field=field)
 
 
 def _create(session: Session, index: SchemaIndex, data: ObjectCreate) -> Object:
     environment = get_node(session, Environment, data.environment_id, field="environment_id")
-    values = index.resolve(with_derived(index, data.properties,
-                                        data.attributes.as_document()), complete=True)
+    attributes = data.attributes.as_document()
+    overrides = checked_overrides(data.overrides, data.properties, index.categories)
+    values = index.resolve(with_derived(index, data.properties, attributes, overrides),
+                           complete=True)
     return repo.create_object(
         session, environment=environment, name=data.name, values=values,
-        attributes=data.attributes.as_document(),
+        attributes=attributes, overrides=overrides,
     )
 
 
@@ -136,12 +125,16 @@ def update_object(*, session: Session, obj: Object, data: ObjectUpdate) -> Objec
                                field="environment_id")
     index = load_schema_index(session)
     attributes = data.attributes.as_document() if "attributes" in changes else None
-    properties = dict(changes.get("properties") or {})
-    properties.update(rederived(index, obj, properties, attributes))
+    given = dict(changes.get("properties") or {})
+    index.resolve(given, complete=False)           # unknown categories and values first
+    properties, overrides = resettled(
+        repo.properties_of(obj), obj.overrides, given,
+        obj.attributes if attributes is None else attributes, attributes is not None,
+        changes.get("overrides"), index.values)
     values = index.resolve(properties, complete=False) if properties else None
     repo.update_object(
         session, obj, name=changes.get("name"), environment=environment, values=values,
-        attributes=attributes,
+        attributes=attributes, overrides=overrides,
     )
     session.commit()
     return object_read(obj)

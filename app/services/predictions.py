@@ -14,6 +14,7 @@ from sqlalchemy.orm import Session
 
 from app.exceptions import LimitExceeded
 from app.schemas.predictions import MAX_OBJECTS, MAX_RANKED_PAIRS, PredictIn
+from app.services.embodied_values import checked_overrides, settled
 from graph.beliefs import beliefs_by_name, current_universe, load_all
 from graph.errors import InvalidReference
 from graph.learning_store import object_codes
@@ -25,7 +26,6 @@ from learning.errors import LearningError
 from learning.explanations import explain_pair_texts
 from learning.presupposition import end_to_end_pairs, explained, with_presupposed_texts
 from learning.voting import label
-from sim.embodiment import derived_values
 
 __all__ = ["body_digest", "cached_answer", "compute_answer", "top_pairs", "pair_explanations"]
 
@@ -36,11 +36,15 @@ def _candidates(session: Session, data: PredictIn, universe):
         objects = session.scalars(objects_of(environment)).all()
         return [o.name for o in objects], [o.id for o in objects], object_codes(universe, objects)
     assert data.objects is not None
+    schema = {c.name: c.values for c in universe.categories}
+    described = []
+    for i, o in enumerate(data.objects):
+        at = f"objects.{i}"
+        overrides = checked_overrides(o.overrides, o.properties, schema, field=f"{at}.overrides")
+        described.append(settled(o.properties, o.attributes.as_document(), schema, overrides,
+                                 field=f"{at}.properties"))
     try:
-        names = [c.name for c in universe.categories]
-        codes = universe.encode_many([
-            {**o.properties, **derived_values(o.properties, None, names)}
-            for o in data.objects])
+        codes = universe.encode_many(described)
     except LearningError as error:
         raise InvalidReference(error.detail, field=error.field) from error
     return [o.name for o in data.objects], [None] * len(data.objects), codes

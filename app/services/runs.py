@@ -46,7 +46,7 @@ def run_read(run: Run) -> RunRead:
                    strategy=run.strategy, executor=run.executor,
                    max_experiments=run.max_experiments, min_gain=run.min_gain,
                    max_trials=run.max_trials, noise=run.noise,
-                   seed=run.seed, status=run.status, cancel_requested=run.cancel_requested,
+                   seed=run.seed, ideal_objects=run.ideal_objects, status=run.status, cancel_requested=run.cancel_requested,
                    experiments_done=run.experiments_done, last_gain=run.last_gain,
                    result=run.result, error=run.error, created_at=run.created_at,
                    updated_at=run.updated_at)
@@ -88,6 +88,11 @@ def create_run(*, session: Session, data: RunIn, admission: Admission) -> Run:
     if data.executor in ("sim", "sim-scene") and data.noise > MAX_POSE_NOISE:
         raise InvalidSetting(f"the sim executor's noise is a pose noise of at most "
                              f"{MAX_POSE_NOISE} m", field="noise")
+    if data.ideal_objects and data.executor != "sim":
+        raise InvalidSetting("only the sim executor builds ideal objects: the table executor "
+                             "has no ground truth for an object it did not store, and the "
+                             "sim-scene executor keeps one scene whose layout it plans",
+                             field="ideal_objects")
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     actor = get_node_by_name(session, Actor, data.actor, field="actor")
     _check_capacity(session, admission)
@@ -95,7 +100,7 @@ def create_run(*, session: Session, data: RunIn, admission: Admission) -> Run:
               api_key_id=admission.key_id,
               executor=data.executor, max_experiments=data.max_experiments,
               min_gain=data.min_gain, max_trials=data.max_trials, noise=data.noise,
-              seed=data.seed,
+              seed=data.seed, ideal_objects=data.ideal_objects,
               pace_seconds=data.pace_seconds, heartbeat_at=utcnow())
     session.add(run)
     session.commit()

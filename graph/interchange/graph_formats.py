@@ -20,9 +20,10 @@ import json
 import zipfile
 from collections.abc import Iterator
 from datetime import datetime
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
-import networkx as nx
+if TYPE_CHECKING:
+    import networkx as nx
 
 from graph.cypher.schema import NODE_TABLES, REL_TABLES, ddl, node_columns
 
@@ -151,9 +152,11 @@ def neo4j_csv_zip(conn: Any, certainty_columns: list[str], target: IO[bytes]) ->
 
 # -- GraphML via networkx ----------------------------------------------------------------
 
-def to_networkx(conn: Any, certainty_columns: list[str]) -> nx.MultiDiGraph:
+def to_networkx(conn: Any, certainty_columns: list[str]) -> "nx.MultiDiGraph":
     """The projection as a networkx multigraph: node ``Label:id`` with ``label`` and its
     properties, edges keyed by type."""
+    import networkx as nx  # here: a server starts without it (0.25 s)
+
     graph = nx.MultiDiGraph()
     for label, columns, rows in iter_nodes(conn, certainty_columns):
         for row in rows:
@@ -178,4 +181,6 @@ def _graphml_value(value: Any) -> Any:
 
 def graphml(conn: Any, certainty_columns: list[str]) -> Iterator[str]:
     """The projection as GraphML text (networkx's writer), in lines."""
+    import networkx as nx
+
     yield from nx.generate_graphml(to_networkx(conn, certainty_columns))

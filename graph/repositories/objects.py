@@ -103,10 +103,12 @@ def create_object(
     name: str,
     values: Mapping[int, PropertyValue],
     attributes: dict[str, Any] | None = None,
+    overrides: Sequence[str] = (),
 ) -> Object:
     """Add an object; ``values`` maps every category id to the value it holds."""
     ensure_unique(session, Object, name, scope={"environment_id": environment.id})
-    obj = Object(name=name, environment=environment, attributes=attributes or {})
+    obj = Object(name=name, environment=environment, attributes=attributes or {},
+                 overrides=list(overrides))
     obj.has_values = [
         HasValue(category_id=category_id, property_value_id=value.id)
         for category_id, value in values.items()
@@ -143,8 +145,10 @@ def update_object(
     environment: Environment | None = None,
     values: Mapping[int, PropertyValue] | None = None,
     attributes: dict[str, Any] | None = None,
+    overrides: Sequence[str] | None = None,
 ) -> Object:
-    """Rename, move, change some property values, or replace the attributes of an object."""
+    """Rename, move, change some property values, or replace the attributes or the
+    overrides of an object."""
     target_env = environment or obj.environment
     target_name = name if name is not None else obj.name
     for environment_id in {obj.environment_id, target_env.id}:
@@ -167,6 +171,8 @@ def update_object(
                 )
     if attributes is not None:
         obj.attributes = attributes
+    if overrides is not None and list(overrides) != obj.overrides:
+        obj.overrides = list(overrides)
     session.flush()
     session.refresh(obj)
     return obj

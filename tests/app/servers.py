@@ -90,6 +90,11 @@ def _admin_headers(url: str) -> dict[str, str]:
         engine.dispose()
 
 
+#: The server process behind each base URL :func:`servers` started (its pid, whether it
+#: still runs).
+PROCESSES: dict[str, subprocess.Popen] = {}
+
+
 @contextmanager
 def servers(url: str, count: int = 2, workers: int = 1, env: dict[str, str] | None = None):
     """Start ``count`` server processes on one (migrated) database; yield their base URLs.
@@ -108,6 +113,7 @@ def servers(url: str, count: int = 2, workers: int = 1, env: dict[str, str] | No
                                           text=True))
             bases.append(f"http://127.0.0.1:{port}")
             HEADERS[bases[-1]] = headers
+            PROCESSES[bases[-1]] = procs[-1]
         for proc, base in zip(procs, bases):
             wait_until_answers(base, proc, lambda p=proc: p.stdout.read() if p.stdout else "")
         yield bases

@@ -30,6 +30,7 @@ EXPECTED = {
     ("POST", "/experiments/{experiment_id}/claim"): "robot",
     ("POST", "/experiments/{experiment_id}/outcome"): "robot",
     ("POST", "/experiments/select"): "write",
+    ("POST", "/object-requests/{experiment_id}/fulfil"): "write",
     ("POST", "/import"): "admin",
     **{("DELETE", path): "admin" for path in (
         "/property-categories/{category_id}", "/environments/{environment_id}",
@@ -46,7 +47,8 @@ EXPECTED = {
         "/plans/{plan_id}/pddl", "/cypher", "/export", "/reports", "/reports/{name}/{file}",
         "/events", "/metrics", "/networks", "/networks/{network_id}",
         "/environments/{environment_id}/surfaces", "/surfaces/{surface_id}/place-density",
-        "/objects/{object_id}/grasp-density")},
+        "/objects/{object_id}/grasp-density", "/object-requests",
+        "/object-requests/{experiment_id}")},
     **{(method, path): "write" for method, path in (
         ("POST", "/property-categories"), ("PATCH", "/property-categories/{category_id}"),
         ("POST", "/environments"), ("PATCH", "/environments/{environment_id}"),

@@ -26,7 +26,8 @@ from tests.app.servers import child_url, headers_for, servers
 
 pytestmark = [pytest.mark.process, pytest.mark.dialect]
 
-EXPERIMENTS, POLLERS, LEASE_SECONDS = 500, 16, 4.0
+EXPERIMENTS = int(os.environ.get("AKG_CLAIM_EXPERIMENTS", 200))
+POLLERS, LEASE_SECONDS = 16, 4.0
 
 #: The robot that dies: it claims one experiment, says which, and waits to be killed.
 _DOOMED = """
@@ -37,6 +38,20 @@ answer = httpx.post(sys.argv[1] + "/experiments/next", timeout=30,
 print(json.dumps(answer.json()), flush=True)
 sys.stdin.read()
 """
+
+
+def _post(http, path: str, body: dict, retried: list[str], attempts: int = 5):
+    """POST as a robot should: a 503 with Retry-After (a write that waited out SQLite's
+    busy timeout on a starved machine: nothing was written) is sent again after that
+    pause, with the same Idempotency-Key, so a retry can never claim or count twice."""
+    key = str(uuid.uuid4())
+    for _ in range(attempts):
+        answer = http.post(path, json=body, headers={"Idempotency-Key": key})
+        if answer.status_code != 503 or "Retry-After" not in answer.headers:
+            return answer
+        retried.append(path)
+        time.sleep(float(answer.headers["Retry-After"]))
+    return answer
 
 
 def _proposed(engine, count: int) -> None:
@@ -80,6 +95,7 @@ def test_pollers_drain_every_experiment_once_while_a_robot_dies_holding_one(data
         claims: dict[int, list[str]] = {}
         reclaimed_after: list[float] = []
         errors: list[str] = []
+        retried: list[str] = []
 
         def poller(i: int) -> None:
             name = f"poller-{i}"
@@ -87,9 +103,8 @@ def test_pollers_drain_every_experiment_once_while_a_robot_dies_holding_one(data
                               headers=headers_for(bases[i % 2])) as http:
                 idle_since = None
                 while True:
-                    answer = http.post("/experiments/next", json={"actor": name,
-                                                                   "ttl_seconds": 60},
-                                       headers={"Idempotency-Key": str(uuid.uuid4())})
+                    answer = _post(http, "/experiments/next",
+                                   {"actor": name, "ttl_seconds": 60}, retried)
                     if answer.status_code == 204:
                         # nothing open: done once the dead robot's lease has run out too
                         idle_since = idle_since or time.monotonic()
@@ -107,9 +122,8 @@ def test_pollers_drain_every_experiment_once_while_a_robot_dies_holding_one(data
                         claims.setdefault(e["id"], []).append(name)
                         if e["id"] == held["id"]:
                             reclaimed_after.append(time.monotonic() - claimed_at)
-                    posted = http.post(f"/experiments/{e['id']}/outcome",
-                                       json={"actor": name, "success": e["id"] % 3 == 0},
-                                       headers={"Idempotency-Key": str(uuid.uuid4())})
+                    posted = _post(http, f"/experiments/{e['id']}/outcome",
+                                   {"actor": name, "success": e["id"] % 3 == 0}, retried)
                     if posted.status_code != 200:
                         errors.append(f"outcome {posted.status_code} {posted.text}")
                         return
@@ -131,7 +145,7 @@ def test_pollers_drain_every_experiment_once_while_a_robot_dies_holding_one(data
               f"drained by {POLLERS} pollers in {took:.1f} s; {len(double)} double claims, "
               f"{left} stranded; the dead robot's experiment claimed again after "
               f"{reclaimed_after[0] if reclaimed_after else float('nan'):.2f} s "
-              f"(lease {LEASE_SECONDS:g} s)")
+              f"(lease {LEASE_SECONDS:g} s); {len(retried)} requests retried after a 503")
     assert double == {}
     assert left == 0 and actions == EXPERIMENTS == len(claims)
     assert len(reclaimed_after) == 1

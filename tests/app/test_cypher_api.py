@@ -154,7 +154,7 @@ def test_neo4j_spellings_and_positions_answer_as_in_neo4j(client):
     assert none["rows"] == [[None, None, []]]
     # A function Neo4j has and Ladybug lacks says where to find Ladybug's.
     body = assert_problem(client.post("/cypher", json={
-        "query": "MATCH (o:Object) RETURN elementId(o)"}), 400, field="query")
+        "query": "MATCH (o:Object) RETURN randomUUID()"}), 400, field="query")
     assert "show_functions" in body["detail"]
     # A rewrite that repeats its argument nests only so deep.
     assert_problem(client.post("/cypher", json={

@@ -111,9 +111,13 @@ def test_an_interrupted_demo_follows_then_resumes_the_run(tmp_path):
         key = headers["Authorization"].removeprefix("Bearer ")
         env = {**os.environ, "AKG_DATABASE_URL": url, "AKG_API_KEY": key,
                "AKG_LOCAL_KEY_FILE": os.devnull, "PYTHONUNBUFFERED": "1", "COLUMNS": "120"}
+        # SIGINT as a terminal delivers it: a suite started in the background (`cmd &` in
+        # a script) ignores SIGINT, and a child inherits that, so Python would not turn it
+        # into KeyboardInterrupt; the demo gets the default disposition back.
         proc = subprocess.Popen([AKG, "demo", "--url", base, "--executor", "table",
                                  "--out", str(tmp_path / "out")], env=env, text=True,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         seen = ""
         while f"run {run['id']} (following the run already going)" not in seen:
             line = proc.stdout.readline()

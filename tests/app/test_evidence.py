@@ -93,7 +93,8 @@ def test_an_edited_object_changes_future_predictions_only(client, session):
     before = client.post("/predictions", json={"environment": "toy"}).json()
     edited = client.patch(f"/objects/{tool}", json={"properties": {
         "size": "large" if observed["size"] != "large" else "small",
-        "weight": "heavy" if observed["weight"] != "heavy" else "light"}})
+        "weight": "heavy" if observed["weight"] != "heavy" else "light"},
+        "overrides": ["size", "weight"]})      # against its attributes
     assert edited.status_code == 200, edited.text
     # Regenerating replays the evidence with the values the object was observed with.
     assert client.post("/hypotheses/generate", json={"affordances": ["carry"]}).status_code == 200

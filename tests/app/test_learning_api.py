@@ -259,6 +259,16 @@ def test_ground_truth_and_evaluations(client):
     [result] = client.post("/evaluations", json={"environment": env}).json()["results"]
     assert result["cases"] == len(labels) and result["environment"] == env
     assert result["correct"] == result["true_positive"] + result["true_negative"]
+    # calibration of the certainties against the labels: the reliability bins hold every
+    # case, and the Brier score and ECE agree with the predictions' certainties
+    bins = result["reliability"]
+    assert len(bins) == 10 and sum(b[0] for b in bins) == len(labels)
+    answer = client.post("/predictions", json={"environment": env}).json()
+    certainty = {o["name"]: o["certainty"] for o in answer["affordances"][0]["objects"]}
+    truth = {x["tool"]: x["label"] for x in labels}
+    assert result["brier"] == pytest.approx(
+        sum((certainty[n] - truth[n]) ** 2 for n in truth) / len(truth))
+    assert 0 <= result["ece"] <= 1
     given = client.post("/evaluations", json={"environment": env,
                                               "labels": labels[:3]}).json()["results"]
     assert given[0]["cases"] == 3
@@ -372,7 +382,10 @@ def test_cached_predictions_follow_every_outcome(client):
     client.post(f"/experiments/{e['id']}/outcome", json={"actor": "pr2", "success": False})
     assert certainty("Beach Ball") != first
     before = certainty("Beach Ball")
-    client.patch(f"/objects/{beach}", json={"properties": {"size": "small"}})
+    # its 0.3 m give it large: small is kept only as an override
+    edited = client.patch(f"/objects/{beach}", json={"properties": {"size": "small"},
+                                                    "overrides": ["size"]})
+    assert edited.status_code == 200, edited.text
     assert certainty("Beach Ball") != before
 
 
@@ -546,3 +559,45 @@ def test_pool_counts_past_64_bits_are_stored_exactly(client):
     [pool] = response.json()["pools"]
     assert pool["power_set"] == 2 ** 64
     assert client.get("/pools").json()[0]["power_set"] == 2 ** 64
+
+
+def _weak_carry(tool) -> bool:
+    return tool["weight"] == "light" and tool["size"] in ("small", "medium")
+
+
+def test_outcomes_no_model_explains_grow_the_pool_online_as_a_replay_would(client, session):
+    """A weaker robot: it carries only light objects (small or medium), where the toy
+    demonstrations showed light and medium ones. No model of the demonstrations' pool says
+    so, its best model soon makes more mistakes than ε allows, so the service grows the
+    pool from demonstrations and outcomes (a "grown" point on the learning curve), the
+    stored posterior still equals the learning core's replay of the evidence
+    (learning.growth), and the grown pool's best model is the robot's."""
+    assert client.post("/hypotheses/generate", json={"affordances": ["carry"]}).status_code == 200
+    before = client.get("/pools").json()
+    toy = _objects(client, "toy")
+    # 3 of toy's 15 objects tell the robots apart: 5 mistakes in 40 outcomes are still
+    # noise at ε = 0.05 (P = 0.14); 100 outcomes are not.
+    for i in range(100):
+        client.post("/experiments/select", json={"environment": "toy", "affordances": ["carry"],
+                                                 "strategy": "random", "seed": i})
+        claimed = client.post("/experiments/next", json={"actor": "pr2"})
+        if claimed.status_code != 200:
+            continue
+        experiment = claimed.json()
+        tool = toy[experiment["tool_id"]]["properties"]
+        response = client.post(f"/experiments/{experiment['id']}/outcome", json={
+            "actor": "pr2", "success": _weak_carry(tool)})
+        assert response.status_code == 200, response.text
+    curve = client.get("/pools/carry/tool/history").json()
+    events = [point["event"] for point in (curve["items"] if "items" in curve else curve)]
+    assert "grown" in events, events
+    grown = next(p for p in client.get("/pools").json() if p["affordance"] == "carry")
+    first = next(p for p in before if p["affordance"] == "carry")
+    assert grown["consistent"] > first["consistent"]
+    replayed, affordance = _replayed_posterior(session, "carry")
+    stored = load(session, affordance).belief
+    assert stored.space("tool").options == replayed.space("tool").options
+    np.testing.assert_array_equal(stored.single.mistakes, replayed.single.mistakes)
+    assert stored.grown_at == replayed.grown_at > 0
+    best = stored.space("tool").model(int(np.argmax(stored.single.posterior())))
+    assert best.constraints.get("weight") == ("light",), best.logic("carry")

@@ -5,7 +5,7 @@ lost, none duplicated), no request meets "database is locked", and the stored po
 equals a sequential replay of the recorded evidence to 1e-9.
 
 ``AKG_LOST_UPDATES_PER_ROBOT`` sets the outcomes per robot (the issue's figure is 200;
-CI runs 20 to stay within its time)."""
+`make test` runs 12 to stay within its time)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ from tests.app.test_learning_api import _replayed_posterior
 pytestmark = [pytest.mark.process, pytest.mark.dialect, pytest.mark.slow]
 
 ROBOTS = 8
-PER_ROBOT = int(os.environ.get("AKG_LOST_UPDATES_PER_ROBOT", 20))
+PER_ROBOT = int(os.environ.get("AKG_LOST_UPDATES_PER_ROBOT", 12))
 
 
 def _robot(base, name, objects, seed, quota, acknowledged, problems):

@@ -14,12 +14,13 @@ def env(client):
 
 def test_object_round_trip(client, env):
     made = obj(client, env["id"], name="Cup",
-               attributes={"dimensions_m": [0.08, 0.08, 0.1], "mass_kg": 0.3, "colour_hex": "#fff"})
+               attributes={"dimensions_m": [0.05, 0.05, 0.06], "mass_kg": 0.1, "colour_hex": "#fff"})
     # base and top, left out, are derived from the shape (a cube: steady, level)
     assert made["properties"] == {**RED_CUBE, "base": "steady", "top": "level"}
     assert made["environment"] == env["name"]
-    assert made["attributes"] == {"dimensions_m": [0.08, 0.08, 0.1], "mass_kg": 0.3,
+    assert made["attributes"] == {"dimensions_m": [0.05, 0.05, 0.06], "mass_kg": 0.1,
                                   "colour_hex": "#fff"}
+    assert made["overrides"] == []
     assert client.get(f"/objects/{made['id']}").json() == made
 
     other = environment(client)
@@ -30,8 +31,10 @@ def test_object_round_trip(client, env):
     assert patched.status_code == 200, patched.text
     patched = patched.json()
     assert patched["name"] == "Mug" and patched["environment_id"] == other["id"]
+    # the new attributes give no dimensions (size and height stay as given) and 0.35 kg:
+    # weight is derived again
     assert patched["properties"] == {**RED_CUBE, "size": "medium", "concavity": "high",
-                                     "base": "steady", "top": "level"}
+                                     "weight": "medium", "base": "steady", "top": "level"}
     assert patched["attributes"] == {"mass_kg": 0.35}
     assert client.get(f"/objects/{made['id']}").json() == patched
 
@@ -211,7 +214,7 @@ def test_base_and_top_follow_the_shape_and_attributes_unless_given(client, env):
     """A client written for the 9-category schema still creates objects: base and top are
     derived from shape, concavity and dimensions (sim/embodiment.py); what it gives is kept,
     and an update of what they follow from derives them again."""
-    tube = {**RED_CUBE, "shape": "cylinder"}
+    tube = {**RED_CUBE, "shape": "cylinder", "size": "medium"}
     lying = obj(client, env["id"], name="Tube", properties=tube,
                 attributes={"dimensions_m": [0.2, 0.04, 0.04]})
     assert (lying["properties"]["base"], lying["properties"]["top"]) == ("rolls", "uneven")
@@ -219,10 +222,18 @@ def test_base_and_top_follow_the_shape_and_attributes_unless_given(client, env):
                    attributes={"dimensions_m": [0.04, 0.04, 0.2]})
     assert (standing["properties"]["base"], standing["properties"]["top"]) == (
         "steady", "level")
+    # a value the dimensions contradict is kept only when the client says it overrides them
+    assert_problem(client.post("/objects", json={
+        "name": "Wheel", "environment_id": env["id"],
+        "properties": {**tube, "base": "steady", "top": "level"},
+        "attributes": {"dimensions_m": [0.2, 0.04, 0.04]}}), 422, "properties.base")
     given = obj(client, env["id"], name="Wheel",
                 properties={**tube, "base": "steady", "top": "level"},
-                attributes={"dimensions_m": [0.2, 0.04, 0.04]})
+                attributes={"dimensions_m": [0.2, 0.04, 0.04]}, overrides=["base", "top"])
     assert (given["properties"]["base"], given["properties"]["top"]) == ("steady", "level")
+    # without dimensions, the shape's value is a default that a given one corrects
+    lies = obj(client, env["id"], name="Log", properties={**tube, "base": "rolls"})
+    assert lies["properties"]["base"] == "rolls"
     # the tube stood up: it no longer rolls
     moved = client.patch(f"/objects/{lying['id']}", json={
         "attributes": {"dimensions_m": [0.04, 0.04, 0.2]}})

@@ -212,3 +212,60 @@ def test_a_sim_run_reaches_the_stopping_rule_with_pictures(database):
             assert picture.headers["content-type"] == "image/png"
             assert picture.content.startswith(b"\x89PNG")
             assert http.get(f"/experiments/{experiment.id}/snapshots/sideways").status_code == 422
+
+
+@pytest.mark.sim
+def test_where_the_room_teaches_nothing_more_a_sim_run_builds_the_ideal_object(database):
+    """ideal_objects (issue 37, part 3): carry learned in a room of one object. Its own
+    experiments soon teach less than min_gain, where the stopping rule would stop; the run
+    builds the ideal object instead (values from learning.selection, attributes drawn by
+    sim.rooms.object_with that derive exactly those values), tries it on the simulated
+    PR2, and stops only when no buildable object would teach. The table executor refuses."""
+    from app.exceptions import InvalidSetting
+    from app.schemas.environments import EnvironmentCreate
+    from app.schemas.learning import GenerateIn
+    from app.schemas.objects import ObjectBulkCreate, ObjectCreate
+    from app.schemas.runs import RunIn
+    from app.services import environments as environment_service
+    from app.services import learning as learning_service
+    from app.services import runs as run_service
+    from app.services.objects import create_objects
+    from app.worker import execute_run
+    from graph.models import Environment, Object
+
+    sessions = sessionmaker(bind=database)
+    with sessions() as session:
+        learning_service.generate(session=session, data=GenerateIn(affordances=["carry"]))
+        env = environment_service.create_environment(
+            session=session, data=EnvironmentCreate(name="one-object room"))
+        create_objects(session=session, data=ObjectBulkCreate(items=[ObjectCreate(
+            name="Red Plastic Block", environment_id=env.id,
+            properties={"color": "red", "material": "plastic", "rigidity": "hard",
+                        "surface": "smooth", "concavity": "none", "shape": "cuboid"},
+            attributes={"dimensions_m": [0.06, 0.05, 0.04], "mass_kg": 0.1})]))
+        admission = run_service.Admission(max_active=4)
+        with pytest.raises(InvalidSetting) as refused:
+            run_service.create_run(session=session, admission=admission, data=RunIn(
+                environment="one-object room", executor="table", ideal_objects=True))
+        assert refused.value.field == "ideal_objects"
+        run = run_service.create_run(session=session, admission=admission, data=RunIn(
+            environment="one-object room", executor="sim", ideal_objects=True,
+            max_experiments=6, min_gain=0.05))
+        run_id = run.id
+    assert execute_run(sessions, run_id) == "done"
+    with sessions() as session:
+        run = session.get(Run, run_id)
+        env = session.scalars(select(Environment).where(
+            Environment.name == "one-object room")).one()
+        built = session.scalars(select(Object).where(
+            Object.environment_id == env.id, Object.name.like("Ideal object %"))).all()
+        assert built, run.result
+        ideal = built[0]
+        assert ideal.name == "Ideal object 1 (carry tool)"
+        assert ideal.attributes["dimensions_m"] and ideal.attributes["mass_kg"] > 0
+        tried = session.scalars(select(Experiment).where(
+            Experiment.run_id == run_id, Experiment.tool_id == ideal.id)).all()
+        assert tried and all(e.status == "done" for e in tried)
+        action = session.get(Action, tried[0].action_id)
+        assert action.effects["executor"] == "sim"
+        assert run.experiments_done > 1

@@ -14,7 +14,7 @@ import json
 import pytest
 
 from app.study import StudyConfig, run_study
-from app.study_report import summary, write_report
+from app.study_report import generalisation, summary, write_report
 
 OBJECTS = {"ls": ("light", "small"), "ll": ("light", "large"), "hs": ("heavy", "small"),
            "hl": ("heavy", "large")}
@@ -23,7 +23,8 @@ OBJECTS = {"ls": ("light", "small"), "ll": ("light", "large"), "hs": ("heavy", "
 def _environment(name, keys):
     return {"name": name, "description": "", "objects": [
         {"name": k, "properties": {"weight": OBJECTS[k][0], "size": OBJECTS[k][1]},
-         "attributes": {"dimensions_m": [0.05, 0.05, 0.05], "mass_kg": 0.1}}
+         "attributes": {"dimensions_m": [0.05] * 3 if OBJECTS[k][1] == "small" else [0.3] * 3,
+                        "mass_kg": 0.1 if OBJECTS[k][0] == "light" else 2.5}}
         for k in keys]}
 
 
@@ -171,15 +172,20 @@ def test_the_headline_run_on_the_simulated_pr2_is_compared_with_the_table(tmp_pa
     """The study's sim run on the bundled toy world (a few experiments): each outcome is a
     physical attempt, compared with the calibrated table."""
     config = StudyConfig(name="sim", strategies=("info_gain",), targets=("breakfast", "toy"),
-                         max_experiments=4, checkpoints=(), noise_levels=(), transfer_k=())
+                         max_experiments=4, sim_max_experiments=4, checkpoints=(),
+                         noise_levels=(), transfer_k=())
     report = run_study(config)
     sim = report["sim"]
     assert sim["experiments"] == 4 and sim["compared"] == 4
+    # The same run given ideal objects: 4 experiments do not reach the stopping rule, so
+    # nothing is built and it is the same run.
+    assert report["sim_ideal"]["experiments"] == 4 and report["sim_ideal"]["built"] == []
     assert 0 <= sim["agreement"] <= 1 and sim["wall_per_experiment"] > 0
     assert set(sim["scores"]) == {"breakfast", "toy"}
     assert set(report["ceilings"]) == {"breakfast", "toy"}
     markdown = write_report(report, tmp_path / "sim").read_text()
     assert "## The headline run on the simulated PR2" in markdown
+    assert "### Ideal objects" in markdown
 
 
 def test_a_study_with_the_papers_hard_pruning_runs_its_noise_study_once_per_flip(world):
@@ -191,3 +197,41 @@ def test_a_study_with_the_papers_hard_pruning_runs_its_noise_study_once_per_flip
                          sim_noise=None)
     report = run_study(config)
     assert [(r["flip"], r["epsilon"]) for r in report["noise_study"]] == [(0.2, 0.0), (0.4, 0.0)]
+
+
+def test_generated_rooms_are_reported_apart_with_intervals_gap_and_calibration(world, tmp_path):
+    """Rooms marked generated are kept out of the headline (the bundled targets') and
+    reported per affordance: mean over rooms with its interval, the gap to the bundled
+    mean, the calibration figures and the targets met; certainties are scored by Brier
+    and expected calibration error as computed by hand."""
+    for name, keys in (("room-a", ["ls", "hs", "ll"]), ("room-b", ["hs", "hl"])):
+        (world / "environments" / f"{name}.json").write_text(json.dumps(_environment(name, keys)))
+        (world / "ground_truth" / f"{name}.json").write_text(json.dumps(_truth(name, keys)))
+    config = StudyConfig(name="rooms", data_dir=world, training="train",
+                         targets=("target", "room-a", "room-b", "train"),
+                         strategies=("info_gain",), checkpoints=(1,), max_experiments=40,
+                         noise_levels=(), transfer_k=(1,), sim_noise=None,
+                         generated=("room-a", "room-b"))
+    report = run_study(config)
+    [gain] = report["arms"]
+    # Observation only: certainties 1, 0.5, 0.5 against yes, no, yes.
+    observed = gain["scores"]["observational"]["target"]["carry"]
+    assert observed["brier"] == pytest.approx(1 / 6)
+    assert observed["ece"] == pytest.approx(0.0)
+    assert [b[0] for b in observed["bins"]] == [0, 0, 0, 0, 0, 2, 0, 0, 0, 1]
+    heads = summary(report)           # the headline: the bundled target alone
+    assert heads["info_gain"]["observational accuracy"][0] == pytest.approx(2 / 3)
+    figures = generalisation(report)
+    assert figures["rooms"] == ["room-a", "room-b"]
+    mean = figures["rows"]["mean"]
+    # room-a is right after learning; room-b (heavy only: no, no) too
+    assert mean["generated accuracy"][0] == 1.0
+    assert mean["gap accuracy"] == pytest.approx(0.0)
+    # observational: room-a 2/3 (as the target); room-b 1/2 (heavy-small said yes at 0.5,
+    # heavy-large no at 0.25)
+    assert mean["generated observational accuracy"][0] == pytest.approx((2 / 3 + 1 / 2) / 2)
+    assert mean["generated observational accuracy"][1] > 0      # an interval over 2 rooms
+    markdown = write_report(report, tmp_path / "rooms").read_text()
+    assert "## Generated rooms (2, drawn from physical priors" in markdown
+    assert "| generalisation gap (accuracy) | 0.0% | <= 3.0% | yes |" in markdown
+    assert (tmp_path / "rooms" / "fig9_reliability.png").read_bytes().startswith(b"\x89PNG")

@@ -356,7 +356,13 @@ def test_a_plan_executed_from_the_page_shows_its_trace_with_pictures(page, base)
     rows = page.locator("#plan-trace tbody tr")
     expect(rows.first).to_be_attached(timeout=240_000)
     expect(rows.first.locator("img").first).to_be_visible(timeout=30_000)
-    assert page.locator("#plan-trace img").first.evaluate("img => img.naturalWidth") > 0
+    # A picture is in the table before its bytes arrive; it must then load (a broken one never does).
+    page.wait_for_function("() => { const img = document.querySelector('#plan-trace img');"
+                           " return img && img.complete && img.naturalWidth > 0; }", timeout=30_000)
+    first = page.locator("#plan-trace img").first.evaluate_handle("img => img")
+    page.wait_for_timeout(2_500)                  # two redraws of the trace while it runs or after
+    assert page.locator("#plan-trace img").first.evaluate(
+        "(img, first) => img === first && img.naturalWidth > 0", first), "a picture was fetched again"
     assert page.errors == []
 
 
@@ -414,3 +420,32 @@ def test_where_reads_need_a_key_the_page_asks_for_one_and_then_streams_events(pa
         _open(page, closed, name)
         assert not page.locator("main .error").count(), (name, page.locator("main").inner_text())
     assert [e for e in page.errors if "401" not in e] == []
+
+
+def test_an_object_request_is_listed_with_what_to_bring_and_fulfilled_from_the_page(page, base):
+    """The ideal object as a person meets it (issue 37, part 3): the experiments view lists
+    the open request with the values it constrains; the id of an object with them, typed
+    into the row's form, fulfils it, and the row goes."""
+    with httpx.Client(base_url=base, timeout=60, headers=headers_for(base)) as http:
+        [request] = http.post("/experiments/select", json={"environment": "toy", "mode": "ideal",
+                                                            "affordances": ["carry"]}).json()
+        wanted = http.get(f"/object-requests/{request['id']}").json()["roles"]["tool"]
+        toy = next(e for e in http.get("/environments").json()["items"] if e["name"] == "toy")
+        brought = http.post("/objects", json={
+            "name": "Brought For The Request", "environment_id": toy["id"],
+            "properties": {c: allowed[0] for c, allowed in wanted["alternatives"].items()}})
+        assert brought.status_code == 201, brought.text
+    _login(page, base)
+    _open(page, base, "experiments")
+    row = page.locator("#object-requests tr", has_text=f"{request['id']}").filter(
+        has=page.locator("form"))
+    expect(row).to_contain_text("tool:", timeout=30_000)
+    fixed = [c for c, allowed in wanted["alternatives"].items() if len(allowed) == 1]
+    expect(row).to_contain_text(f"{fixed[0]} {wanted['alternatives'][fixed[0]][0]}")
+    row.locator("input").fill(str(brought.json()["id"]))
+    row.locator("button").click()
+    expect(page.locator(f'#object-requests input[aria-label="tool object id for request '
+                        f'{request["id"]}"]')).to_have_count(0, timeout=30_000)
+    with httpx.Client(base_url=base, timeout=60, headers=headers_for(base)) as http:
+        assert http.get(f"/object-requests/{request['id']}").json()["status"] == "fulfilled"
+    assert page.errors == []

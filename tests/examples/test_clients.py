@@ -53,6 +53,18 @@ def test_can_it_carry_answers_for_a_new_object_with_its_reason(base):
     wrong = _example(base, "can_it_carry.py", "weight=feathery")
     assert wrong.returncode == 1 and "error 422" in wrong.stderr, wrong.stderr
     assert _example(base, "can_it_carry.py", "weightlight").returncode == 2
+    # Measured instead of described: size, height and weight are derived by the service
+    # (8 cm across: the gripper closes on it, medium), and the answer reasons with them;
+    # calling a 2.4 kg object light is refused with the rule
+    measured = _example(base, "can_it_carry.py", "--name", "Kettlebell", "--dimensions",
+                        "0.08", "0.08", "0.1", "--mass", "2.4", "shape=cylinder")
+    asked, why = measured.stdout.split("why: ")
+    assert measured.returncode == 0 and "weight=" not in asked and "size=" not in asked
+    assert "size=medium" in why, measured.stdout
+    said = _example(base, "can_it_carry.py", "--dimensions", "0.08", "0.08", "0.1",
+                    "--mass", "2.4", "weight=light")
+    assert said.returncode == 1 and "1.8 kg" in said.stderr \
+        and "(objects.0.properties.weight)" in said.stderr, said.stderr
 
 
 def test_the_planner_client_plans_writes_the_pddl_and_executes(base, tmp_path):

@@ -9,6 +9,7 @@ import pytest
 from pathlib import Path
 
 from graph.cypher.build import Projection
+from graph.cypher.pool import QueryPool
 from graph.cypher.query import Reader
 
 pytestmark = pytest.mark.dialect
@@ -16,6 +17,10 @@ pytestmark = pytest.mark.dialect
 
 def _log(root: Path, manifest) -> Path:
     return root / (manifest.file + ".wal")
+
+
+#: A worker opens a snapshot afresh for every other projection it is asked about.
+_POOL = QueryPool(1)
 
 
 def _claim(client) -> int:
@@ -28,7 +33,7 @@ def _claim(client) -> int:
 
 def _status(root: Path, sessions, experiment: int) -> list:
     """What a reader that opens the published snapshot afresh sees of ``experiment``."""
-    reader = Reader(Projection(root, sessions))
+    reader = Reader(Projection(root, sessions), _POOL)
     try:
         return reader.run("MATCH (x:Experiment {id: $id}) RETURN x.status",
                           {"id": experiment}).rows

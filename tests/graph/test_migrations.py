@@ -122,7 +122,7 @@ def _named_diff(engine) -> list:
 
     def later(change) -> bool:
         # Columns (and their foreign keys) a later migration adds to these tables (0007:
-        # environment.revision, 0013: affordance.presupposes_id).
+        # environment.revision, 0013: affordance.presupposes_id, 0016: object.overrides).
         if change[0] == "add_fk":
             return all((change[1].table.name, c.name) in LATER_COLUMNS
                        for c in change[1].columns)
@@ -132,7 +132,8 @@ def _named_diff(engine) -> list:
 
 
 #: (table, column) of the named tables that migrations after 0005 add.
-LATER_COLUMNS = {("environment", "revision"), ("affordance", "presupposes_id")}
+LATER_COLUMNS = {("environment", "revision"), ("affordance", "presupposes_id"),
+                 ("object", "overrides")}
 
 
 def _uniques(engine, table: str) -> set[tuple[str, ...]]:

@@ -17,7 +17,7 @@ import pybullet_data
 import pytest
 
 from sim.bodies import build, spec_of
-from sim.embodiment import base_of, derived_values, top_of
+from sim.embodiment import base_of, derivations, top_of
 from sim.judge import ROLLED, turned
 from sim.primitives import RELEASE_PUSH
 from sim.scene import TABLE_TOP
@@ -107,7 +107,8 @@ def test_a_block_let_go_on_a_level_top_stays_and_on_an_uneven_one_does_not(name,
 
 
 def test_values_a_client_leaves_out_are_derived_from_the_shape():
-    assert derived_values({"shape": "pole", "concavity": "none"}, {}, ["base", "top"]) == {
+    assert {c: d.value for c, d in derivations({"shape": "pole", "concavity": "none"}, {},
+                                                ["base", "top"]).items()} == {
         "base": "rolls", "top": "uneven"}
     # a tall cylinder stands; a long round one lies and rolls; a long oval one lies steady
     assert base_of("cylinder", dimensions=[0.07, 0.07, 0.2]) == "steady"
@@ -118,6 +119,9 @@ def test_values_a_client_leaves_out_are_derived_from_the_shape():
     # a flat lump is level on top, a high one not
     assert top_of("irregular", dimensions=[0.35, 0.25, 0.08]) == "level"
     assert top_of("irregular", dimensions=[0.08, 0.07, 0.07]) == "uneven"
-    # what a client gives is kept, and nothing is derived without a shape
-    assert derived_values({"shape": "sphere", "base": "steady"}, {}, ["base"]) == {}
-    assert derived_values({}, {}, ["base", "top"]) == {}
+    # from a shape alone the value is a default a client may correct; with dimensions it is
+    # decided; nothing is derived without a shape
+    assert not derivations({"shape": "cylinder"}, {}, ["base"])["base"].decided
+    assert derivations({"shape": "cylinder"}, {"dimensions_m": [0.2, 0.04, 0.04]},
+                       ["base"])["base"].decided
+    assert derivations({}, {}, ["base", "top"]) == {}

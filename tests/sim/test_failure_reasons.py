@@ -110,3 +110,22 @@ def test_an_irregular_thing_rests_on_its_base_and_is_placed(spec):
     and stays where it is put instead of rolling away on its lowest lump."""
     for result in _run("place", spec("Rubber Duck")):
         assert result.success, result.reason
+
+
+def test_a_ring_with_an_opening_is_refused_not_built_as_a_cup():
+    """A torus's opening goes through it; the simulator would build a floor (a cup that a
+    ball 'inserts' into), so it refuses: not attempted, evidence about no model, and no
+    calibration of a room that holds one."""
+    from sim.bodies import bodies_of
+    from sim.calibration import calibrate
+
+    ring, ball = bodies_of([
+        {"name": "Ring", "properties": {"shape": "torus", "concavity": "medium"},
+         "attributes": {"dimensions_m": [0.12, 0.12, 0.03], "mass_kg": 0.1}},
+        {"name": "Ball", "properties": {"shape": "sphere"},
+         "attributes": {"dimensions_m": [0.04, 0.04, 0.04], "mass_kg": 0.05}}]).values()
+    result = attempt("insert", ball, ring, seed=0)
+    assert not result.success and result.effects["failure"] == "not_attempted"
+    assert "Ring" in result.reason and "through" in result.reason
+    with pytest.raises(ValueError, match="cannot calibrate.*Ring"):
+        calibrate({"Ring": ring, "Ball": ball}, trials=1)

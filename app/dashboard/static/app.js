@@ -411,7 +411,9 @@ views.experiments = async () => {
       picture(`/experiments/${id}/snapshots/${k}`, `${k} experiment ${id}`))
       : h("p", { class: "muted" }, "No pictures (the table executor takes none)."));
   }
-  function schedule() { if (!timer) timer = setTimeout(() => { timer = null; refresh().catch(() => {}); }, 300); }
+  function schedule() {
+    if (!timer) timer = setTimeout(() => { timer = null; refresh().catch(() => {}); refreshRequests().catch(() => {}); }, 300);
+  }
   async function follow() {
     if (!current) return;
     const run = await api(`/runs/${current}`);
@@ -435,9 +437,38 @@ views.experiments = async () => {
   } }, envSelect(envs, "run-environment", "toy"), h("label", {}, "Strategy", strategy),
   h("label", {}, "Executor", executor), h("label", {}, "Experiments at most", budget),
   h("label", {}, "Pause between experiments (s)", pace), h("button", { type: "submit" }, "Start run"), cancel);
-  await refresh();
+  const requests = h("div", { id: "object-requests" });
+  const schema = await api("/property-categories");
+  const sizes = Object.fromEntries(schema.map((c) => [c.name, c.values.length]));
+  async function refreshRequests() {
+    const page = await api("/object-requests?status=open&limit=20");
+    if (!page.items.length) {
+      fill(requests, h("p", { class: "muted" }, "No open object requests (POST /experiments/select with mode \"ideal\" asks for one)."));
+      return;
+    }
+    // What to bring: per role, only the categories the request constrains.
+    const asks = (r) => Object.entries(r.roles).map(([role, want]) => `${role}: ` + Object.entries(want.alternatives)
+      .filter(([c, allowed]) => allowed.length < sizes[c]).map(([c, allowed]) => `${c} ${allowed.join(" or ")}`).join(", ")).join("; ");
+    fill(requests, h("p", { class: "muted" }, `${page.total} open: add an object with these values, then give its id.`),
+      table(["id", "affordance", "bring", "gain", "fulfil"], page.items, (r, c) => {
+        if (c === "bring") return asks(r);
+        if (c !== "fulfil") return r[c];
+        const ids = Object.keys(r.roles).map((role) => h("input", { type: "number", min: 1, "aria-label": `${role} object id for request ${r.id}`, placeholder: `${role} id` }));
+        const said = h("span", { role: "status" });
+        return h("form", { class: "row", onsubmit: async (ev) => {
+          ev.preventDefault();
+          const [tool, affected] = ids.map((i) => (i.value ? Number(i.value) : null));
+          try {
+            await api(`/object-requests/${r.id}/fulfil`, { json: affected === null ? { tool_id: tool } : { tool_id: tool, affected_id: affected } });
+            await refreshRequests();
+          } catch (e) { fill(said, errorBox(e)); }
+        } }, ...ids, h("button", { type: "submit" }, "Fulfil"), said);
+      }));
+  }
+  await Promise.all([refresh(), refreshRequests()]);
   return [h("h2", {}, "Experiments, live"), h("p", { class: "muted" }, "Updates arrive over /events (resumed with Last-Event-ID after a dropped connection)."),
-    form, h("div", { class: "row" }, progress, runInfo), list, snapshots];
+    form, h("div", { class: "row" }, progress, runInfo), list, snapshots,
+    h("h3", {}, "Object requests"), requests];
 };
 
 // --- predictions ---------------------------------------------------------------------
@@ -522,11 +553,20 @@ views.plans = async () => {
       h("div", { class: "row" }, execute), trace,
       pddl ? [h("h3", {}, "PDDL domain"), h("pre", {}, pddl.domain), h("h3", {}, "PDDL problem"), h("pre", {}, pddl.problem)] : null);
   }
+  // The trace is redrawn every second while the PR2 runs; a picture fetched once is kept and
+  // moved into the new table, so it is neither fetched again nor blank while it reloads.
+  const shown = new Map();
+  const snapshot = (path, alt) => {
+    if (!shown.has(path)) {
+      shown.set(path, picture(path, alt, { width: 160 }, (img) => { shown.delete(path); img.remove(); }));
+    }
+    return shown.get(path);
+  };
   function traceTable(plan) {
     const entries = plan.trace && plan.trace.steps ? plan.trace.steps : [];
     const pictures = (t) => (t.evidence && t.evidence.experiment ? h("span", { class: "snapshots" },
-      ["before", "after"].map((k) => picture(`/experiments/${t.evidence.experiment}/snapshots/${k}`,
-        `${k} attempt ${t.n}`, { width: 160 }, (img) => img.remove()))) : "");
+      ["before", "after"].map((k) => snapshot(`/experiments/${t.evidence.experiment}/snapshots/${k}`,
+        `${k} attempt ${t.n}`))) : "");
     return [h("p", { class: "muted" }, `Execution: ${plan.execution_status || "not started"}${plan.trace && plan.trace.replans ? `, ${plan.trace.replans.length} replans` : ""}.`),
       entries.length ? table(["n", "action", "tool", "affected", "success", "failure", "pictures"], entries,
         (t, c) => (c === "pictures" ? pictures(t) : t[c])) : null];
