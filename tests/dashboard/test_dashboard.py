@@ -425,7 +425,8 @@ def test_where_reads_need_a_key_the_page_asks_for_one_and_then_streams_events(pa
 def test_an_object_request_is_listed_with_what_to_bring_and_fulfilled_from_the_page(page, base):
     """The ideal object as a person meets it (issue 37, part 3): the experiments view lists
     the open request with the values it constrains; the id of an object with them, typed
-    into the row's form, fulfils it, and the row goes."""
+    into the row's form, fulfils it, and the row goes. A request that appears while the id is
+    being typed redraws the list without wiping what was typed."""
     with httpx.Client(base_url=base, timeout=60, headers=headers_for(base)) as http:
         [request] = http.post("/experiments/select", json={"environment": "toy", "mode": "ideal",
                                                             "affordances": ["carry"]}).json()
@@ -437,12 +438,18 @@ def test_an_object_request_is_listed_with_what_to_bring_and_fulfilled_from_the_p
         assert brought.status_code == 201, brought.text
     _login(page, base)
     _open(page, base, "experiments")
-    row = page.locator("#object-requests tr", has_text=f"{request['id']}").filter(
-        has=page.locator("form"))
+    field = f'input[aria-label="tool object id for request {request["id"]}"]'
+    row = page.locator("#object-requests tr").filter(has=page.locator(field))
     expect(row).to_contain_text("tool:", timeout=30_000)
     fixed = [c for c, allowed in wanted["alternatives"].items() if len(allowed) == 1]
     expect(row).to_contain_text(f"{fixed[0]} {wanted['alternatives'][fixed[0]][0]}")
     row.locator("input").fill(str(brought.json()["id"]))
+    with httpx.Client(base_url=base, timeout=60, headers=headers_for(base)) as http:
+        [other] = http.post("/experiments/select", json={"environment": "toy", "mode": "ideal",
+                                                          "affordances": ["place"]}).json()
+    expect(page.locator(f'#object-requests input[aria-label="tool object id for request '
+                        f'{other["id"]}"]')).to_have_count(1, timeout=30_000)
+    expect(row.locator("input")).to_have_value(str(brought.json()["id"]))
     row.locator("button").click()
     expect(page.locator(f'#object-requests input[aria-label="tool object id for request '
                         f'{request["id"]}"]')).to_have_count(0, timeout=30_000)

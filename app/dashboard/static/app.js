@@ -440,8 +440,15 @@ views.experiments = async () => {
   const requests = h("div", { id: "object-requests" });
   const schema = await api("/property-categories");
   const sizes = Object.fromEntries(schema.map((c) => [c.name, c.values.length]));
+  // Any event redraws the requests; a redraw that changes nothing is skipped, and a row's
+  // form is kept across redraws, so an id being typed is not wiped by someone else's event.
+  const forms = new Map(); let shown = null;
   async function refreshRequests() {
     const page = await api("/object-requests?status=open&limit=20");
+    const signature = JSON.stringify([page.total, page.items]);
+    if (signature === shown) return;
+    shown = signature;
+    for (const id of [...forms.keys()]) if (!page.items.some((r) => r.id === id)) forms.delete(id);
     if (!page.items.length) {
       fill(requests, h("p", { class: "muted" }, "No open object requests (POST /experiments/select with mode \"ideal\" asks for one)."));
       return;
@@ -453,17 +460,21 @@ views.experiments = async () => {
       table(["id", "affordance", "bring", "gain", "fulfil"], page.items, (r, c) => {
         if (c === "bring") return asks(r);
         if (c !== "fulfil") return r[c];
-        const ids = Object.keys(r.roles).map((role) => h("input", { type: "number", min: 1, "aria-label": `${role} object id for request ${r.id}`, placeholder: `${role} id` }));
-        const said = h("span", { role: "status" });
-        return h("form", { class: "row", onsubmit: async (ev) => {
-          ev.preventDefault();
-          const [tool, affected] = ids.map((i) => (i.value ? Number(i.value) : null));
-          try {
-            await api(`/object-requests/${r.id}/fulfil`, { json: affected === null ? { tool_id: tool } : { tool_id: tool, affected_id: affected } });
-            await refreshRequests();
-          } catch (e) { fill(said, errorBox(e)); }
-        } }, ...ids, h("button", { type: "submit" }, "Fulfil"), said);
+        if (!forms.has(r.id)) forms.set(r.id, fulfilForm(r));
+        return forms.get(r.id);
       }));
+  }
+  function fulfilForm(r) {
+    const ids = Object.keys(r.roles).map((role) => h("input", { type: "number", min: 1, "aria-label": `${role} object id for request ${r.id}`, placeholder: `${role} id` }));
+    const said = h("span", { role: "status" });
+    return h("form", { class: "row", onsubmit: async (ev) => {
+      ev.preventDefault();
+      const [tool, affected] = ids.map((i) => (i.value ? Number(i.value) : null));
+      try {
+        await api(`/object-requests/${r.id}/fulfil`, { json: affected === null ? { tool_id: tool } : { tool_id: tool, affected_id: affected } });
+        await refreshRequests();
+      } catch (e) { fill(said, errorBox(e)); }
+    } }, ...ids, h("button", { type: "submit" }, "Fulfil"), said);
   }
   await Promise.all([refresh(), refreshRequests()]);
   return [h("h2", {}, "Experiments, live"), h("p", { class: "muted" }, "Updates arrive over /events (resumed with Last-Event-ID after a dropped connection)."),
