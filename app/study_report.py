@@ -473,7 +473,7 @@ def _transfer_lines(report: dict[str, Any]) -> list[str]:
              "ended)", "",
              "Each cell: accuracy / balanced accuracy %, then (of ceiling acc / bal %): the "
              "share of the environment's expressibility ceiling reached.", "",
-             "| environment | experiments to the stopping rule | ceiling acc / bal % | "
+             "| environment | experiments, how the run ended | ceiling acc / bal % | "
              + " | ".join(f"k = {k} acc / bal % (of ceiling)" for k in ks) + " |",
              "|---|---|---|" + "---|" * len(ks)]
     for env, t in transfer.items():
@@ -486,7 +486,9 @@ def _transfer_lines(report: dict[str, Any]) -> list[str]:
                          f"{_pct(_mean(c['accuracy'] for c in scores.values()))} / "
                          f"{_pct(_mean(c['balanced_accuracy'] for c in scores.values()))} "
                          f"({_pair_of(report, {env: scores}, [env])})")
-        lines.append(f"| {env} | {t['experiments']} | {ceiling} | " + " | ".join(cells) + " |")
+        ended = t.get("reason", "").removeprefix("stopping rule: ")
+        lines.append(f"| {env} | {t['experiments']}, {ended} | {ceiling} | "
+                     + " | ".join(cells) + " |")
     return lines + _growth_lines(report)
 
 

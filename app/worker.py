@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Callable
 
+import numpy as np
 from sqlalchemy.orm import Session
 
 from app.config import get_settings
@@ -32,7 +33,7 @@ from graph.repositories.experiments import done_count
 from graph.repositories.ground_truth import labels_by_case
 from graph.repositories.objects import objects_of, properties_of
 from graph.types import utcnow
-from learning.executors import EXECUTORS, Executor, TableExecutor
+from learning.executors import EXECUTORS, Executor, MissingGroundTruth, TableExecutor
 from learning.stopping import StopDecision, should_stop
 
 log = logging.getLogger("akg.worker")
@@ -95,16 +96,43 @@ def _executor(session: Session, run: Run) -> Executor:
     return EXECUTOR_FACTORIES[run.executor](session, run)
 
 
-def _stop(session: Session, run: Run) -> StopDecision:
+def _unrunnable(executor: Executor, beliefs, objects) -> dict[str, np.ndarray]:
+    """Per affordance, the (tool, affected) indices into ``objects`` of the cases the
+    executor cannot carry out (a table with labels for a sample of an environment's pairs
+    has none for the rest); none for an executor that runs every case."""
+    runs = getattr(executor, "runs", None)
+    if runs is None:
+        return {}
+    ids = [o.id for o in objects]
+    out, runnable = {}, False
+    for name, belief in beliefs.items():
+        cases = ([(t, a) for t in range(len(ids)) for a in range(len(ids)) if t != a]
+                 if belief.two_role else [(t, -1) for t in range(len(ids))])
+        missing = [(t, a) for t, a in cases
+                   if not runs(name, ids[t], None if a < 0 else ids[a])]
+        if missing:
+            out[name] = np.array(missing, dtype=np.int64)
+        if len(missing) < len(cases):
+            runnable = True
+    if beliefs and objects and not runnable:
+        raise MissingGroundTruth(f"no ground truth for any case of {executor.name!r} in "
+                                 "this environment", field="executor")
+    return out
+
+
+def _stop(session: Session, run: Run, executor: Executor) -> tuple[StopDecision, dict]:
     """The stopping rule of the learning core, whatever the strategy: a random or linear
     run stops when no experiment could teach ``min_gain`` bits, not when its own pick
-    happens to teach little (the strategies are compared on the same rule)."""
+    happens to teach little (the strategies are compared on the same rule). Only cases
+    the executor can carry out count; returns them too, for the selection."""
     beliefs = {name: item.belief for name, item in load_all(session).items()}
     objects = session.scalars(objects_of(run.environment)).all()
     codes = object_codes(current_universe(session), objects)
-    exclude = experiment_service.exhausted_cases(session, run.environment, objects,
-                                                 run.max_trials)
-    return should_stop(beliefs, codes, run.min_gain, exclude)
+    unrunnable = _unrunnable(executor, beliefs, objects)
+    exclude = experiment_service.merged(
+        experiment_service.exhausted_cases(session, run.environment, objects, run.max_trials),
+        unrunnable)
+    return should_stop(beliefs, codes, run.min_gain, exclude), unrunnable
 
 
 def _built_ideal(session: Session, run: Run, decision: StopDecision, executor: Executor,
@@ -153,7 +181,7 @@ def execute_run(sessions, run_id: int) -> str:
             if run.experiments_done >= run.max_experiments:
                 _finish(session, run, "done", "max experiments")
                 return "done"
-            decision = _stop(session, run)
+            decision, unrunnable = _stop(session, run, executor)
             if run.ideal_objects and _built_ideal(session, run, decision, executor, tried):
                 continue  # the next selection sees the new object
             if decision.stop:
@@ -164,7 +192,7 @@ def execute_run(sessions, run_id: int) -> str:
                 session=session, run_id=run.id,
                 data=SelectIn(environment=run.environment.name, strategy=run.strategy, k=1,
                               seed=run.seed + run.experiments_done,
-                              max_trials=run.max_trials))
+                              max_trials=run.max_trials), exclude=unrunnable)
             if not chosen:
                 run = session.get(Run, run_id)
                 _finish(session, run, "done", "stopping rule: the strategy proposes nothing")

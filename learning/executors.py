@@ -79,6 +79,11 @@ class TableExecutor:
             raise InvalidParameter(f"noise must be in [0, 0.5], not {self.noise!r}", field="noise")
         self.rng = np.random.default_rng(self.seed)
 
+    def runs(self, affordance: str, tool: Any, affected: Any = None) -> bool:
+        """Whether the table holds a label for this case (an environment calibrated on a
+        sample of its pairs has none for the others)."""
+        return (affordance, tool, affected) in self.labels
+
     def execute(self, affordance: str, tool: Any, affected: Any = None) -> Execution:
         key = (affordance, tool, affected)
         if key not in self.labels:

@@ -8,6 +8,7 @@ The mapping (each rule is tested in ``tests/sim/test_bodies.py``):
 | ``mass_kg`` | the body's mass |
 | shape | collision geometry: cube/cuboid/wedge/disc-like boxes and cylinders, spheres, poles (a cylinder along the longest side), cones and pyramids (convex hulls), ellipsoids (a convex hull of an ellipsoid), torus and irregular (convex hulls of their outline) |
 | concavity | ``none``: solid. Otherwise a hollow container built from compound shapes (a floor and walls, round or rectangular after the footprint) whose opening is ``low`` 20 %, ``medium`` 50 %, ``high`` 85 % of the height deep: a tray or plate, a bowl, a cup or box (other outlines, a flask, a funnel, a scoop, get the same walls on their bounding box's footprint; a torus with an opening is refused: :func:`unbuildable`) |
+| ``filled`` (attribute) | a container filled to the rim (a jar of rice, a full box) is built solid to its outline: nothing fits in it, and what is put on it rests on the contents; its ``concavity`` still says the vessel's shape |
 | surface | lateral friction: smooth 0.4, medium 0.7, rough 1.0 |
 | rigidity | contact stiffness and damping: ``soft`` 4,000 N/m (it gives about 1 cm under the gripper's 40 N squeeze), ``medium`` 20,000 N/m (about 2 mm), ``hard`` Bullet's rigid contact |
 | color | the visual colour only (``transparent`` is drawn at 30 % opacity) |
@@ -103,7 +104,8 @@ def spec_of(name: str, properties: Mapping[str, str], attributes: Mapping[str, o
         dimensions=(float(dims[0]), float(dims[1]), height),
         mass=float(mass),
         shape=properties.get("shape", "cuboid"),
-        depth=DEPTH.get(properties.get("concavity", "none"), 0.0) * height,
+        depth=0.0 if attributes.get("filled") is True
+        else DEPTH.get(properties.get("concavity", "none"), 0.0) * height,
         wall=WALLS.get(properties.get("material", ""), _THIN_WALL),
         friction=FRICTION.get(properties.get("surface", "medium"), 0.7),
         contact=CONTACT.get(properties.get("rigidity", "hard")),

@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any
 
-from pydantic import ConfigDict, Field, PositiveFloat, model_validator
+from pydantic import ConfigDict, Field, PositiveFloat, StrictBool, model_validator
 
 from app.schemas.common import Id, Name, ReadSchema, Schema, UpdateSchema, _json_document
 
@@ -41,6 +41,10 @@ class ObjectAttributes(Schema):
         None, min_length=3, max_length=3, description="Bounding box x, y, z in metres (z up)."
     )
     mass_kg: PositiveFloat | None = Field(None, le=10_000, allow_inf_nan=False)
+    filled: StrictBool | None = Field(
+        None, description="A container filled to the rim (a jar of rice, a full box): the "
+                          "simulator builds it solid to its outline, so nothing fits in it; "
+                          "mass_kg includes the contents.")
 
     @model_validator(mode="after")
     def _extras_are_json(self) -> "ObjectAttributes":

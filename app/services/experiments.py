@@ -100,9 +100,20 @@ def exhausted_cases(session: Session, environment: Environment, objects: Sequenc
     return {name: np.array(pairs, dtype=np.int64) for name, pairs in out.items()}
 
 
-def select_experiments(*, session: Session, data: SelectIn,
-                       run_id: int | None = None) -> list[ExperimentRead]:
-    """Rank candidate experiments with a strategy and store the top ``k`` as proposed."""
+def merged(*excluded: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per affordance, the cases set aside by any of ``excluded``."""
+    out: dict[str, list[np.ndarray]] = {}
+    for part in excluded:
+        for name, pairs in part.items():
+            out.setdefault(name, []).append(np.asarray(pairs, dtype=np.int64).reshape(-1, 2))
+    return {name: np.concatenate(parts) for name, parts in out.items()}
+
+
+def select_experiments(*, session: Session, data: SelectIn, run_id: int | None = None,
+                       exclude: Mapping[str, np.ndarray] | None = None) -> list[ExperimentRead]:
+    """Rank candidate experiments with a strategy and store the top ``k`` as proposed;
+    ``exclude``: cases set aside besides the exhausted ones (those a run's executor cannot
+    carry out)."""
     environment = get_node_by_name(session, Environment, data.environment, field="environment")
     universe = current_universe(session)
     loaded = load_all(session, data.affordances, universe=universe)
@@ -130,8 +141,9 @@ def select_experiments(*, session: Session, data: SelectIn,
         strategy = make_strategy(data.strategy, seed=data.seed, history=history)
         if data.affordances is not None and hasattr(strategy, "context"):
             strategy.context = beliefs_by_name(session, universe=universe)
-        exclude = exhausted_cases(session, environment, objects, data.max_trials)
-        for choice in strategy.choose(beliefs, codes, data.k, exclude):
+        excluded = merged(exhausted_cases(session, environment, objects, data.max_trials),
+                          exclude or {})
+        for choice in strategy.choose(beliefs, codes, data.k, excluded):
             created.append(Experiment(
                 affordance=loaded[choice.affordance].row.affordance,
                 environment_id=environment.id, tool=objects[choice.tool],

@@ -7,6 +7,7 @@ from collections import Counter
 
 import numpy as np
 import pytest
+from sqlalchemy import select
 
 from graph.beliefs import current_universe, load
 from graph.models import Action, Affordance
@@ -545,6 +546,39 @@ def test_a_run_tries_no_case_more_often_than_its_max_trials(client, sessions):
     cases = Counter((a["affordance"], a["tool_id"], a["affected_id"]) for a in page["items"])
     assert sum(cases.values()) == run["experiments_done"]
     assert max(cases.values()) == 1
+
+
+def test_a_table_run_tries_only_the_cases_its_labels_cover(client, sessions):
+    """An environment calibrated on a sample of its pairs (as `akg generate-room` does)
+    has labels for those only: a table run chooses among them and never asks the table
+    for a case it cannot answer (which failed the run)."""
+    from app.schemas.runs import RunIn
+    from app.services import runs as run_service
+    from app.worker import execute_run
+    from graph.models import Affordance, Environment, GroundTruth, Object
+
+    client.post("/hypotheses/generate", json={})
+    with sessions() as session:
+        toy = session.scalar(select(Environment).where(Environment.name == "toy"))
+        rows = session.scalars(select(GroundTruth).join(Object, GroundTruth.tool_id == Object.id)
+                               .where(Object.environment_id == toy.id,
+                                      GroundTruth.affected_id.is_not(None))
+                               .order_by(GroundTruth.id)).all()
+        for row in rows[::3] + rows[1::3]:  # a third of the pairs keep their label
+            session.delete(row)
+        session.commit()
+        labelled = {(session.get(Affordance, r.affordance_id).name, r.tool_id, r.affected_id)
+                    for r in session.scalars(select(GroundTruth))}
+        run_id = run_service.create_run(
+            session=session, admission=run_service.Admission(max_active=1), data=RunIn(
+            environment="toy", min_gain=0, max_experiments=30)).id
+    assert execute_run(sessions, run_id) == "done"
+    run = client.get(f"/runs/{run_id}").json()
+    assert run["experiments_done"] == 30, run
+    page = client.get("/actions", params={"source": "experiment", "limit": 1000}).json()
+    tried = {(a["affordance"], a["tool_id"], a["affected_id"]) for a in page["items"]}
+    assert any(affected is not None for _, _, affected in tried)
+    assert tried <= labelled
 
 
 @pytest.mark.dialect

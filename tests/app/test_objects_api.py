@@ -109,6 +109,8 @@ def test_patch_with_unknown_value_changes_nothing(client, env):
     ({"mass_kg": 0}, "attributes.mass_kg"),
     ({"mass_kg": "heavy"}, "attributes.mass_kg"),
     ({"note": "a\u0000b"}, "attributes"),
+    ({"filled": "yes"}, "attributes.filled"),
+    ({"filled": 1}, "attributes.filled"),
 ])
 def test_bad_attributes_are_422(client, env, attributes, field):
     before = counts(client)

@@ -78,3 +78,19 @@ def test_a_tool_beside_a_ball_is_not_inserted_into_it(spec):
     assert (["Red Cube", "table"] in result.effects["contacts"]
             or ["Red Cube", "floor"] in result.effects["contacts"])
     assert result.effects["failure"] in ("fell_off", "rolled_off")
+
+
+def test_nothing_is_inserted_into_a_container_filled_to_the_rim(objects):
+    """Issue 37, part 5: a full container was built empty, so a cube "inserted" into a jar
+    of rice. With ``filled`` it is built solid to its outline: the cube rests on the
+    contents, which is no insert, while the same cup empty takes it."""
+    from sim.bodies import spec_of
+
+    cup = objects["Stacking Cup"]
+    empty = spec_of("Stacking Cup", cup["properties"], cup["attributes"])
+    full = spec_of("Stacking Cup", cup["properties"], {**cup["attributes"], "filled": True})
+    assert empty.depth > 0 and full.depth == 0
+    cube = spec_of("Red Cube", objects["Red Cube"]["properties"], objects["Red Cube"]["attributes"])
+    assert attempt("insert", cube, empty).success
+    result = attempt("insert", cube, full)
+    assert not result.success, result.reason
