@@ -44,6 +44,7 @@ from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
 from app.limits import page_size_within_limit
 from app.metrics import Metrics
+from app.json_depth import JsonDepthGate
 from app.middleware import RequestIdMiddleware
 from app.openapi import document_request_models
 from app.services.plan_execution import launch_plan_worker
@@ -118,7 +119,8 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.rate_limiter = RateLimiter(settings.rate_limit)
     app.state.key_cache = KeyCache(settings.key_cache_seconds)
     install_error_handlers(app)
-    app.add_middleware(RateLimitGate)  # innermost: inside the request id and the CORS policy
+    app.add_middleware(JsonDepthGate)  # innermost: a flood the rate gate refuses is not read
+    app.add_middleware(RateLimitGate)  # inside the request id and the CORS policy
     if settings.cors_origins:
         # Off by default: the dashboard is served from the API's own origin.
         app.add_middleware(

@@ -28,7 +28,7 @@ JSON = {"content-type": "application/json"}
     ("post", "/environments", {"json": {"name": "x", "description": "a\u0000b"}}, 422,
      "description"),
     ("post", "/environments", {"content": '{"name": 1e999}', "headers": JSON}, 422, "name"),
-    ("post", "/environments", {"content": "[" * 100_000, "headers": JSON}, 400, None),
+    ("post", "/environments", {"content": "[" * 100_000, "headers": JSON}, 422, "body"),  # too deep
     ("get", "/objects/99999999999999999999", {}, 422, "object_id"),
     ("get", "/objects/0", {}, 422, "object_id"),
     ("get", "/objects/abc", {}, 422, "object_id"),
