@@ -51,6 +51,13 @@ class Settings(BaseSettings):
     max_runs_per_key: int = Field(
         2, ge=1, le=1000, description="Learning runs one API key may have queued or running "
         "at once (within max_active_runs).")
+    max_claims_per_actor: int = Field(
+        4, ge=1, le=10_000, description="Experiments one actor may hold claimed (leases not "
+        "yet expired) at once; a further claim answers 429 with Retry-After, so a greedy "
+        "robot cannot lease every open experiment away from the others.")
+    max_lease_seconds: float = Field(
+        3600.0, gt=0, le=86_400, description="The longest lease a claim may ask for "
+        "(ttl_seconds); beyond it 422.")
     data_dir: Path = Field(PROJECT_ROOT / "data", description="Folder of the bundled data.")
     reports_dir: Path = Field(PROJECT_ROOT / "reports", description="Folder of the "
                               "evaluation reports (`akg evaluate --out`) the API and the "

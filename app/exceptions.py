@@ -16,6 +16,7 @@ __all__ = [
     "EvidenceConflict",
     "InvalidSetting",
     "TooManyRuns",
+    "TooManyClaims",
     "Unauthenticated",
     "Forbidden",
     "RateLimited",
@@ -73,6 +74,17 @@ class TooManyRuns(AppError):
         super().__init__(detail, field="runs", active=active)
         self.active = active
         self.retry_after = retry_after
+        self.headers = {"Retry-After": str(retry_after)}
+
+
+class TooManyClaims(AppError):
+    """The actor already holds ``max_claims_per_actor`` experiments under unexpired leases;
+    answered 429 with ``Retry-After`` (when the first of them runs out) and their ids."""
+
+    status, slug, title = 429, "too-many-claims", "Too many claims"
+
+    def __init__(self, detail: str, *, held: list[int], retry_after: int) -> None:
+        super().__init__(detail, field="actor", held=held)
         self.headers = {"Retry-After": str(retry_after)}
 
 

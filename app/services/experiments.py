@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from collections.abc import Mapping, Sequence
-from datetime import timedelta
+from dataclasses import dataclass
+from datetime import datetime, timedelta, timezone
 
 import numpy as np
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from app.exceptions import IdempotencyConflict
+from app.exceptions import IdempotencyConflict, LimitExceeded, TooManyClaims
 from app.schemas.common import Page, Schema
 from app.services.evidence import grow_after_outcome
 from app.schemas.experiments import ClaimNextIn, ExperimentRead, OutcomeIn, OutcomeRead, SelectIn
@@ -163,6 +165,38 @@ def select_experiments(*, session: Session, data: SelectIn, run_id: int | None =
     return [experiment_read(e) for e in created]
 
 
+@dataclass(frozen=True)
+class Leases:
+    """What one actor may hold: ``max_claims`` experiments at once, each for at most
+    ``max_seconds`` (``max_claims_per_actor``, ``max_lease_seconds``); None: no bound
+    (the service's own workers, which claim one at a time)."""
+
+    max_claims: int | None = None
+    max_seconds: float | None = None
+
+
+def _within(session: Session, actor: Actor, ttl: float, leases: Leases) -> None:
+    """Refuse a lease longer than allowed (422 ``ttl_seconds``), or a claim by an actor
+    that already holds as many as allowed (429 with Retry-After: when its first runs out)."""
+    if leases.max_seconds is not None and ttl > leases.max_seconds:
+        raise LimitExceeded(f"A lease lasts at most {leases.max_seconds:g} s "
+                            "(AKG_MAX_LEASE_SECONDS).", field="ttl_seconds")
+    if leases.max_claims is None:
+        return
+    now = utcnow()
+    held = repo.held_by(session, actor.id, now)
+    if len(held) >= leases.max_claims:
+        wait = max(1, math.ceil((_aware(held[0][1]) - now).total_seconds()))
+        raise TooManyClaims(
+            f"{actor.name!r} holds {len(held)} experiments under lease, as many as "
+            f"AKG_MAX_CLAIMS_PER_ACTOR allows; post their outcomes (or wait {wait} s for "
+            "the first lease to run out).", held=[i for i, _ in held], retry_after=wait)
+
+
+def _aware(moment: datetime) -> datetime:
+    return moment if moment.tzinfo is not None else moment.replace(tzinfo=timezone.utc)
+
+
 def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float, *,
           commit: bool = True) -> ExperimentRead:
     experiment.status = "claimed"
@@ -176,9 +210,11 @@ def _take(session: Session, experiment: Experiment, actor: Actor, ttl: float, *,
     return experiment_read(experiment)
 
 
-def claim(*, session: Session, experiment: Experiment, actor: str, ttl: float) -> ExperimentRead:
+def claim(*, session: Session, experiment: Experiment, actor: str, ttl: float,
+          leases: Leases = Leases()) -> ExperimentRead:
     """Take a proposed experiment (or one whose lease expired) under a lease."""
     who = get_node_by_name(session, Actor, actor, field="actor")
+    _within(session, who, ttl, leases)
     experiment_id = experiment.id
     taken = repo.open_by_id(session, experiment_id, utcnow())
     if taken is None:
@@ -188,8 +224,8 @@ def claim(*, session: Session, experiment: Experiment, actor: str, ttl: float) -
     return _take(session, taken, who, ttl)
 
 
-def claim_next(*, session: Session, data: ClaimNextIn, key: str | None = None
-               ) -> tuple[int, str | None]:
+def claim_next(*, session: Session, data: ClaimNextIn, key: str | None = None,
+               leases: Leases = Leases()) -> tuple[int, str | None]:
     """Claim the open experiment of largest gain: (200, JSON body), or (204, None) when
     there is none. With ``key``, a retried request (say, after a lost response) gets the
     same claim, byte for byte, instead of stranding it until its lease runs out."""
@@ -199,6 +235,7 @@ def claim_next(*, session: Session, data: ClaimNextIn, key: str | None = None
         if first is not None:
             return first
     who = get_node_by_name(session, Actor, data.actor, field="actor")
+    _within(session, who, data.ttl_seconds, leases)
     now = utcnow()
     environment_id = None
     if data.environment is not None:

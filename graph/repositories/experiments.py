@@ -14,7 +14,7 @@ from typing import Any
 from sqlalchemy import ColumnElement, Select, and_, func, or_, select
 from sqlalchemy.orm import Session
 
-from graph.models import Action, Affordance, Experiment, Snapshot
+from graph.models import Action, Actor, Affordance, Experiment, Snapshot
 
 __all__ = [
     "is_open",
@@ -63,6 +63,18 @@ def next_by_gain(session: Session, now: datetime, *,
     if environment_id is not None:
         where.append(Experiment.environment_id == environment_id)
     return locked_first(session, where, (Experiment.gain.desc(), Experiment.id))
+
+
+def held_by(session: Session, actor_id: int, now: datetime) -> list[tuple[int, datetime]]:
+    """(id, lease end) of the experiments the actor holds under leases not run out at
+    ``now``, soonest end first. On PostgreSQL the actor's row is locked first, so that two
+    claims of one actor count one after the other."""
+    session.execute(select(Actor.id).where(Actor.id == actor_id).with_for_update())
+    return [tuple(row) for row in session.execute(
+        select(Experiment.id, Experiment.lease_expires_at)
+        .where(Experiment.claimed_by_id == actor_id, Experiment.status == "claimed",
+               Experiment.lease_expires_at > now)
+        .order_by(Experiment.lease_expires_at, Experiment.id))]
 
 
 def lock_experiment(session: Session, experiment_id: int) -> Experiment | None:

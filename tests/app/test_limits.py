@@ -85,6 +85,42 @@ def test_runs_per_key(app, client, session):
                        headers={"Authorization": f"Bearer {other}"}).status_code == 202
 
 
+@pytest.mark.dialect
+def test_a_greedy_robot_cannot_lease_every_experiment_away_from_another(app, client):
+    """Issue 38, part 4: one robot key leased every open experiment for 24 h and the other
+    robots got 204. An actor holds at most AKG_MAX_CLAIMS_PER_ACTOR experiments at once,
+    each for at most AKG_MAX_LEASE_SECONDS; past either, its claim is refused and
+    nothing is claimed, while another robot still gets work."""
+    _limited(app, max_claims_per_actor=2, max_lease_seconds=600)
+    client.post("/hypotheses/generate", json={})
+    proposed = client.post("/experiments/select", json={"environment": "toy", "k": 6}).json()
+    assert len(proposed) == 6
+    assert client.post("/actors", json={"name": "pr2-b", "kind": "robot"}).status_code == 201
+    greedy = [client.post("/experiments/next", json={"actor": "pr2", "ttl_seconds": 600})
+              for _ in range(2)]
+    assert [r.status_code for r in greedy] == [200, 200]
+    held = sorted(r.json()["id"] for r in greedy)
+    refused = assert_problem(client.post("/experiments/next", json={
+        "actor": "pr2", "ttl_seconds": 600}), 429, field="actor")
+    assert sorted(refused["held"]) == held and "AKG_MAX_CLAIMS_PER_ACTOR" in refused["detail"]
+    wait = client.post("/experiments/next", json={"actor": "pr2", "ttl_seconds": 600})
+    assert 1 <= int(wait.headers["retry-after"]) <= 600
+    still_open = next(e["id"] for e in proposed if e["id"] not in held)
+    assert_problem(client.post(f"/experiments/{still_open}/claim", json={"actor": "pr2"}),
+                   429, field="actor")
+    assert_problem(client.post("/experiments/next", json={"actor": "pr2-b",
+                                                           "ttl_seconds": 601}),
+                   422, field="ttl_seconds")
+    listed = client.get("/experiments", params={"status": "claimed", "limit": 100}).json()
+    assert sorted(e["id"] for e in listed["items"]) == held  # the refusals claimed nothing
+    other = client.post("/experiments/next", json={"actor": "pr2-b", "ttl_seconds": 600})
+    assert other.status_code == 200, other.text
+    # an outcome frees a place
+    assert client.post(f"/experiments/{held[0]}/outcome",
+                       json={"actor": "pr2", "success": True}).status_code == 200
+    assert client.post("/experiments/next", json={"actor": "pr2"}).status_code == 200
+
+
 def test_the_rate_limit_counts_per_key_and_per_address(app, client, anonymous, session):
     app.state.rate_limiter = RateLimiter("5/minute")
     for _ in range(5):

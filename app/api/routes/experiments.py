@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Header, Query, Response, status
+from fastapi import APIRouter, Header, Query, Request, Response, status
 
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
@@ -51,12 +51,12 @@ def select(data: SelectIn, session: SessionDep) -> list[ExperimentRead]:
              responses={204: {"description": "No open experiment"}},
              openapi_extra=needs("robot"))
 def claim_next(data: ClaimNextIn, session: SessionDep, principal: PrincipalDep,
-               idempotency_key: IdempotencyKey = None) -> Response:
+               request: Request, idempotency_key: IdempotencyKey = None) -> Response:
     """With an ``Idempotency-Key``, a retried request gets the same claim."""
     principal.ensure_acts_as(data.actor)
     idempotency_key = principal.idempotency_key(idempotency_key)
-    code, body = retrying(session, lambda: service.claim_next(session=session, data=data,
-                                                             key=idempotency_key))
+    code, body = retrying(session, lambda: service.claim_next(
+        session=session, data=data, key=idempotency_key, leases=_leases(request)))
     if body is None:
         return Response(status_code=status.HTTP_204_NO_CONTENT)
     return Response(body, status_code=code, media_type="application/json")
@@ -80,10 +80,16 @@ def read(experiment: CurrentExperiment) -> ExperimentRead:
 @router.post("/{experiment_id}/claim", summary="Take an experiment under a lease",
              openapi_extra=needs("robot"))
 def claim(experiment: CurrentExperiment, data: ClaimIn, session: SessionDep,
-          principal: PrincipalDep) -> ExperimentRead:
+          principal: PrincipalDep, request: Request) -> ExperimentRead:
     principal.ensure_acts_as(data.actor)
-    return retrying(session, lambda: service.claim(session=session, experiment=experiment,
-                                                   actor=data.actor, ttl=data.ttl_seconds))
+    return retrying(session, lambda: service.claim(
+        session=session, experiment=experiment, actor=data.actor, ttl=data.ttl_seconds,
+        leases=_leases(request)))
+
+
+def _leases(request: Request) -> service.Leases:
+    settings = request.app.state.settings
+    return service.Leases(settings.max_claims_per_actor, settings.max_lease_seconds)
 
 
 @router.post("/{experiment_id}/outcome", response_model=OutcomeRead,
