@@ -18,10 +18,11 @@ The result is plain data (``report.json``); :mod:`app.study_report` writes it up
 from __future__ import annotations
 
 import math
-import shutil
+import sqlite3
 import tempfile
 import time
 from collections.abc import Callable, Sequence
+from contextlib import closing
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -168,11 +169,25 @@ def _curves(session: Session) -> dict[str, list[dict[str, Any]]]:
     return curves
 
 
+def _remove_database(path: Path) -> None:
+    """Remove an SQLite database and its write-ahead log: a copy written over the file
+    alone would be read with the log of the database it replaced."""
+    for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
+        leftover.unlink(missing_ok=True)
+
+
+def _copy_database(source: Path, target: Path) -> None:
+    """A consistent copy of an SQLite database (with what its write-ahead log holds) in
+    place of whatever was at ``target``."""
+    _remove_database(target)
+    with closing(sqlite3.connect(source)) as src, closing(sqlite3.connect(target)) as dst:
+        src.backup(dst)
+
+
 def _fresh(config: StudyConfig, path: Path, epsilon: float):
     """A new database at ``path`` (replacing one left there): migrated, loaded, pools
     generated."""
-    for leftover in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
-        leftover.unlink(missing_ok=True)
+    _remove_database(path)
     engine = make_engine(f"sqlite:///{path}")
     upgrade(engine)
     sessions = make_sessionmaker(engine, immediate=True)
@@ -380,7 +395,7 @@ def _transfer(config: StudyConfig, folder: Path, trained: Path) -> dict[str, dic
         if env == config.training:
             continue
         path = folder / f"transfer-{env}.db"
-        shutil.copyfile(trained, path)
+        _copy_database(trained, path)
         engine = make_engine(f"sqlite:///{path}")
         sessions = make_sessionmaker(engine, immediate=True)
         scores: dict[str, Any] = {}

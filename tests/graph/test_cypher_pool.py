@@ -148,8 +148,11 @@ def test_a_query_beyond_the_workers_memory_or_cpu_ends_there(snapshot):
                    "x -> range(1, 1000000)))", timeout_ms=20_000)
         assert big[0] == "memory" and "1024 MB" in big[1]
         assert pool.replaced == 1
+        # Ten times SLOW: the budget is 1 s past the CPU the worker used, rounded up, so
+        # up to 2 s; SLOW alone took close to that and sometimes answered.
         with pytest.raises(QueryFailed) as caught:
-            _ask(pool, snapshot, SLOW, timeout_ms=20_000)
+            _ask(pool, snapshot, SLOW.replace("range(1, 1000000)", "range(1, 10000000)"),
+                 timeout_ms=20_000)
         assert "CPU seconds" in caught.value.detail
         assert _ask(pool, snapshot, "MATCH (o:Object) RETURN count(o)")[2] == [[1]]
     finally:
