@@ -50,9 +50,11 @@ __all__ = [
     "needs",
     "scope_of",
     "authorize",
+    "still_valid",
     "PrincipalDep",
     "RateLimiter",
     "KeyCache",
+    "admit",
     "RateLimitGate",
     "SCOPE_EXTENSION",
 ]
@@ -162,7 +164,8 @@ class RateLimitGate:
     """ASGI middleware: a request whose key this process knows (its key cache) and which
     is over its rate limit is refused here, before routing, body and dependencies, so a
     flood costs the server as little as it can. Everything else goes on to
-    :func:`authorize`, which counts it. ``/health`` and ``/ready`` are never refused."""
+    :func:`admit` (:class:`app.auth_gate.GatedRoute`), which counts it. ``/health`` and
+    ``/ready`` are never refused."""
 
     _OPEN = frozenset({"/health", "/ready"})
 
@@ -185,12 +188,7 @@ class RateLimitGate:
 
     @staticmethod
     def _refusal(scope) -> RateLimited | None:
-        secret = None
-        for name, value in scope["headers"]:
-            if name == b"authorization" and value[:7].lower() == b"bearer ":
-                secret = value[7:].strip().decode("latin-1")
-            elif name == b"x-api-key" and secret is None:
-                secret = value.strip().decode("latin-1")
+        secret = _header_secret(scope)
         if not secret:
             return None
         state = scope["app"].state
@@ -198,12 +196,6 @@ class RateLimitGate:
         if not known or principal is None:
             return None
         return state.rate_limiter.refusal(principal.rate_identity)
-
-
-def _secret(credentials: HTTPAuthorizationCredentials | None, header: str | None) -> str | None:
-    if credentials is not None and credentials.credentials:
-        return credentials.credentials
-    return header or None
 
 
 class KeyCache:
@@ -220,6 +212,12 @@ class KeyCache:
         if entry is None or entry[0] < time.monotonic():
             return False, None
         return True, entry[1]
+
+    def was_valid(self, digest: str) -> bool:
+        """Whether this key was valid when last looked up (however long ago): a lookup
+        that a flood from its address would otherwise be refused is made for it."""
+        entry = self._entries.get(digest)
+        return entry is not None and entry[1] is not None
 
     def put(self, digest: str, principal: Principal | None) -> None:
         if self.seconds <= 0:
@@ -254,28 +252,61 @@ async def _authenticate(request: Request, secret: str | None) -> Principal:
     return principal
 
 
-async def authorize(
-    request: Request,
-    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)] = None,
-    header: Annotated[str | None, Depends(api_key_header)] = None,
-) -> Principal:
-    """The app-wide dependency: identify the caller, count it against the rate limit, and
-    check the route's scope; the principal is left on ``request.state.principal``. It runs
-    on the event loop (a known key costs no thread and no query), so a flood's refusals
-    are cheap."""
-    needed = scope_of(request)
-    if needed == "public":
-        principal = Principal(key_id=None, name="anonymous", scopes=frozenset())
-        request.state.principal = principal
-        return principal
-    principal = await _authenticate(request, _secret(credentials, header))
-    request.state.principal = principal
-    identity = (principal.rate_identity if principal.key_id is not None
-                else f"address:{request.client.host if request.client else '-'}")
+async def still_valid(request: Request) -> bool:
+    """Whether the key a request (a long one: an event stream) was made with is still
+    valid: the key cache's answer, looked up again once it is older than
+    ``key_cache_seconds``, so a revoked key is refused within that time."""
+    secret = _header_secret(request.scope)
+    if secret is None:
+        return True
     try:
-        request.app.state.rate_limiter.check(identity)
+        await _authenticate(request, secret)
+    except Unauthenticated:
+        return False
+    return True
+
+
+def _header_secret(scope) -> str | None:
+    """The key a request carries (``Authorization: Bearer`` first, else ``X-API-Key``)."""
+    secret = None
+    for name, value in scope["headers"]:
+        if name == b"authorization" and value[:7].lower() == b"bearer ":
+            secret = value[7:].strip().decode("latin-1")
+        elif name == b"x-api-key" and secret is None:
+            secret = value.strip().decode("latin-1")
+    return secret or None
+
+
+async def admit(request: Request, needed: Scope) -> Principal:
+    """Identify the caller, count it against the rate limit and check ``needed``: the
+    principal, or Unauthenticated / Forbidden / RateLimited (after its pause). It runs on
+    the event loop (a known key costs no thread and no query), so a flood's refusals are
+    cheap. A key the cache does not know is looked up only while the caller's address is
+    under its limit, and an unknown one counts against that address: a flood of made-up
+    keys is limited like a flood without one."""
+    state = request.app.state
+    if needed == "public":
+        return Principal(key_id=None, name="anonymous", scopes=frozenset())
+    address = f"address:{request.client.host if request.client else '-'}"
+    try:
+        secret = _header_secret(request.scope)
+        if secret is None:
+            principal = await _authenticate(request, None)
+            state.rate_limiter.check(address)
+        else:
+            digest = hash_secret(secret)
+            known, _ = state.key_cache.get(digest)
+            if (not known and not state.key_cache.was_valid(digest)
+                    and (refusal := state.rate_limiter.refusal(address)) is not None):
+                raise refusal  # a key never seen, from an address over its limit
+            try:
+                principal = await _authenticate(request, secret)
+            except Unauthenticated:
+                state.rate_limiter.check(address)
+                raise
+            state.rate_limiter.check(principal.rate_identity)
     except RateLimited:
-        await _pause(request.app.state)
+        await _pause(state)
         raise
     if not principal.may(needed):
         if principal.key_id is None:
@@ -283,6 +314,21 @@ async def authorize(
                                   "scope (Authorization: Bearer <key>).")
         raise Forbidden(f"The key {principal.name!r} lacks the {needed!r} scope this "
                         "operation needs.", field="Authorization", needed=needed)
+    return principal
+
+
+async def authorize(
+    request: Request,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)] = None,
+    header: Annotated[str | None, Depends(api_key_header)] = None,
+) -> Principal:
+    """The app-wide dependency: the principal :class:`app.auth_gate.GatedRoute` admitted
+    before the body was read (``request.state.principal``), or, on a route of another
+    class, admitted here. ``credentials`` and ``header`` declare the schemes in OpenAPI."""
+    principal = getattr(request.state, "principal", None)
+    if principal is None:
+        principal = await admit(request, scope_of(request))
+        request.state.principal = principal
     return principal
 
 

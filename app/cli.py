@@ -67,6 +67,10 @@ def serve(
     uvicorn.run("app.main:create_app", factory=True, host=host or settings.host,
                 port=port or settings.port, log_level=settings.log_level,
                 workers=settings.workers, access_log=False,
+                # Forwarding headers only from the proxies the operator lists (none by
+                # default; uvicorn alone would trust them from 127.0.0.1).
+                proxy_headers=bool(settings.forwarded_allow_ips.strip()),
+                forwarded_allow_ips=settings.forwarded_allow_ips.strip() or None,
                 log_config=logging_config(level=settings.log_level, fmt=settings.log_format))
 
 

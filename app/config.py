@@ -39,6 +39,10 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(
         MAX_BODY_BYTES, ge=1024, le=1 << 30, description="Largest request body (declared or "
         "chunked); beyond it 413. `akg import FILE` has no limit.")
+    max_anonymous_body_bytes: int = Field(
+        1 << 20, ge=1024, le=1 << 30, description="Largest body a caller without a key may "
+        "send to the routes open to it (predictions, Cypher, with AKG_READ_ACCESS=open); "
+        "beyond it 413.")
     max_batch_items: int = Field(
         1000, ge=1, le=1000, description="Items per batch request (objects/bulk, "
         "demonstrations, ad-hoc objects of a prediction); beyond it 422 naming the field.")
@@ -51,6 +55,13 @@ class Settings(BaseSettings):
     max_runs_per_key: int = Field(
         2, ge=1, le=1000, description="Learning runs one API key may have queued or running "
         "at once (within max_active_runs).")
+    max_event_streams: int = Field(
+        500, ge=1, le=100_000, description="Event streams (GET /events) one server process "
+        "keeps open at once; beyond it 503 with Retry-After. One poll of the events table "
+        "feeds them all (app.event_feed).")
+    max_event_streams_per_client: int = Field(
+        8, ge=1, le=100_000, description="Event streams one client (an API key, or an "
+        "address without one) may hold open in a server process; beyond it 429.")
     max_claims_per_actor: int = Field(
         4, ge=1, le=10_000, description="Experiments one actor may hold claimed (leases not "
         "yet expired) at once; a further claim answers 429 with Retry-After, so a greedy "
@@ -106,6 +117,11 @@ class Settings(BaseSettings):
         100, ge=0, le=10_000, description="How long a request over the rate limit waits "
         "for its 429: a client retrying in a loop slows down instead of taking the "
         "server's time from the others.")
+    forwarded_allow_ips: str = Field(
+        "", description="Addresses of the reverse proxies whose X-Forwarded-For and "
+        "X-Forwarded-Proto headers say who the client is (uvicorn's --forwarded-allow-ips: "
+        "comma-separated addresses or networks, '*' for any); empty, the default: none, so "
+        "a client cannot pick the address its per-address rate limit counts.")
     key_cache_seconds: float = Field(
         2.0, ge=0, le=300, description="How long a server process trusts its last look-up "
         "of a key: a revoked key is refused everywhere within this time (0: every "

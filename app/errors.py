@@ -41,6 +41,8 @@ from learning.errors import EmptyPool, LearningError, UnknownAffordance
 
 __all__ = [
     "problem",
+    "app_error_problem",
+    "operational_problem",
     "install_error_handlers",
     "PROBLEM_JSON",
     "REQUEST_ID_HEADER",
@@ -133,7 +135,7 @@ def _on_graph_error(request: Request, exc: GraphError) -> JSONResponse:
                    headers=headers, **exc.extra)
 
 
-def _on_app_error(request: Request, exc: AppError) -> JSONResponse:
+def app_error_problem(request: Request, exc: AppError) -> JSONResponse:
     return problem(exc.status, exc.title, exc.detail, slug=exc.slug, field=exc.field,
                    request=request, headers=exc.headers, **exc.extra)
 
@@ -166,7 +168,7 @@ def _on_integrity(request: Request, exc: IntegrityError) -> JSONResponse:
                    slug="conflict", request=request)
 
 
-def _on_operational(request: Request, exc: OperationalError) -> JSONResponse:
+def operational_problem(request: Request, exc: OperationalError) -> JSONResponse:
     why = retryable(exc)
     if why is not None:  # still aborted after graph.db.retrying ran it again
         log.warning("transaction aborted by a %s, %d times: %s", why, TRANSACTION_ATTEMPTS,
@@ -192,9 +194,9 @@ def install_error_handlers(app: FastAPI) -> None:
     """Map each exception root to its problem response (request ids: :mod:`app.middleware`)."""
     app.add_exception_handler(RequestValidationError, _on_validation)  # type: ignore[arg-type]
     app.add_exception_handler(GraphError, _on_graph_error)  # type: ignore[arg-type]
-    app.add_exception_handler(AppError, _on_app_error)  # type: ignore[arg-type]
+    app.add_exception_handler(AppError, app_error_problem)  # type: ignore[arg-type]
     app.add_exception_handler(LearningError, _on_learning_error)  # type: ignore[arg-type]
     app.add_exception_handler(StarletteHTTPException, _on_http)  # type: ignore[arg-type]
     app.add_exception_handler(IntegrityError, _on_integrity)  # type: ignore[arg-type]
-    app.add_exception_handler(OperationalError, _on_operational)  # type: ignore[arg-type]
+    app.add_exception_handler(OperationalError, operational_problem)  # type: ignore[arg-type]
     app.add_exception_handler(Exception, _on_unexpected)

@@ -17,6 +17,10 @@ __all__ = [
     "InvalidSetting",
     "TooManyRuns",
     "TooManyClaims",
+    "TooManyStreams",
+    "StreamsFull",
+    "BodyTooDeep",
+    "BodyTooLarge",
     "Unauthenticated",
     "Forbidden",
     "RateLimited",
@@ -86,6 +90,46 @@ class TooManyClaims(AppError):
     def __init__(self, detail: str, *, held: list[int], retry_after: int) -> None:
         super().__init__(detail, field="actor", held=held)
         self.headers = {"Retry-After": str(retry_after)}
+
+
+class TooManyStreams(AppError):
+    """This client (a key, or an address without one) has as many event streams open as
+    ``max_event_streams_per_client`` allows; answered 429 with ``Retry-After``."""
+
+    status, slug, title = 429, "too-many-streams", "Too many event streams"
+
+    def __init__(self, detail: str, *, retry_after: int = 5) -> None:
+        super().__init__(detail, field="events")
+        self.headers = {"Retry-After": str(retry_after)}
+
+
+class StreamsFull(AppError):
+    """This server process has ``max_event_streams`` streams open; answered 503 with
+    ``Retry-After`` (another process, or a later try, may have room)."""
+
+    status, slug, title = 503, "streams-full", "No room for another event stream"
+
+    def __init__(self, detail: str, *, retry_after: int = 5) -> None:
+        super().__init__(detail, field="events")
+        self.headers = {"Retry-After": str(retry_after)}
+
+
+class BodyTooDeep(AppError):
+    """A JSON body nests lists and objects deeper than ``MAX_JSON_DEPTH``."""
+
+    status, slug, title = 422, "too-deep", "Invalid request"
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(detail, field="body")
+
+
+class BodyTooLarge(AppError):
+    """A body above the size a caller without a key may send."""
+
+    status, slug, title = 413, "too-large", "Request too large"
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(detail, field="body")
 
 
 class Unauthenticated(AppError):

@@ -39,12 +39,13 @@ from app.api.routes import (
     surfaces,
 )
 from app.auth import KeyCache, RateLimitGate, RateLimiter, authorize
+from app.auth_gate import GatedRoute
 from app.config import Settings, get_settings
 from app.dashboard import mount as mount_dashboard
 from app.errors import install_error_handlers
 from app.limits import page_size_within_limit
 from app.metrics import Metrics
-from app.json_depth import JsonDepthGate
+from app.event_feed import EventFeed
 from app.middleware import RequestIdMiddleware
 from app.openapi import document_request_models
 from app.services.plan_execution import launch_plan_worker
@@ -118,9 +119,9 @@ def create_app(settings: Settings | None = None, *, engine: Engine | None = None
     app.state.metrics = Metrics(app.state)
     app.state.rate_limiter = RateLimiter(settings.rate_limit)
     app.state.key_cache = KeyCache(settings.key_cache_seconds)
+    app.state.event_feed = EventFeed(lambda: app.state.sessionmaker)
     install_error_handlers(app)
-    app.add_middleware(JsonDepthGate)  # innermost: a flood the rate gate refuses is not read
-    app.add_middleware(RateLimitGate)  # inside the request id and the CORS policy
+    app.add_middleware(RateLimitGate)  # innermost: inside the request id and the CORS policy
     if settings.cors_origins:
         # Off by default: the dashboard is served from the API's own origin.
         app.add_middleware(

@@ -58,6 +58,7 @@ QUICK_RUNS = [
     pytest.param("demonstrations.py", (), "soft pool", id="demonstrations"),  # 1 s
     pytest.param("equivalence.py", (), "== push_pull:", marks=pytest.mark.sim,
                  id="equivalence"),  # 15 s
+    pytest.param("event_streams.py", (), "p99 / no streams", id="event_streams"),  # 15 s
     pytest.param("evaluate.py", ("--out", "{tmp}/report"), "expressibility ceiling:",
                  marks=[pytest.mark.sim, pytest.mark.slow], id="evaluate"),  # 40 s
     pytest.param("grasp_density.py", (), "Carry success over", marks=pytest.mark.sim,

@@ -279,7 +279,10 @@ def _check_functions(sig: list[Token], closes: dict[int, int]) -> None:
                              f"{MAX_GENERATED:,} {noun}), not parameters or expressions.",
                              t.start)
         if key == "range":
-            start, stop, step = (values + [1])[:3] if len(values) == 2 else values
+            if len(arguments) not in (2, 3):
+                raise GuardError("range() takes two or three integer literals (start, stop "
+                                 "and a step).", t.start)
+            start, stop, step = (values + [1])[:3]
             size = 0 if step == 0 else max(0, (stop - start) // step + 1)  # type: ignore[operator]
         else:
             size = values[0]  # type: ignore[assignment]

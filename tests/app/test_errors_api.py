@@ -9,7 +9,7 @@ import httpx2 as httpx
 import pytest
 
 from app.errors import MAX_BODY_BYTES
-from tests.app.servers import child_url, servers
+from tests.app.servers import child_url, headers_for, servers
 from tests.factories import RED_CUBE, assert_problem, counts, created
 
 JSON = {"content-type": "application/json"}
@@ -71,9 +71,9 @@ def _chunks(count: int):
         yield b"x" * MIB
 
 
-def test_chunked_body_over_the_limit_is_413_and_read_no_further(app):
-    """A body without Content-Length is counted as it arrives: past the limit the app answers
-    413 and stops pulling chunks (driven at the ASGI boundary, one 1 MiB message at a time)."""
+def _drive(app, headers: list[tuple[bytes, bytes]]):
+    """POST /objects with a 40 MiB chunked body at the ASGI boundary, one 1 MiB message at
+    a time: (chunks pulled, messages sent)."""
     pulled, sent = 0, []
 
     async def receive():
@@ -89,8 +89,17 @@ def test_chunked_body_over_the_limit_is_413_and_read_no_further(app):
              "root_path": "", "query_string": b"", "server": ("test", 80),
              "client": ("test", 1), "headers": [(b"host", b"test"),
                                                (b"content-type", b"application/json"),
-                                               (b"transfer-encoding", b"chunked")]}
+                                               (b"transfer-encoding", b"chunked"),
+                                               *headers]}
     anyio.run(app, scope, receive, send)
+    return pulled, sent
+
+
+def test_chunked_body_over_the_limit_is_413_and_read_no_further(app, client):
+    """A body without Content-Length is counted as it arrives: past the limit the app answers
+    413 and stops pulling chunks."""
+    key = client.headers["Authorization"].encode()
+    pulled, sent = _drive(app, [(b"authorization", key)])
     start = next(m for m in sent if m["type"] == "http.response.start")
     assert start["status"] == 413
     assert (b"content-type", b"application/problem+json") in start["headers"]
@@ -98,6 +107,14 @@ def test_chunked_body_over_the_limit_is_413_and_read_no_further(app):
     assert body["field"] == "body" and body["status"] == 413
     assert pulled == MAX_BODY_BYTES // MIB + 1
     assert sum(m["type"] == "http.response.start" for m in sent) == 1
+
+
+def test_without_a_key_the_answer_is_401_before_any_of_the_body_is_read(app):
+    """Issue 38, D3: the body was read and parsed before the key was checked."""
+    pulled, sent = _drive(app, [])
+    start = next(m for m in sent if m["type"] == "http.response.start")
+    assert start["status"] == 401
+    assert pulled == 0
 
 
 def test_chunked_body_within_the_limit_is_read(client):
@@ -114,7 +131,8 @@ def test_chunked_body_within_the_limit_is_read(client):
 def test_chunked_body_over_the_limit_is_413_on_a_real_server(database):
     """40 MiB streamed in 1 MiB chunks to ``akg serve``: refused, and the server serves on."""
     with servers(child_url(database), count=1) as [base]:
-        response = httpx.post(f"{base}/objects", content=_chunks(40), headers=JSON, timeout=60)
+        response = httpx.post(f"{base}/objects", content=_chunks(40),
+                              headers={**JSON, **headers_for(base)}, timeout=60)
         assert "content-length" not in response.request.headers
         assert_problem(response, 413, "body")
         assert httpx.get(f"{base}/health", timeout=5).status_code == 200

@@ -215,3 +215,29 @@ def test_a_flooding_key_gets_429_while_another_robots_latency_holds(tmp_path, ca
     # while a flood that reached the routes would queue every robot request behind it.
     # The p99 figures are printed above for the record.
     assert statistics.median(loud) <= 2 * statistics.median(quiet)
+
+
+@pytest.mark.process
+def test_a_client_cannot_pick_the_address_its_rate_limit_counts(tmp_path):
+    """Issue 38, D5: the per-address limit trusted X-Forwarded-For from anyone (uvicorn
+    trusts it from 127.0.0.1 by default), so a new value each time was never limited.
+    Forwarding headers now count only from the proxies AKG_FORWARDED_ALLOW_IPS lists."""
+    url = f"sqlite:///{tmp_path / 'akg.db'}"
+    from tests.app.servers import akg
+
+    assert akg("migrate", url=url).returncode == 0
+
+    def spoofed(base: str) -> list[int]:
+        with httpx.Client(base_url=base, timeout=30) as http:
+            return [http.get("/environments",
+                             headers={"X-Forwarded-For": f"10.9.{i // 250}.{i % 250 + 1}"}
+                             ).status_code for i in range(12)]
+
+    with servers(url, count=1, env={"AKG_RATE_LIMIT": "5/minute",
+                                    "AKG_RATE_LIMIT_DELAY_MS": "0"}) as [base]:
+        codes = spoofed(base)
+    assert codes[:5] == [200] * 5 and set(codes[5:]) == {429}, codes
+    # from a listed proxy (here the test itself, on 127.0.0.1), each client counts apart
+    with servers(url, count=1, env={"AKG_RATE_LIMIT": "5/minute",
+                                    "AKG_FORWARDED_ALLOW_IPS": "127.0.0.1"}) as [base]:
+        assert set(spoofed(base)) == {200}

@@ -88,6 +88,7 @@ def test_the_in_relationship_type_works_as_written():
     (f"UNWIND range(0, {MAX_GENERATED}) AS i RETURN i", True),
     ("UNWIND range(1, 1000000000) AS i RETURN count(i)", True),
     ("RETURN range(1, 10000000, 2)", True), ("RETURN range(1, $n)", True),
+    ("RETURN range(5)", True), ("RETURN range(1, 2, 3, 4)", True), ("RETURN range(1", True),
     ("RETURN range(1, size([1, 2]))", True), ("RETURN repeat('x', 5)", False),
     ("RETURN repeat('x', 2000000000)", True), ("RETURN lpad('x', $n, 'y')", True),
     ("RETURN rpad('x', 10, 'y')", False), ("MATCH (n) WHERE n.range = 1 RETURN n", False),

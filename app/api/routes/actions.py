@@ -6,13 +6,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentAction, Limit, Offset, SessionDep
 from app.schemas.actions import ActionCreate, ActionRead, ActionSource, ActionUpdate
 from app.schemas.common import Id, Name, Page
 from app.services import actions as service
 
-router = APIRouter(prefix="/actions", tags=["actions"])
+router = APIRouter(route_class=GatedRoute, prefix="/actions", tags=["actions"])
 
 
 @router.get("")

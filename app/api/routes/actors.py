@@ -6,13 +6,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentActor, Limit, Offset, SessionDep
 from app.schemas.agents import ActorCreate, ActorKind, ActorRead, ActorUpdate
 from app.schemas.common import Name, Page
 from app.services import agents as service
 
-router = APIRouter(prefix="/actors", tags=["actors"])
+router = APIRouter(route_class=GatedRoute, prefix="/actors", tags=["actors"])
 
 
 @router.get("")

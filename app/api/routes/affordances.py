@@ -6,13 +6,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentAffordance, Limit, Offset, SessionDep
 from app.schemas.agents import AffordanceCreate, AffordanceRead, AffordanceUpdate
 from app.schemas.common import Name, Page
 from app.services import agents as service
 
-router = APIRouter(prefix="/affordances", tags=["affordances"])
+router = APIRouter(route_class=GatedRoute, prefix="/affordances", tags=["affordances"])
 
 
 @router.get("")

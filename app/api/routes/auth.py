@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request
 
+from app.auth_gate import GatedRoute
 from app.auth import PrincipalDep, needs
 from app.schemas.auth import WhoAmI
 
-router = APIRouter(prefix="/auth", tags=["auth"])
+router = APIRouter(route_class=GatedRoute, prefix="/auth", tags=["auth"])
 
 
 @router.get("/me", summary="The caller: key name, scopes (with what they imply), actor",

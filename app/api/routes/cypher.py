@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.schemas.cypher import CypherIn, CypherRead, ProjectionRead
 from app.services import cypher as service
 
-router = APIRouter(prefix="/cypher", tags=["graph"])
+router = APIRouter(route_class=GatedRoute, prefix="/cypher", tags=["graph"])
 
 
 @router.post("", summary="Answer a read-only Cypher query over the knowledge graph",

@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Depends, Query, Request, status
 from fastapi.exceptions import RequestValidationError
 
+from app.auth_gate import GatedRoute
 from app.deps import SessionDep
 from app.limits import within_batch
 from app.schemas.actions import ActionRead
@@ -16,7 +17,7 @@ from app.schemas.learning import DemonstrationBatch, DemonstrationIn
 from app.services import learning as service
 from app.services import streams
 
-router = APIRouter(prefix="/demonstrations", tags=["learning"])
+router = APIRouter(route_class=GatedRoute, prefix="/demonstrations", tags=["learning"])
 
 
 @router.post("", status_code=status.HTTP_201_CREATED,

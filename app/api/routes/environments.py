@@ -6,13 +6,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, status
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentEnvironment, Limit, Offset, SessionDep
 from app.schemas.common import Name, Page
 from app.schemas.environments import EnvironmentCreate, EnvironmentRead, EnvironmentUpdate
 from app.services import environments as service
 
-router = APIRouter(prefix="/environments", tags=["environments"])
+router = APIRouter(route_class=GatedRoute, prefix="/environments", tags=["environments"])
 
 
 @router.get("")

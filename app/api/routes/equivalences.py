@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentNetwork, Limit, Offset, ReadSessionDep, SessionDep
 from app.schemas.common import Page
 from app.schemas.equivalences import EquivalenceIn, EquivalenceRead, NetworkIn, NetworkRead
 from app.services import equivalences as service
 
-router = APIRouter(tags=["learning"])
+router = APIRouter(route_class=GatedRoute, tags=["learning"])
 
 
 @router.post("/equivalences",

@@ -6,13 +6,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import ReadSessionDep, SessionDep
 from app.schemas.common import Name
 from app.schemas.evaluation import EvaluateIn, EvaluateRead, GroundTruthIn, LabelRead
 from app.services import evaluation as service
 
-router = APIRouter(tags=["evaluation"])
+router = APIRouter(route_class=GatedRoute, tags=["evaluation"])
 
 
 @router.put("/ground-truth", summary="Insert or replace labels of an environment's objects")

@@ -8,6 +8,7 @@ from fastapi import APIRouter, Header, Query, Request, Response, status
 
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.auth_gate import GatedRoute
 from app.auth import PrincipalDep, needs
 from app.deps import CurrentExperiment, Limit, Offset, SessionDep
 from app.schemas.common import Id, Name, Page
@@ -22,7 +23,7 @@ from app.schemas.experiments import (
 from app.services import experiments as service
 from graph.db import retrying
 
-router = APIRouter(prefix="/experiments", tags=["experiments"])
+router = APIRouter(route_class=GatedRoute, prefix="/experiments", tags=["experiments"])
 IdempotencyKey = Annotated[str | None, Header(alias="Idempotency-Key", min_length=1,
                                               max_length=128, pattern=r"^[\x21-\x7e]+$")]
 

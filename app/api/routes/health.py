@@ -5,11 +5,12 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.errors import problem
 from app.services.health import check_readiness
 
-router = APIRouter(tags=["health"])
+router = APIRouter(route_class=GatedRoute, tags=["health"])
 
 
 @router.get("/health", summary="The process is up", openapi_extra=needs("public"))

@@ -6,12 +6,13 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Path, Query
 
+from app.auth_gate import GatedRoute
 from app.deps import Limit, Offset, SessionDep
 from app.schemas.common import Name, Page
 from app.schemas.learning import GenerateIn, GenerateRead, HistoryPoint, ModelRead, PoolRead
 from app.services import learning as service
 
-router = APIRouter(tags=["learning"])
+router = APIRouter(route_class=GatedRoute, tags=["learning"])
 Role = Annotated[Literal["tool", "affected", "relation"], Path()]
 
 

@@ -8,11 +8,12 @@ from fastapi import APIRouter, Query, Request, status
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import WriteSessionDep
 from app.services import interchange as service
 
-router = APIRouter(tags=["graph"])
+router = APIRouter(route_class=GatedRoute, tags=["graph"])
 
 
 @router.get("/export", summary="The knowledge graph as akg JSON, GraphML, Neo4j CSV or Cypher",

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request, Response
 
+from app.auth_gate import GatedRoute
 from app.metrics import CONTENT_TYPE
 
-router = APIRouter(tags=["health"])
+router = APIRouter(route_class=GatedRoute, tags=["health"])
 
 
 @router.get("/metrics", summary="Prometheus metrics: requests, experiments, outcomes, pools, "

@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query
 
+from app.auth_gate import GatedRoute
 from app.deps import CurrentExperiment, Limit, Offset, SessionDep
 from app.schemas.common import Name, Page
 from app.schemas.object_requests import FulfilIn, ObjectRequestRead
@@ -13,7 +14,7 @@ from app.services import object_requests as service
 from graph.db import retrying
 from graph.errors import NodeNotFound
 
-router = APIRouter(prefix="/object-requests", tags=["experiments"])
+router = APIRouter(route_class=GatedRoute, prefix="/object-requests", tags=["experiments"])
 
 
 @router.get("", summary="Object requests (ideal-object experiments), newest first")

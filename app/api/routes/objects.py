@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request, Response, status
 from fastapi.responses import JSONResponse
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentObject, Limit, Offset, SessionDep
 from app.limits import within_batch
@@ -14,7 +15,7 @@ from app.schemas.common import Id, Name, Page
 from app.schemas.objects import ObjectBulkCreate, ObjectCreate, ObjectRead, ObjectUpdate
 from app.services import objects as service
 
-router = APIRouter(prefix="/objects", tags=["objects"])
+router = APIRouter(route_class=GatedRoute, prefix="/objects", tags=["objects"])
 
 PropertyFilter = Annotated[
     list[Annotated[str, Query(max_length=300)]],

@@ -6,13 +6,14 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, Response, status
 
+from app.auth_gate import GatedRoute
 from app.deps import CurrentPlan, Limit, Offset, SessionDep
 from app.schemas.common import Name, Page
 from app.schemas.plans import ExecuteIn, PddlRead, PlanIn, PlanRead
 from app.services import plan_execution as execution
 from app.services import plans as service
 
-router = APIRouter(prefix="/plans", tags=["planning"])
+router = APIRouter(route_class=GatedRoute, prefix="/plans", tags=["planning"])
 
 
 @router.post("", status_code=status.HTTP_201_CREATED,

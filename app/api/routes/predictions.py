@@ -10,12 +10,13 @@ from pydantic import ValidationError
 from sqlalchemy.exc import DBAPIError
 from starlette.concurrency import run_in_threadpool
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.openapi import request_body
 from app.schemas.predictions import PredictIn, PredictRead
 from app.services import predictions as service
 
-router = APIRouter(tags=["learning"])
+router = APIRouter(route_class=GatedRoute, tags=["learning"])
 
 
 def _compute(request: Request, body: bytes, digest: bytes) -> bytes:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
+from app.auth_gate import GatedRoute
 from app.auth import needs
 from app.deps import CurrentCategory, SessionDep
 from app.schemas.property_schema import (
@@ -13,7 +14,7 @@ from app.schemas.property_schema import (
 )
 from app.services import property_schema as service
 
-router = APIRouter(prefix="/property-categories", tags=["property schema"])
+router = APIRouter(route_class=GatedRoute, prefix="/property-categories", tags=["property schema"])
 
 
 @router.get("", summary="The whole property schema, in order")

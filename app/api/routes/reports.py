@@ -7,10 +7,11 @@ from typing import Annotated
 from fastapi import APIRouter, Path, Request
 from fastapi.responses import FileResponse
 
+from app.auth_gate import GatedRoute
 from app.schemas.reports import ReportRead
 from app.services import reports as service
 
-router = APIRouter(prefix="/reports", tags=["evaluation"])
+router = APIRouter(route_class=GatedRoute, prefix="/reports", tags=["evaluation"])
 #: A report folder's or file's own name: no separators, so no path outside the folder.
 FileName = Annotated[str, Path(pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$", max_length=200)]
 

@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Request, status
 
+from app.auth_gate import GatedRoute
 from app.auth import Principal, PrincipalDep
 from app.deps import CurrentRun, Limit, Offset, SessionDep
 from app.schemas.common import Page
@@ -13,7 +14,7 @@ from app.schemas.runs import RunIn, RunRead
 from app.services import runs as service
 from graph.models import Run
 
-router = APIRouter(prefix="/runs", tags=["runs"])
+router = APIRouter(route_class=GatedRoute, prefix="/runs", tags=["runs"])
 
 
 def _start(request: Request, session: SessionDep, run: Run) -> RunRead:

@@ -6,12 +6,13 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path, Query
 
+from app.auth_gate import GatedRoute
 from app.deps import CurrentEnvironment, CurrentObject, ReadSessionDep
 from app.schemas.surfaces import GraspDensityRead, PlaceDensityRead, SurfaceRead
 from app.services import surfaces as service
 from learning.placement import RESOLUTION
 
-router = APIRouter(tags=["placement"])
+router = APIRouter(route_class=GatedRoute, tags=["placement"])
 
 SurfaceId = Annotated[str, Path(min_length=3, max_length=300,
                                 description="<environment name or id>.<table|tray>")]
