@@ -61,6 +61,8 @@ QUICK_RUNS = [
     pytest.param("event_streams.py", (), "p99 / no streams", id="event_streams"),  # 15 s
     pytest.param("evaluate.py", ("--out", "{tmp}/report"), "expressibility ceiling:",
                  marks=[pytest.mark.sim, pytest.mark.slow], id="evaluate"),  # 40 s
+    pytest.param("floods.py", (), "spoofed X-Forwarded-For", marks=pytest.mark.slow,
+                 id="floods"),  # 25 s
     pytest.param("grasp_density.py", (), "Carry success over", marks=pytest.mark.sim,
                  id="grasp_density"),  # 12 s
     pytest.param("ideal_objects.py", ("--transfer", "2"), "rooms at 95 % of the balanced",
