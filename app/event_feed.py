@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import threading
 from collections import Counter, deque
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
@@ -77,6 +78,9 @@ class EventFeed:
         self._cursor: int | None = None
         self._task: asyncio.Task | None = None
         self._lock = asyncio.Lock()
+        #: One read of the events table at a time per process (the poll, a backlog): short
+        #: indexed queries, and a process's streams never hold more than one connection.
+        self._reading = threading.Lock()
 
     @property
     def open_streams(self) -> int:
@@ -99,9 +103,25 @@ class EventFeed:
         subscriber = Subscriber(identity, frozenset(kinds), self._cursor, self.buffer)
         self._subscribers.add(subscriber)
         self._per_client[identity] += 1
-        if self._task is None:
-            self._task = asyncio.get_running_loop().create_task(self._poll())
+        loop = asyncio.get_running_loop()
+        if self._task is None or self._task.done() or self._task.get_loop() is not loop:
+            # (a feed outlives an event loop where an app is served by more than one, as
+            # in tests: the new loop gets a poll of its own)
+            self._task = loop.create_task(self._poll())
         return subscriber
+
+    async def leave(self, subscriber: Subscriber) -> None:
+        """Close the stream's place; the last one to leave stops the poll and waits for a
+        read in flight, so nothing reads the events table for streams no longer open."""
+        self.close(subscriber)
+        task = self._task
+        if self._subscribers or task is None or task.done():
+            return
+        if task.get_loop() is not asyncio.get_running_loop():
+            return
+        self._task, self._cursor = None, None  # a stream that opens meanwhile starts anew
+        task.cancel()
+        await asyncio.wait([task])
 
     def close(self, subscriber: Subscriber) -> None:
         if subscriber in self._subscribers:
@@ -112,17 +132,17 @@ class EventFeed:
 
     def backlog(self, after: int, until: int, kinds: Collection[str]) -> list[Row]:
         """Up to 500 events in (``after``, ``until``]: what a resuming stream missed."""
-        with self.sessions()() as session:
+        with self._reading, self.sessions()() as session:
             return [_row(e) for e in events_after(session, after, kinds=list(kinds),
                                                   until=until)]
 
     def _latest(self) -> int:
-        with self.sessions()() as session:
+        with self._reading, self.sessions()() as session:
             return latest_event_id(session)
 
     def _fetch(self, cursor: int) -> list[Row]:
         rows: list[Row] = []
-        with self.sessions()() as session:
+        with self._reading, self.sessions()() as session:
             while True:
                 page = [_row(e) for e in events_after(session, cursor)]
                 rows += page
@@ -145,9 +165,10 @@ class EventFeed:
                 await asyncio.sleep(self.poll_seconds)
         finally:
             # Reached without an await after the loop's test: no stream joined meanwhile.
-            self._task = None
-            if not self._subscribers:
-                self._cursor = None
+            if self._task is asyncio.current_task():
+                self._task = None
+                if not self._subscribers:
+                    self._cursor = None
 
 
 def _row(event) -> Row:

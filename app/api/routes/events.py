@@ -112,7 +112,8 @@ async def events(
                 if limit is not None and sent >= limit:
                     return
         finally:
-            feed.close(subscriber)
+            with anyio.CancelScope(shield=True):  # also when the client went away
+                await feed.leave(subscriber)
 
     # The generator closes its place when it ends; the background task, if it never ran.
     return EventSourceResponse(stream(), ping=15, send_timeout=SEND_TIMEOUT_SECONDS,
