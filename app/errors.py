@@ -20,7 +20,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.bounds import MAX_BODY_BYTES
 from app.exceptions import AppError
-from graph.db import TRANSACTION_ATTEMPTS, retryable
+from graph.db import SQLITE_BUSY_TIMEOUT_MS, TRANSACTION_ATTEMPTS, busy, retryable
 from graph.errors import (
     ContradictsAttributes,
     DuplicateNode,
@@ -177,6 +177,13 @@ def operational_problem(request: Request, exc: OperationalError) -> JSONResponse
                        f"concurrent writers {TRANSACTION_ATTEMPTS} times; nothing was "
                        "written. Retry.", slug="contention", request=request,
                        headers={"Retry-After": "1"})
+    if busy(exc):  # SQLite: other writers held the store for the whole busy timeout
+        log.warning("SQLite busy for %d ms: %s", SQLITE_BUSY_TIMEOUT_MS, exc.orig)
+        return problem(503, "Concurrent writes", f"Other writers held the store (SQLite) for "
+                       f"the whole {SQLITE_BUSY_TIMEOUT_MS // 1000} s busy timeout; nothing "
+                       "was written. Retry; with several robots writing at once, use "
+                       "PostgreSQL (README: Deploying on a lab server).", slug="contention",
+                       request=request, headers={"Retry-After": "1"})
     log.error("database unavailable request_id=%s: %s", getattr(request.state, "request_id", "-"),
               exc.orig)
     return problem(503, "Database unavailable", "The database could not be reached; retry later.",

@@ -35,6 +35,7 @@ __all__ = [
     "RETRYABLE",
     "TRANSACTION_ATTEMPTS",
     "retryable",
+    "busy",
     "retrying",
     "DEFAULT_DATABASE_URL",
     "SQLITE_BUSY_TIMEOUT_MS",
@@ -179,6 +180,14 @@ def retryable(error: BaseException) -> str | None:
     if not isinstance(error, DBAPIError):
         return None
     return RETRYABLE.get(getattr(error.orig, "sqlstate", None) or "")
+
+
+def busy(error: BaseException) -> bool:
+    """Whether SQLite gave up waiting for another writer (its busy timeout ran out)."""
+    if not isinstance(error, DBAPIError):
+        return False
+    text = str(error.orig).lower()
+    return "database is locked" in text or "database table is locked" in text
 
 
 def retrying(session: Session, work: Callable[[], T], *,

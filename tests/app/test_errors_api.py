@@ -160,3 +160,36 @@ def test_unexpected_errors_are_500_problems_without_internals(app):
     body = assert_problem(response, 500)
     assert "secret" not in response.text
     assert body["request_id"] in body["detail"]
+
+
+def test_a_write_that_waits_out_sqlites_busy_timeout_is_503_contention(database, monkeypatch):
+    """Issue 38: SQLite's busy timeout answered 503 "unavailable", as if the database could
+    not be reached; it is other writers holding the store: "contention", Retry-After."""
+    import sqlite3
+
+    from fastapi.testclient import TestClient
+
+    import graph.db
+    from app.config import Settings
+    from app.main import create_app
+    from graph.db import make_engine
+    from tests.factories import admin_headers
+
+    if database.url.get_backend_name() != "sqlite":
+        pytest.skip("SQLite's busy timeout")
+    monkeypatch.setattr(graph.db, "SQLITE_BUSY_TIMEOUT_MS", 300)
+    engine = make_engine(str(database.url), connect_args={"timeout": 0.3})
+    app = create_app(Settings(database_url=str(database.url), rate_limit=""), engine=engine)
+    holder = sqlite3.connect(database.url.database, isolation_level=None)
+    try:
+        with TestClient(app) as http:
+            http.headers.update(admin_headers(app.state.sessionmaker))
+            holder.execute("BEGIN IMMEDIATE")  # another writer holds the store
+            refused = assert_problem(http.post("/environments", json={"name": "waits"}), 503)
+            assert refused["type"].endswith(":contention") and "busy timeout" in refused["detail"]
+            assert refused["detail"].startswith("Other writers")
+            holder.execute("ROLLBACK")
+            assert http.post("/environments", json={"name": "waits"}).status_code == 201
+    finally:
+        holder.close()
+        engine.dispose()
