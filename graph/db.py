@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import logging
 import random
+import threading
 import time
+import weakref
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -24,6 +26,16 @@ from sqlalchemy.orm import Session, sessionmaker
 from graph import DEFAULT_DATABASE_URL
 
 T = TypeVar("T")
+#: Where a connection keeps the writers' queue it holds a place in (its record's info).
+_WRITER = "akg_sqlite_writer"
+#: Each SQLite engine's queue of writers (:func:`writers_queue`).
+_WRITERS: "weakref.WeakKeyDictionary[Engine, threading.Lock]" = weakref.WeakKeyDictionary()
+
+
+def writers_queue(engine: Engine) -> threading.Lock | None:
+    """The lock the writers of a SQLite engine take in turn in this process (None on
+    PostgreSQL)."""
+    return _WRITERS.get(engine)
 log = logging.getLogger("akg.db")
 
 #: PostgreSQL's SQLSTATEs after which the whole transaction may simply run again.
@@ -36,6 +48,7 @@ __all__ = [
     "TRANSACTION_ATTEMPTS",
     "retryable",
     "busy",
+    "writers_queue",
     "retrying",
     "DEFAULT_DATABASE_URL",
     "SQLITE_BUSY_TIMEOUT_MS",
@@ -121,12 +134,63 @@ def _configure_sqlite(engine: Engine) -> None:
         finally:
             cursor.close()
 
+    # The writers of this process queue here, in turn, before they ask SQLite for its
+    # write lock: SQLite's busy handler lets a waiter sleep while later ones take the lock,
+    # so under 8 robots some writes waited out the whole busy timeout. Only one writer per
+    # process then waits on SQLite (for the other processes').
+    writers = threading.Lock()
+    _WRITERS[engine] = writers
+
     @event.listens_for(engine, "begin")
     def _on_begin(connection: Any) -> None:
         # Writers that must not interleave (claims, outcomes) ask for IMMEDIATE: the
         # write lock is taken at BEGIN, so two of them serialise instead of deadlocking.
         mode = connection.get_execution_options().get("sqlite_begin", "DEFERRED")
-        connection.exec_driver_sql(f"BEGIN {mode}")
+        if mode != "IMMEDIATE":
+            connection.exec_driver_sql(f"BEGIN {mode}")
+            return
+        # The time in the queue comes out of the busy timeout: a write waits at most that
+        # long in all, as without the queue (then 503 contention).
+        budget = SQLITE_BUSY_TIMEOUT_MS / 1000
+        started = time.monotonic()
+        if writers.acquire(timeout=budget):
+            connection.connection.info[_WRITER] = writers
+        left_ms = max(1, round((budget - (time.monotonic() - started)) * 1000))
+        connection.exec_driver_sql(f"PRAGMA busy_timeout={left_ms}")
+        try:
+            connection.exec_driver_sql("BEGIN IMMEDIATE")
+        except Exception:
+            _release(connection.connection.info)
+            raise
+        finally:
+            connection.exec_driver_sql(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
+
+    def _release(info: dict) -> None:
+        held = info.pop(_WRITER, None)
+        if held is not None:
+            held.release()
+
+    @event.listens_for(engine, "commit")
+    def _on_commit(connection: Any) -> None:
+        _release(connection.connection.info)
+
+    @event.listens_for(engine, "rollback")
+    def _on_rollback(connection: Any) -> None:
+        _release(connection.connection.info)
+
+    # A connection returned to the pool (or dropped) with its transaction open gives its
+    # place in the queue back too.
+    @event.listens_for(engine.pool, "reset")
+    def _on_reset(_dbapi_connection: Any, record: Any, _reset_state: Any) -> None:
+        _release(record.info)
+
+    @event.listens_for(engine.pool, "checkin")
+    def _on_checkin(_dbapi_connection: Any, record: Any) -> None:
+        _release(record.info)
+
+    @event.listens_for(engine.pool, "invalidate")
+    def _on_invalidate(_dbapi_connection: Any, record: Any, *_: Any) -> None:
+        _release(record.info)
 
 
 def read_one_snapshot(session: Session) -> None:

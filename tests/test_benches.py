@@ -76,6 +76,8 @@ QUICK_RUNS = [
                  marks=[pytest.mark.postgres, pytest.mark.slow], id="predictions"),  # 40 s
     pytest.param("service.py", (), "POST /predictions, 100 objects",
                  marks=[pytest.mark.postgres, pytest.mark.slow], id="service"),  # 50 s
+    pytest.param("sqlite_writers.py", (), "503 after the busy timeout", marks=pytest.mark.slow,
+                 id="sqlite_writers"),  # 20 s
     pytest.param("sim.py", (), "toy learning run, sim executor: done", marks=pytest.mark.sim,
                  id="sim"),  # 27 s
 ]
