@@ -51,6 +51,7 @@ __all__ = [
     "scope_of",
     "authorize",
     "still_valid",
+    "identity_of",
     "PrincipalDep",
     "RateLimiter",
     "KeyCache",
@@ -277,6 +278,16 @@ def _header_secret(scope) -> str | None:
     return secret or None
 
 
+def address_of(request: Request) -> str:
+    """The identity a caller without a known key is counted by: its address."""
+    return f"address:{request.client.host if request.client else '-'}"
+
+
+def identity_of(request: Request, principal: Principal) -> str:
+    """Whom a request counts against: its key, or its address without one."""
+    return principal.rate_identity if principal.key_id is not None else address_of(request)
+
+
 async def admit(request: Request, needed: Scope) -> Principal:
     """Identify the caller, count it against the rate limit and check ``needed``: the
     principal, or Unauthenticated / Forbidden / RateLimited (after its pause). It runs on
@@ -287,7 +298,7 @@ async def admit(request: Request, needed: Scope) -> Principal:
     state = request.app.state
     if needed == "public":
         return Principal(key_id=None, name="anonymous", scopes=frozenset())
-    address = f"address:{request.client.host if request.client else '-'}"
+    address = address_of(request)
     try:
         secret = _header_secret(request.scope)
         if secret is None:

@@ -16,7 +16,7 @@ from sse_starlette.sse import EventSourceResponse, ServerSentEvent
 from starlette.background import BackgroundTask
 
 from app.auth_gate import GatedRoute
-from app.auth import PrincipalDep, still_valid
+from app.auth import PrincipalDep, identity_of, still_valid
 from app.event_feed import Row
 from app.schemas.common import MAX_ID
 from graph.repositories.events import KINDS
@@ -65,8 +65,7 @@ async def events(
     opened with a key ends when the key is revoked (within AKG_KEY_CACHE_SECONDS)."""
     start = int(last_event_id) if last_event_id is not None else after
     feed = request.app.state.event_feed
-    client = request.client.host if request.client else "-"
-    identity = principal.rate_identity if principal.key_id is not None else f"address:{client}"
+    identity = identity_of(request, principal)
     settings = request.app.state.settings
     subscriber = await feed.open(identity, kind, max_streams=settings.max_event_streams,
                                  max_per_client=settings.max_event_streams_per_client)
